@@ -1,0 +1,102 @@
+"""The gcs-plan command line: argument parsing, output and exit codes, nothing else."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+from ..core.planner import Plan, plan
+from ..errors import InputError, PlanningError
+from ..fileio import write_text_atomic
+from ..report import comparison_rows, plan_report
+from ..spec import MissionSpec, load_mission
+from .render import comparison_table, plan_summary
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="gcs-plan", description="Obstacle-avoiding spray-route planner for crop-protection drones.")
+    sub = ap.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("plan", help="plan a mission file and print a summary")
+    p.add_argument("mission", help="mission file (TOML)")
+    p.add_argument("--out", metavar="DIR", help="write DIR/report.json")
+    p.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
+    p.add_argument("--method", choices=("improved", "traditional"), help="override [planner] method")
+    c = sub.add_parser("compare", help="plan with both methods and print the paper's comparison table")
+    c.add_argument("mission", help="mission file (TOML)")
+    c.add_argument("--json", action="store_true", help="print the comparison as JSON on stdout")
+    return ap
+
+
+def _planned(spec: MissionSpec, method: str) -> tuple[Plan, float]:
+    t0 = time.perf_counter()
+    try:
+        result = plan(spec.problem(), method)
+    except PlanningError as exc:
+        names = ", ".join(repr(n) for n in exc.obstacles)
+        key = f"[[obstacles]] {names}" if names else "[field]"
+        raise InputError(spec.source, key, str(exc)) from None
+    return result, time.perf_counter() - t0
+
+
+def _write_out(out_dir: str, files: dict[str, str]) -> None:
+    target = Path(out_dir)
+    if target.exists() and not target.is_dir():
+        raise InputError(out_dir, "--out", "exists and is not a folder")
+    target.mkdir(parents=True, exist_ok=True)
+    for name, text in files.items():
+        write_text_atomic(target / name, text)
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    spec = load_mission(args.mission)
+    method = args.method or spec.planner.method
+    result, elapsed = _planned(spec, method)
+    report = plan_report(result, source=spec.source, planning_time_s=elapsed)
+    if args.out:
+        _write_out(args.out, {"report.json": json.dumps(report, indent=1) + "\n"})
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(plan_summary(report, [o.name for o in spec.obstacles]))
+        if args.out:
+            print(f"  wrote            {Path(args.out) / 'report.json'}")
+    return EXIT_OK
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    spec = load_mission(args.mission)
+    improved, _ = _planned(spec, "improved")
+    traditional, _ = _planned(spec, "traditional")
+    rows = comparison_rows(improved, traditional)
+    if args.json:
+        print(json.dumps({"mission": spec.source, "methods": rows}))
+    else:
+        print(f"{spec.source}: improved vs traditional Dubins detours\n")
+        print(comparison_table(rows))
+    return EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``gcs-plan`` console script; returns the exit code."""
+    args = _parser().parse_args(argv)
+    handlers: dict[str, Any] = {"plan": _cmd_plan, "compare": _cmd_compare}
+    try:
+        return int(handlers[args.command](args))
+    except InputError as exc:
+        print(f"gcs-plan: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:
+        print(f"gcs-plan: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_FAIL
+
+
+if __name__ == "__main__":
+    sys.exit(main())

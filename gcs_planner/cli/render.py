@@ -1,0 +1,62 @@
+"""Terminal rendering of plans and comparisons (text only; no planning here)."""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+__all__ = ["table", "plan_summary", "comparison_table"]
+
+
+def table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """A plain aligned text table: first column left-aligned, the others right-aligned."""
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(headers)]
+
+    def line(cells: Sequence[str]) -> str:
+        return "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths))).rstrip()
+
+    return "\n".join([line(headers), line(["-" * w for w in widths]), *(line(r) for r in rows)])
+
+
+def _num(value: float | None, fmt: str) -> str:
+    return "-" if value is None else format(value, fmt)
+
+
+def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
+    """Five-second summary of one plan report."""
+    avoided = report["avoided_obstacles"]
+    not_avoided = [n for n in all_obstacles if n not in avoided]
+    small = report["small_obstacles"]
+    lines = [
+        f"{report['mission']}: {report['method']} detours",
+        f"  passes           {report['pass_count']} (obstacle-free length {report['baseline_length_m']:.2f} m)",
+        f"  path length L    {report['path_length_m']:.2f} m ({report['length_increase_pct']:+.2f} % vs obstacle-free)",
+        f"  overlap/skip S   {report['overlap_skip_area_m2']:.2f} m^2",
+        f"  avoided          {', '.join(avoided) or 'none'}" + (f" (small-obstacle model: {', '.join(small)})" if small else ""),
+        f"  not in the way   {', '.join(not_avoided) or 'none'}",
+        f"  objective f      {report['objective']:.6f}",
+        f"  planned in       {1000 * report['planning_time_s']:.1f} ms",
+    ]
+    if report["detours"]:
+        rows = [
+            [d["name"], str(d["pass_index"]), d["side"], d["relation"], _num(d["extra_length_m"], ".4f"), _num(d["area_m2"], ".4f")]
+            for d in report["detours"]
+        ]
+        lines += ["", table(["detour", "pass", "side", "relation", "extra m", "S m^2"], rows)]
+    return "\n".join(lines)
+
+
+def comparison_table(rows: Sequence[dict[str, Any]]) -> str:
+    """The paper's Section 4.2 comparison."""
+    body = [
+        [
+            r["method"],
+            f"{r['path_length_m']:.2f}",
+            f"{r['length_increase_pct']:+.2f} %",
+            f"{r['overlap_skip_area_m2']:.2f}",
+            "-" if r["method"] == "traditional" or r["s_reduction_pct"] is None else f"{r['s_reduction_pct']:.1f} %",
+            "-" if r["method"] == "traditional" or r["s_change_vs_traditional_pct"] is None else f"{r['s_change_vs_traditional_pct']:+.1f} %",
+        ]
+        for r in rows
+    ]
+    note = "S reduction: the paper's convention (S_trad - S) / S; S vs trad: (S - S_trad) / S_trad."
+    return table(["method", "L (m)", "vs obstacle-free", "S (m^2)", "S reduction", "S vs trad"], body) + "\n" + note

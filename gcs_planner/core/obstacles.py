@@ -1,0 +1,81 @@
+"""Obstacle zones, which passes they block, and the paper's small-obstacle model (Fig. 3b)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .passes import Pass
+
+__all__ = ["Zone", "Blockage", "find_blockages", "hugged_circle", "is_small"]
+
+
+@dataclass(frozen=True, slots=True)
+class Zone:
+    """An obstacle zone: radius = obstacle radius r_d + safety distance r_1 (metres)."""
+
+    name: str
+    center: tuple[float, float]
+    radius_m: float
+
+    def __post_init__(self) -> None:
+        if not self.radius_m > 0.0:
+            raise ValueError(f"zone {self.name!r}: radius_m must be > 0, got {self.radius_m!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class Blockage:
+    """A zone that intersects a pass, in that pass's frame (s along travel, t to the left)."""
+
+    zone_index: int
+    pass_index: int
+    s_m: float
+    t_m: float  # signed lateral offset of the zone centre; |t_m| is the paper's l
+    radius_m: float
+
+    @property
+    def l_m(self) -> float:
+        return abs(self.t_m)
+
+
+def find_blockages(passes: list[Pass], zones: list[Zone]) -> list[Blockage]:
+    """Every (zone, pass) pair where the zone intersects the pass (distance to the pass < r).
+
+    The paper's "avoided" test (Step 2). Vectorised over zones, so a thousand zones over hundreds
+    of passes stays cheap.
+    """
+    if not zones or not passes:
+        return []
+    centers = np.array([z.center for z in zones], dtype=float)
+    radii = np.array([z.radius_m for z in zones], dtype=float)
+    found: list[Blockage] = []
+    for p in passes:
+        st = p.to_local(centers)
+        s, t = st[:, 0], st[:, 1]
+        ds = np.maximum(0.0, np.maximum(-s, s - p.length_m))
+        hit = np.flatnonzero(np.hypot(ds, t) < radii)
+        for i in hit[np.argsort(s[hit], kind="stable")]:
+            found.append(Blockage(int(i), p.index, float(s[i]), float(t[i]), float(radii[i])))
+    return found
+
+
+def hugged_circle(t_m: float, radius_m: float, side: int, turn_radius_m: float) -> tuple[float, float]:
+    """The circle a detour to ``side`` (+1 left, -1 right) hugs: (lateral centre, radius).
+
+    A zone tighter than the turn radius (r < r_z) cannot be followed; it is replaced by the
+    radius-r_z circle on the perpendicular through its centre, internally tangent to the zone at
+    its extreme point on ``side`` (the paper's O_i1 / O_i2). Otherwise the zone itself.
+    """
+    if side not in (1, -1):
+        raise ValueError(f"side must be +1 or -1, got {side!r}")
+    if not is_small(radius_m, turn_radius_m):
+        return t_m, radius_m
+    extreme = t_m + side * radius_m
+    return extreme - side * turn_radius_m, turn_radius_m
+
+
+def is_small(radius_m: float, turn_radius_m: float) -> bool:
+    """The paper's small obstacle: zone radius below the minimum turn radius."""
+    return radius_m < turn_radius_m and not math.isclose(radius_m, turn_radius_m)

@@ -1,0 +1,105 @@
+"""Pre-planned spray passes: the field clipped by parallel swath centre lines."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon
+from shapely.geometry.base import BaseGeometry
+
+__all__ = ["Pass", "generate_passes", "pass_axes"]
+
+
+@dataclass(frozen=True, slots=True)
+class Pass:
+    """One pass in flight direction: a straight swath centre line from ``start`` to ``end``.
+
+    ``line_index`` numbers the swath lines across the field; a non-convex field may cut one line
+    into several passes.
+    """
+
+    index: int
+    line_index: int
+    start: tuple[float, float]
+    end: tuple[float, float]
+
+    @property
+    def length_m(self) -> float:
+        return math.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1])
+
+    @property
+    def direction(self) -> tuple[float, float]:
+        """Unit vector of travel."""
+        n = self.length_m
+        return ((self.end[0] - self.start[0]) / n, (self.end[1] - self.start[1]) / n)
+
+    def to_local(self, xy: np.ndarray) -> np.ndarray:
+        """(N, 2) ENU points -> (N, 2) (s along travel, t to the left of travel)."""
+        ux, uy = self.direction
+        d = np.asarray(xy, dtype=float) - np.asarray(self.start)
+        return np.column_stack((d[:, 0] * ux + d[:, 1] * uy, -d[:, 0] * uy + d[:, 1] * ux))
+
+
+def pass_axes(pass_angle_rad: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(u, n): unit vector along the passes and the unit normal to their left."""
+    # Snap the float noise of cos(pi / 2) and friends, so axis-aligned passes get exact coordinates.
+    u = tuple(0.0 if abs(c) < 1e-15 else c for c in (math.cos(pass_angle_rad), math.sin(pass_angle_rad)))
+    return (u[0], u[1]), (-u[1], u[0])
+
+
+def generate_passes(
+    field: Polygon, pass_angle_rad: float, swath_width_m: float, min_pass_length_m: float = 1e-6
+) -> list[Pass]:
+    """Swath centre lines across ``field``, ``swath_width_m`` apart, in boustrophedon order.
+
+    The first line lies half a swath inside the field's edge on the right of the pass direction
+    (the west edge for passes heading north, as in the paper). When the width is not a whole number
+    of swaths, the last line is moved back to half a swath inside the far edge, so no strip is
+    left unsprayed (the last two swaths overlap instead). Lines that the field cuts into several
+    pieces give one pass per piece, ordered along the line. Directions alternate pass by pass.
+    """
+    if not swath_width_m > 0.0:
+        raise ValueError(f"swath_width_m must be > 0, got {swath_width_m!r}")
+    u, left = pass_axes(pass_angle_rad)
+    n = (-left[0], -left[1])  # lines are numbered from the right-hand edge: x = r_p first at 90 deg
+    coords = np.asarray(field.exterior.coords)
+    lateral = coords @ np.asarray(n)
+    along = coords @ np.asarray(u)
+    t_min, t_max = float(lateral.min()), float(lateral.max())
+    half = swath_width_m / 2.0
+    width = t_max - t_min
+    if width <= swath_width_m:
+        offsets = [t_min + width / 2.0]
+    else:
+        count = math.ceil((width - swath_width_m) / swath_width_m - 1e-9) + 1
+        offsets = [min(t_min + half + k * swath_width_m, t_max - half) for k in range(count)]
+    s_lo, s_hi = float(along.min()) - 1.0, float(along.max()) + 1.0
+    passes: list[Pass] = []
+    for line_index, t in enumerate(offsets):
+        a = (s_lo * u[0] + t * n[0], s_lo * u[1] + t * n[1])
+        b = (s_hi * u[0] + t * n[0], s_hi * u[1] + t * n[1])
+        pieces = _line_pieces(field.intersection(LineString([a, b])), u)
+        forward = line_index % 2 == 0
+        for p0, p1 in pieces if forward else reversed(pieces):
+            if math.hypot(p1[0] - p0[0], p1[1] - p0[1]) < min_pass_length_m:
+                continue
+            start, end = (p0, p1) if forward else (p1, p0)
+            passes.append(Pass(len(passes), line_index, start, end))
+    return passes
+
+
+def _line_pieces(geom: BaseGeometry, u: tuple[float, float]) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """The straight pieces of an intersection, each oriented along ``u``, sorted along ``u``."""
+    pieces = []
+    for part in shapely.get_parts(geom):
+        if not isinstance(part, LineString) or part.length == 0.0:
+            continue
+        cs = np.asarray(part.coords)
+        key = cs @ np.asarray(u)
+        p0, p1 = cs[int(np.argmin(key))], cs[int(np.argmax(key))]
+        pieces.append(((float(p0[0]), float(p0[1])), (float(p1[0]), float(p1[1]))))
+    pieces.sort(key=lambda pq: pq[0][0] * u[0] + pq[0][1] * u[1])
+    return pieces

@@ -1,0 +1,242 @@
+"""Analytic path pieces (straight lines and circular arcs) in local metres."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence, Union
+
+import numpy as np
+
+__all__ = [
+    "Line",
+    "Arc",
+    "Segment",
+    "path_length",
+    "sample_path",
+    "arc_step_rad",
+    "signed_green_area",
+    "area_between_path_and_axis",
+    "min_distance_to_point",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class Line:
+    """A straight segment from ``start`` to ``end`` (metres)."""
+
+    start: tuple[float, float]
+    end: tuple[float, float]
+
+    @property
+    def length_m(self) -> float:
+        return math.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1])
+
+    @property
+    def start_heading_rad(self) -> float:
+        return math.atan2(self.end[1] - self.start[1], self.end[0] - self.start[0])
+
+    @property
+    def end_heading_rad(self) -> float:
+        return self.start_heading_rad
+
+    def green(self) -> float:
+        """Half the line integral of (x dy - y dx): this piece's share of an enclosed area."""
+        (x0, y0), (x1, y1) = self.start, self.end
+        return 0.5 * (x0 * y1 - x1 * y0)
+
+    def sample(self, chord_tol_m: float) -> np.ndarray:
+        """Points along the segment, start included, end excluded (a line needs no inner points)."""
+        return np.array([self.start], dtype=float)
+
+    def distance_to(self, p: tuple[float, float]) -> float:
+        """Euclidean distance from ``p`` to the closest point of the segment."""
+        (x0, y0), (x1, y1) = self.start, self.end
+        dx, dy = x1 - x0, y1 - y0
+        den = dx * dx + dy * dy
+        t = 0.0 if den == 0.0 else max(0.0, min(1.0, ((p[0] - x0) * dx + (p[1] - y0) * dy) / den))
+        return math.hypot(x0 + t * dx - p[0], y0 + t * dy - p[1])
+
+    def transformed(self, origin: tuple[float, float], u: tuple[float, float]) -> Line:
+        """This line mapped from a frame with axis ``u`` at ``origin`` to the parent frame."""
+        return Line(_to_parent(self.start, origin, u), _to_parent(self.end, origin, u))
+
+
+@dataclass(frozen=True, slots=True)
+class Arc:
+    """A circular arc: centre, radius, start angle and signed sweep (positive = counter-clockwise)."""
+
+    center: tuple[float, float]
+    radius_m: float
+    start_angle_rad: float
+    sweep_rad: float
+
+    def __post_init__(self) -> None:
+        if not self.radius_m > 0.0:
+            raise ValueError(f"radius_m must be > 0, got {self.radius_m!r}")
+
+    @property
+    def length_m(self) -> float:
+        return self.radius_m * abs(self.sweep_rad)
+
+    @property
+    def end_angle_rad(self) -> float:
+        return self.start_angle_rad + self.sweep_rad
+
+    def point_at_angle(self, angle_rad: float) -> tuple[float, float]:
+        return (
+            self.center[0] + self.radius_m * math.cos(angle_rad),
+            self.center[1] + self.radius_m * math.sin(angle_rad),
+        )
+
+    @property
+    def start(self) -> tuple[float, float]:
+        return self.point_at_angle(self.start_angle_rad)
+
+    @property
+    def end(self) -> tuple[float, float]:
+        return self.point_at_angle(self.end_angle_rad)
+
+    @property
+    def turn_sign(self) -> int:
+        """+1 for a left (counter-clockwise) turn, -1 for a right turn."""
+        return 1 if self.sweep_rad >= 0.0 else -1
+
+    @property
+    def start_heading_rad(self) -> float:
+        return self.start_angle_rad + self.turn_sign * math.pi / 2
+
+    @property
+    def end_heading_rad(self) -> float:
+        return self.end_angle_rad + self.turn_sign * math.pi / 2
+
+    def green(self) -> float:
+        """Half the line integral of (x dy - y dx) along the arc (exact)."""
+        r, (cx, cy) = self.radius_m, self.center
+        a0, a1 = self.start_angle_rad, self.end_angle_rad
+        return 0.5 * (
+            r * r * self.sweep_rad
+            + r * (cx * (math.sin(a1) - math.sin(a0)) - cy * (math.cos(a1) - math.cos(a0)))
+        )
+
+    def sample(self, chord_tol_m: float) -> np.ndarray:
+        """Points on the arc with sagitta <= ``chord_tol_m``; start included, end excluded."""
+        n = max(1, math.ceil(abs(self.sweep_rad) / arc_step_rad(self.radius_m, chord_tol_m)))
+        angles = self.start_angle_rad + self.sweep_rad * np.arange(n) / n
+        return np.column_stack(
+            (self.center[0] + self.radius_m * np.cos(angles), self.center[1] + self.radius_m * np.sin(angles))
+        )
+
+    def contains_angle(self, angle_rad: float) -> bool:
+        """True when the direction ``angle_rad`` from the centre falls within the swept range."""
+        rel = (angle_rad - self.start_angle_rad) * self.turn_sign
+        rel %= 2 * math.pi
+        return rel <= abs(self.sweep_rad) + 1e-12
+
+    def distance_to(self, p: tuple[float, float]) -> float:
+        """Euclidean distance from ``p`` to the closest point of the arc."""
+        dx, dy = p[0] - self.center[0], p[1] - self.center[1]
+        dc = math.hypot(dx, dy)
+        if dc > 0.0 and self.contains_angle(math.atan2(dy, dx)):
+            return abs(dc - self.radius_m)
+        s, e = self.start, self.end
+        return min(math.hypot(p[0] - s[0], p[1] - s[1]), math.hypot(p[0] - e[0], p[1] - e[1]))
+
+    def transformed(self, origin: tuple[float, float], u: tuple[float, float]) -> Arc:
+        """This arc mapped from a frame with axis ``u`` at ``origin`` to the parent frame."""
+        rot = math.atan2(u[1], u[0])
+        return Arc(_to_parent(self.center, origin, u), self.radius_m, self.start_angle_rad + rot, self.sweep_rad)
+
+
+Segment = Union[Line, Arc]
+
+
+def _to_parent(p: tuple[float, float], origin: tuple[float, float], u: tuple[float, float]) -> tuple[float, float]:
+    # local (s, t) -> parent: origin + s * u + t * n, with n = u rotated +90 degrees
+    return (origin[0] + p[0] * u[0] - p[1] * u[1], origin[1] + p[0] * u[1] + p[1] * u[0])
+
+
+def arc_step_rad(radius_m: float, chord_tol_m: float) -> float:
+    """Largest angular step whose chord stays within ``chord_tol_m`` of an arc of ``radius_m``."""
+    if chord_tol_m <= 0.0:
+        raise ValueError(f"chord_tol_m must be > 0, got {chord_tol_m!r}")
+    if chord_tol_m >= radius_m:
+        return math.pi
+    return 2.0 * math.acos(1.0 - chord_tol_m / radius_m)
+
+
+def path_length(segments: Sequence[Segment]) -> float:
+    """Total length of ``segments`` in metres."""
+    return sum(seg.length_m for seg in segments)
+
+
+def sample_path(segments: Sequence[Segment], chord_tol_m: float) -> np.ndarray:
+    """An (N, 2) polyline through ``segments`` whose chords deviate <= ``chord_tol_m`` from them."""
+    if not segments:
+        return np.empty((0, 2))
+    parts = [seg.sample(chord_tol_m) for seg in segments]
+    parts.append(np.array([segments[-1].end], dtype=float))
+    return np.concatenate(parts)
+
+
+def signed_green_area(segments: Sequence[Segment]) -> float:
+    """Sum of the pieces' Green contributions (signed area once the path is closed)."""
+    return sum(seg.green() for seg in segments)
+
+
+def area_between_path_and_axis(segments: Sequence[Segment]) -> float:
+    """Exact area between a path and the line y = 0 it starts and ends on.
+
+    The path is split where it crosses y = 0; each lobe contributes the absolute value of its
+    enclosed (Green) area, so a path weaving across the line does not cancel itself out.
+    """
+    total = 0.0
+    lobe = 0.0
+    for piece in _split_at_axis(segments):
+        lobe += piece.green()
+        if abs(piece.end[1]) < 1e-12:
+            total += abs(lobe)
+            lobe = 0.0
+    return total + abs(lobe)
+
+
+def _split_at_axis(segments: Sequence[Segment]) -> list[Segment]:
+    out: list[Segment] = []
+    for seg in segments:
+        if isinstance(seg, Line):
+            (x0, y0), (x1, y1) = seg.start, seg.end
+            if y0 * y1 < 0.0:
+                t = y0 / (y0 - y1)
+                cut = (x0 + t * (x1 - x0), 0.0)
+                out += [Line(seg.start, cut), Line(cut, seg.end)]
+            else:
+                out.append(seg)
+            continue
+        out += _split_arc_at_axis(seg)
+    return out
+
+
+def _split_arc_at_axis(arc: Arc) -> list[Segment]:
+    cy, r = arc.center[1], arc.radius_m
+    if abs(cy) >= r:
+        return [arc]
+    base = math.asin(-cy / r)  # angles where the circle meets y = 0
+    cuts = []
+    for a in (base, math.pi - base):
+        rel = ((a - arc.start_angle_rad) * arc.turn_sign) % (2 * math.pi)
+        if 1e-12 < rel < abs(arc.sweep_rad) - 1e-12:
+            cuts.append(rel)
+    cuts.sort()
+    pieces: list[Segment] = []
+    done = 0.0
+    for rel in cuts + [abs(arc.sweep_rad)]:
+        pieces.append(
+            Arc(arc.center, r, arc.start_angle_rad + arc.turn_sign * done, arc.turn_sign * (rel - done))
+        )
+        done = rel
+    return pieces
+
+
+def min_distance_to_point(segments: Sequence[Segment], p: tuple[float, float]) -> float:
+    """Smallest distance from ``p`` to any of ``segments``."""
+    return min(seg.distance_to(p) for seg in segments)

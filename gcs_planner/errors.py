@@ -1,0 +1,27 @@
+"""The exception tree: one root, one subclass per layer."""
+
+from __future__ import annotations
+
+__all__ = ["GcsPlannerError", "InputError", "PlanningError"]
+
+
+class GcsPlannerError(Exception):
+    """Root of every error gcs-plan raises on purpose."""
+
+
+class InputError(GcsPlannerError):
+    """A mission file (or other input) is unusable; the message names file, key and expected form."""
+
+    def __init__(self, source: str, key: str, problem: str) -> None:
+        self.source = source
+        self.key = key
+        self.problem = problem
+        super().__init__(f"{source}: {key}: {problem}")
+
+
+class PlanningError(GcsPlannerError):
+    """The inputs are well-formed but no safe plan exists; ``obstacles`` names the zones at fault."""
+
+    def __init__(self, message: str, obstacles: tuple[str, ...] = ()) -> None:
+        self.obstacles = obstacles
+        super().__init__(message)

@@ -1,0 +1,75 @@
+"""A plan as a JSON-ready report (plain dicts and lists, rounded for people, never for tests)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .core.planner import Plan
+
+__all__ = ["plan_report", "comparison_rows"]
+
+
+def plan_report(plan: Plan, *, source: str, planning_time_s: float, chord_tol_m: float = 0.05) -> dict[str, Any]:
+    """The report of one plan; keys documented in the README."""
+    return {
+        "mission": source,
+        "method": plan.method,
+        "path_length_m": plan.path_length_m,
+        "baseline_length_m": plan.baseline_length_m,
+        "length_increase_pct": plan.length_increase_pct,
+        "overlap_skip_area_m2": plan.overlap_skip_area_m2,
+        "objective": plan.objective,
+        "pass_count": len(plan.passes),
+        "passes": [
+            {
+                "index": p.pass_.index,
+                "line": p.pass_.line_index,
+                "start": list(p.pass_.start),
+                "end": list(p.pass_.end),
+                "length_m": p.length_m,
+                "extra_length_m": p.extra_length_m,
+                "overlap_skip_area_m2": p.area_m2,
+            }
+            for p in plan.passes
+        ],
+        "avoided_obstacles": list(plan.avoided),
+        "small_obstacles": list(plan.small),
+        "detours": [
+            {
+                "name": d.zone_name,
+                "pass_index": d.pass_index,
+                "side": d.side,
+                "relation": d.relation,
+                "small": d.small,
+                "extra_length_m": d.extra_length_m,
+                "area_m2": d.area_m2,
+            }
+            for d in plan.detours
+        ],
+        "path_chord_tolerance_m": chord_tol_m,
+        "path_xy": plan.path_xy(chord_tol_m),
+        "planning_time_s": planning_time_s,
+    }
+
+
+def comparison_rows(improved: Plan, traditional: Plan) -> list[dict[str, Any]]:
+    """The paper's Section 4.2 table: L, increase vs obstacle-free, S, and S reduction vs traditional.
+
+    ``s_reduction_pct`` follows the paper's convention, (S_traditional - S) / S (its "205.1 %");
+    ``s_change_vs_traditional_pct`` is the usual (S - S_traditional) / S_traditional.
+    """
+    s_trad = traditional.overlap_skip_area_m2
+    rows = []
+    for p in (improved, traditional):
+        s = p.overlap_skip_area_m2
+        rows.append(
+            {
+                "method": p.method,
+                "path_length_m": p.path_length_m,
+                "length_increase_pct": p.length_increase_pct,
+                "overlap_skip_area_m2": s,
+                "s_reduction_pct": 100.0 * (s_trad - s) / s if s > 0 else None,
+                "s_change_vs_traditional_pct": 100.0 * (s - s_trad) / s_trad if s_trad > 0 else None,
+            }
+        )
+    return rows
