@@ -119,8 +119,14 @@ class _Reader:
             raise self.fail(f"{key}{extra[0]}" if key else extra[0], f"unknown key (expected one of: {allowed})")
 
     def number(
-        self, data: dict[str, Any], name: str, key: str, *, default: float | None = None,
-        minimum: float | None = None, positive: bool = False,
+        self,
+        data: dict[str, Any],
+        name: str,
+        key: str,
+        *,
+        default: float | None = None,
+        minimum: float | None = None,
+        positive: bool = False,
     ) -> float:
         if name not in data:
             if default is None:
@@ -136,8 +142,10 @@ class _Reader:
         return float(value)
 
     def point(self, value: Any, key: str) -> tuple[float, float]:
-        ok = isinstance(value, list) and len(value) == 2 and all(
-            isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in value
+        ok = (
+            isinstance(value, list)
+            and len(value) == 2
+            and all(isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in value)
         )
         if not ok:
             raise self.fail(key, f"expected [x, y] in metres, got {value!r}")
@@ -145,7 +153,9 @@ class _Reader:
 
 
 def _kind(value: Any) -> str:
-    return {dict: "a table", list: "an array", str: "a string", bool: "a boolean"}.get(type(value), type(value).__name__)
+    return {dict: "a table", list: "an array", str: "a string", bool: "a boolean"}.get(
+        type(value), type(value).__name__
+    )
 
 
 def load_mission(path: str | Path) -> MissionSpec:
@@ -190,7 +200,10 @@ def _field(rd: _Reader, t: dict[str, Any]) -> FieldSpec:
         pts = pts[:-1]
     poly = Polygon(pts)
     if not poly.is_valid:
-        raise rd.fail("[field] polygon", f"not a simple polygon ({explain_validity(poly)}); expected non-self-intersecting vertices in order")
+        raise rd.fail(
+            "[field] polygon",
+            f"not a simple polygon ({explain_validity(poly)}); expected non-self-intersecting vertices in order",
+        )
     if poly.area <= 0.0:
         raise rd.fail("[field] polygon", "has zero area")
     angle = rd.number(t, "pass_angle_deg", "[field] pass_angle_deg", default=90.0)

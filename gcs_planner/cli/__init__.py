@@ -6,8 +6,9 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from ..core.planner import Plan, plan
 from ..errors import InputError, PlanningError
@@ -22,7 +23,9 @@ EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="gcs-plan", description="Obstacle-avoiding spray-route planner for crop-protection drones.")
+    ap = argparse.ArgumentParser(
+        prog="gcs-plan", description="Obstacle-avoiding spray-route planner for crop-protection drones."
+    )
     sub = ap.add_subparsers(dest="command", required=True)
     p = sub.add_parser("plan", help="plan a mission file and print a summary")
     p.add_argument("mission", help="mission file (TOML)")

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 __all__ = ["table", "plan_summary", "comparison_table"]
 
@@ -31,14 +32,22 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
         f"  passes           {report['pass_count']} (obstacle-free length {report['baseline_length_m']:.2f} m)",
         f"  path length L    {report['path_length_m']:.2f} m ({report['length_increase_pct']:+.2f} % vs obstacle-free)",
         f"  overlap/skip S   {report['overlap_skip_area_m2']:.2f} m^2",
-        f"  avoided          {', '.join(avoided) or 'none'}" + (f" (small-obstacle model: {', '.join(small)})" if small else ""),
+        f"  avoided          {', '.join(avoided) or 'none'}"
+        + (f" (small-obstacle model: {', '.join(small)})" if small else ""),
         f"  not in the way   {', '.join(not_avoided) or 'none'}",
         f"  objective f      {report['objective']:.6f}",
         f"  planned in       {1000 * report['planning_time_s']:.1f} ms",
     ]
     if report["detours"]:
         rows = [
-            [d["name"], str(d["pass_index"]), d["side"], d["relation"], _num(d["extra_length_m"], ".4f"), _num(d["area_m2"], ".4f")]
+            [
+                d["name"],
+                str(d["pass_index"]),
+                d["side"],
+                d["relation"],
+                _num(d["extra_length_m"], ".4f"),
+                _num(d["area_m2"], ".4f"),
+            ]
             for d in report["detours"]
         ]
         lines += ["", table(["detour", "pass", "side", "relation", "extra m", "S m^2"], rows)]
@@ -54,7 +63,9 @@ def comparison_table(rows: Sequence[dict[str, Any]]) -> str:
             f"{r['length_increase_pct']:+.2f} %",
             f"{r['overlap_skip_area_m2']:.2f}",
             "-" if r["method"] == "traditional" or r["s_reduction_pct"] is None else f"{r['s_reduction_pct']:.1f} %",
-            "-" if r["method"] == "traditional" or r["s_change_vs_traditional_pct"] is None else f"{r['s_change_vs_traditional_pct']:+.1f} %",
+            "-"
+            if r["method"] == "traditional" or r["s_change_vs_traditional_pct"] is None
+            else f"{r['s_change_vs_traditional_pct']:+.1f} %",
         ]
         for r in rows
     ]

@@ -64,7 +64,9 @@ def closed_form_area(h: float, rho: float, turn_radius_m: float) -> float:
     th = _theta(h, rho, rz)
     d = (rho + rz) * math.sin(th)
     t_c = rz - h
-    return (rho * rho - rz * rz) * th + rho * t_c * math.sin(th) + rz * rz * math.sin(th) + d * rz * (1.0 - math.cos(th))
+    return (
+        (rho * rho - rz * rz) * th + rho * t_c * math.sin(th) + rz * rz * math.sin(th) + d * rz * (1.0 - math.cos(th))
+    )
 
 
 def improved_detour(s_m: float, t_m: float, radius_m: float, side: int, turn_radius_m: float) -> Detour:

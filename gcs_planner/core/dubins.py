@@ -136,8 +136,6 @@ def dubins_all(
     return [p for p in paths if p is not None]
 
 
-def dubins_shortest(
-    start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float
-) -> DubinsPath:
+def dubins_shortest(start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float) -> DubinsPath:
     """The shortest Dubins path from ``start`` to ``goal`` (x, y metres; heading radians)."""
     return min(dubins_all(start, goal, radius_m), key=lambda p: p.length_m)

@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 from shapely.geometry import Polygon
 
 from ..errors import PlanningError
 from .clearance import ClearanceChecker
 from .detours import Detour, improved_detour
-from .obstacles import Blockage, Zone, find_blockages, is_small
 from .objective import Objective
+from .obstacles import Blockage, Zone, find_blockages, is_small
 from .passes import Pass, generate_passes
 from .search import Option, exhaustive_sides
 from .segments import Line, Segment, area_between_path_and_axis, path_length, sample_path
@@ -155,7 +155,8 @@ def _detour_options(
         d = improved_detour(b.s_m, b.t_m, b.radius_m, side, rz)
         where = f"{SIDE_NAMES[side]} of pass {p.index}"
         if d.s_from_m < -1e-9 or d.s_to_m > p.length_m + 1e-9:
-            reasons.append(f"{where}: the detour ({d.s_from_m:.2f}..{d.s_to_m:.2f} m) runs past the pass ends (0..{p.length_m:.2f} m)")
+            span = f"{d.s_from_m:.2f}..{d.s_to_m:.2f} m"
+            reasons.append(f"{where}: the detour ({span}) runs past the pass ends (0..{p.length_m:.2f} m)")
             continue
         segs = _global(d.segments, p)
         hit = checker.zone_violation(segs, skip=b.zone_index)
@@ -203,8 +204,15 @@ def _plan_improved(
         chosen[b.pass_index].append(d)
         detours.append(
             DetourChoice(
-                zones[b.zone_index].name, b.pass_index, SIDE_NAMES[d.side], d.relation, is_small(b.radius_m, rz),
-                d.extra_length_m, d.area_m2, d.geometric_extra_length_m, d.geometric_area_m2,
+                zones[b.zone_index].name,
+                b.pass_index,
+                SIDE_NAMES[d.side],
+                d.relation,
+                is_small(b.radius_m, rz),
+                d.extra_length_m,
+                d.area_m2,
+                d.geometric_extra_length_m,
+                d.geometric_area_m2,
             )
         )
     pass_paths = []
@@ -220,7 +228,9 @@ def _plan_improved(
             local.append(Line((s, 0.0), (p.length_m, 0.0)))
         ds_here = chosen.get(p.index, [])
         pass_paths.append(
-            PassPath(p, tuple(_global(local, p)), sum(d.extra_length_m for d in ds_here), sum(d.area_m2 for d in ds_here))
+            PassPath(
+                p, tuple(_global(local, p)), sum(d.extra_length_m for d in ds_here), sum(d.area_m2 for d in ds_here)
+            )
         )
     return pass_paths, detours, result.objective
 
@@ -252,6 +262,14 @@ def _plan_traditional(
         )
         for b, side in zip(row, sides):
             detours.append(
-                DetourChoice(zones[b.zone_index].name, p.index, SIDE_NAMES[side], "shortest", is_small(b.radius_m, rz), None, None)
+                DetourChoice(
+                    zones[b.zone_index].name,
+                    p.index,
+                    SIDE_NAMES[side],
+                    "shortest",
+                    is_small(b.radius_m, rz),
+                    None,
+                    None,
+                )
             )
     return pass_paths, detours

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
 
 __all__ = ["Option", "SearchResult", "exhaustive_sides"]
 
@@ -25,31 +25,39 @@ class SearchResult:
     evaluations: int
 
 
-def exhaustive_sides(
-    options: Sequence[Sequence[Option]], evaluate: Callable[[float, float], float]
-) -> SearchResult:
+def exhaustive_sides(options: Sequence[Sequence[Option]], evaluate: Callable[[float, float], float]) -> SearchResult:
     """Minimum of ``evaluate(total extra length, total area)`` over every combination of options.
 
     Equivalent to enumerating all combinations, but only the Pareto front of partial sums
     (extra length, area) is carried from one obstacle to the next: ``evaluate`` increases in
     both arguments, so a dominated partial sum can never complete to the optimum.
     """
-    # Each node: (length, area, parent node, option index); the chain of parents is the choice.
-    front: list[tuple[float, float, object, int]] = [(0.0, 0.0, None, -1)]
+    front = [_Node(0.0, 0.0, None, -1)]
     for opts in options:
         if not opts:
             raise ValueError("every obstacle needs at least one option")
-        grown = [(n[0] + o.extra_length_m, n[1] + o.area_m2, n, k) for n in front for k, o in enumerate(opts)]
-        grown.sort(key=lambda n: (n[0], n[1]))
+        grown = [
+            _Node(n.length_m + o.extra_length_m, n.area_m2 + o.area_m2, n, k) for n in front for k, o in enumerate(opts)
+        ]
+        grown.sort(key=lambda n: (n.length_m, n.area_m2))
         front = []
         for node in grown:
-            if not front or node[1] < front[-1][1] - 1e-12:
+            if not front or node.area_m2 < front[-1].area_m2 - 1e-12:
                 front.append(node)
-    scored = [(evaluate(n[0], n[1]), n) for n in front]
-    value, best = min(scored, key=lambda vn: vn[0])
+    value, best = min(((evaluate(n.length_m, n.area_m2), n) for n in front), key=lambda vn: vn[0])
     choice: list[int] = []
-    node: object = best
-    while node is not None and node[3] >= 0:  # type: ignore[index]
-        choice.append(node[3])  # type: ignore[index]
-        node = node[2]  # type: ignore[index]
-    return SearchResult(tuple(reversed(choice)), best[0], best[1], value, len(scored))
+    walk: _Node | None = best
+    while walk is not None and walk.option >= 0:
+        choice.append(walk.option)
+        walk = walk.parent
+    return SearchResult(tuple(reversed(choice)), best.length_m, best.area_m2, value, len(front))
+
+
+@dataclass(frozen=True, slots=True)
+class _Node:
+    """A partial sum on the Pareto front; the chain of parents spells the choice."""
+
+    length_m: float
+    area_m2: float
+    parent: _Node | None
+    option: int

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence, Union
 
 import numpy as np
 
@@ -115,8 +115,7 @@ class Arc:
         r, (cx, cy) = self.radius_m, self.center
         a0, a1 = self.start_angle_rad, self.end_angle_rad
         return 0.5 * (
-            r * r * self.sweep_rad
-            + r * (cx * (math.sin(a1) - math.sin(a0)) - cy * (math.cos(a1) - math.cos(a0)))
+            r * r * self.sweep_rad + r * (cx * (math.sin(a1) - math.sin(a0)) - cy * (math.cos(a1) - math.cos(a0)))
         )
 
     def sample(self, chord_tol_m: float) -> np.ndarray:
@@ -148,7 +147,7 @@ class Arc:
         return Arc(_to_parent(self.center, origin, u), self.radius_m, self.start_angle_rad + rot, self.sweep_rad)
 
 
-Segment = Union[Line, Arc]
+Segment = Line | Arc
 
 
 def _to_parent(p: tuple[float, float], origin: tuple[float, float], u: tuple[float, float]) -> tuple[float, float]:
@@ -230,9 +229,7 @@ def _split_arc_at_axis(arc: Arc) -> list[Segment]:
     pieces: list[Segment] = []
     done = 0.0
     for rel in cuts + [abs(arc.sweep_rad)]:
-        pieces.append(
-            Arc(arc.center, r, arc.start_angle_rad + arc.turn_sign * done, arc.turn_sign * (rel - done))
-        )
+        pieces.append(Arc(arc.center, r, arc.start_angle_rad + arc.turn_sign * done, arc.turn_sign * (rel - done)))
         done = rel
     return pieces
 

@@ -1,0 +1,128 @@
+"""The command line as a user runs it: outputs, files, exit codes and one-line errors."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from gcs_planner.cli import main
+from tests.conftest import MISSIONS
+
+PAPER = str(MISSIONS / "paper_sec4.toml")
+
+BASE = """
+[field]
+polygon = [[0, 0], [20, 0], [20, 30], [0, 30]]
+[vehicle]
+spray_radius = 2.0
+speed = 4.0
+min_turn_radius = 2.0
+"""
+
+
+def run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "gcs_planner", *args], capture_output=True, text=True, timeout=120)
+
+
+def test_plan_prints_a_summary_and_writes_the_report(tmp_path):
+    out = tmp_path / "out"
+    r = run("plan", PAPER, "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "152.79 m" in r.stdout and "17.02 m^2" in r.stdout and "D2" in r.stdout
+    report = json.loads((out / "report.json").read_text())
+    for key in (
+        "method",
+        "path_length_m",
+        "baseline_length_m",
+        "length_increase_pct",
+        "overlap_skip_area_m2",
+        "passes",
+        "avoided_obstacles",
+        "small_obstacles",
+        "detours",
+        "objective",
+        "path_xy",
+        "planning_time_s",
+    ):
+        assert key in report, key
+    assert report["path_length_m"] == pytest.approx(152.79, abs=0.01)
+    assert report["avoided_obstacles"] == ["D1", "D3", "D4"]
+    assert report["small_obstacles"] == ["D3"]
+    assert {d["name"]: d["side"] for d in report["detours"]} == {"D1": "left", "D4": "right", "D3": "left"}
+    assert not list(out.glob(".*.tmp")), "no temporary files left behind"
+
+
+def test_plan_json_path_follows_the_passes(capsys):
+    assert main(["plan", PAPER, "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    xy = report["path_xy"]
+    assert xy[0] == [2.0, 0.0] and xy[-1] == pytest.approx([18.0, 30.0])
+    steps = [((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2) ** 0.5 for a, b in zip(xy, xy[1:])]
+    passes = report["passes"]
+    jumps = sum(
+        ((b["start"][0] - a["end"][0]) ** 2 + (b["start"][1] - a["end"][1]) ** 2) ** 0.5
+        for a, b in zip(passes, passes[1:])
+    )  # the turns between passes come in a later stage
+    sampled = sum(steps) - jumps
+    # chords are a little shorter than the arcs they replace, never longer
+    assert report["path_length_m"] - 0.2 < sampled <= report["path_length_m"] + 1e-9
+
+
+def test_compare_prints_the_paper_table(capsys):
+    assert main(["compare", PAPER]) == 0
+    text = capsys.readouterr().out
+    assert "improved" in text and "traditional" in text and "152.79" in text
+    assert main(["compare", PAPER, "--json"]) == 0
+    rows = {r["method"]: r for r in json.loads(capsys.readouterr().out)["methods"]}
+    assert rows["improved"]["overlap_skip_area_m2"] == pytest.approx(17.02, abs=0.01)
+    assert rows["traditional"]["path_length_m"] == pytest.approx(150.56, abs=0.1)
+    assert rows["improved"]["s_reduction_pct"] > 150
+
+
+BAD = {
+    "missing_key": (BASE.replace("speed = 4.0\n", ""), "[vehicle] speed"),
+    "wrong_type": (BASE.replace("speed = 4.0", 'speed = "fast"'), "[vehicle] speed"),
+    "negative_radius": (BASE + '[[obstacles]]\nname = "pole"\ncenter = [3, 10]\nradius = -1\n', "obstacles[0].radius"),
+    "self_intersecting": (
+        BASE.replace("[[0, 0], [20, 0], [20, 30], [0, 30]]", "[[0, 0], [20, 30], [20, 0], [0, 30]]"),
+        "[field] polygon",
+    ),
+    "detour_cannot_fit": (
+        BASE.replace("[vehicle]", "margin = 0.5\n[vehicle]")
+        + '[[obstacles]]\nname = "silo"\ncenter = [10, 15]\nradius = 11\n',
+        "silo",
+    ),
+    "unknown_key": (BASE.replace("speed = 4.0", "sped = 4.0\nspeed = 4.0"), "[vehicle] sped"),
+    "not_toml": ("[field\npolygon = 3", "file"),
+    "bad_point": (BASE.replace("[0, 30]]", "[0, 30, 1]]"), "[field] polygon[3]"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_input_is_one_line_naming_file_and_key_exit_2(case, tmp_path):
+    text, key = BAD[case]
+    path = tmp_path / f"{case}.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    r = run("plan", str(path), "--out", str(out))
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert "Traceback" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, lines
+    assert str(path) in lines[0] and key in lines[0]
+    assert not out.exists(), "nothing is written for a bad mission"
+
+
+def test_missing_file_is_exit_2(tmp_path):
+    r = run("plan", str(tmp_path / "nope.toml"))
+    assert r.returncode == 2 and "nope.toml" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_out_that_is_a_file_is_refused(tmp_path):
+    f = tmp_path / "taken"
+    f.write_text("x")
+    r = run("plan", PAPER, "--out", str(f))
+    assert r.returncode == 2 and "--out" in r.stderr
+    assert Path(f).read_text() == "x"
