@@ -9,11 +9,20 @@ from .core.planner import Plan
 __all__ = ["plan_report", "comparison_rows"]
 
 
-def plan_report(plan: Plan, *, source: str, planning_time_s: float, chord_tol_m: float = 0.05) -> dict[str, Any]:
-    """The report of one plan; keys documented in the README."""
+def plan_report(
+    plan: Plan, *, source: str, planning_time_s: float, optimal: bool | None = None, chord_tol_m: float = 0.05
+) -> dict[str, Any]:
+    """The report of one plan; keys documented in the README.
+
+    ``optimal``: None lets the search speak for itself (the exact solver is optimal by
+    construction); otherwise the outcome of an explicit check against the exact solver.
+    """
     return {
         "mission": source,
         "method": plan.method,
+        "search": plan.search,
+        "evaluations": plan.evaluations,
+        "optimal": (plan.search == "exact") if optimal is None else optimal,
         "path_length_m": plan.path_length_m,
         "baseline_length_m": plan.baseline_length_m,
         "length_increase_pct": plan.length_increase_pct,
@@ -41,10 +50,22 @@ def plan_report(plan: Plan, *, source: str, planning_time_s: float, chord_tol_m:
                 "side": d.side,
                 "relation": d.relation,
                 "small": d.small,
+                "cluster": d.cluster,
                 "extra_length_m": d.extra_length_m,
                 "area_m2": d.area_m2,
             }
             for d in plan.detours
+        ],
+        "clusters": [
+            {
+                "id": c.id,
+                "pass_index": c.pass_index,
+                "obstacles": list(c.zone_names),
+                "sides": list(c.sides),
+                "extra_length_m": c.extra_length_m,
+                "area_m2": c.area_m2,
+            }
+            for c in plan.clusters
         ],
         "path_chord_tolerance_m": chord_tol_m,
         "path_xy": plan.path_xy(chord_tol_m),

@@ -11,9 +11,10 @@ from typing import Any
 from shapely.geometry import Polygon
 from shapely.validation import explain_validity
 
-from .core.objective import Objective
+from .core.objective import ArctanNormalization, Normalization, Objective, RelativeNormalization
 from .core.obstacles import Zone
 from .core.planner import METHODS, Problem
+from .core.search import ExactSearch, GeneticSearch, Search
 from .errors import InputError
 
 __all__ = ["FieldSpec", "VehicleSpec", "ObstacleSpec", "PlannerSpec", "MissionSpec", "load_mission", "parse_mission"]
@@ -47,6 +48,13 @@ class PlannerSpec:
     method: str
     w_length: float
     w_overlap_skip: float
+    search: str = "exact"
+    normalization: str = "arctan"
+    ga: GeneticSearch = GeneticSearch()
+
+    def strategy(self, name: str | None = None) -> Search:
+        """The side-choice search named ``name`` (default: the file's ``search``)."""
+        return self.ga if (name or self.search) == "ga" else ExactSearch()
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,9 +88,14 @@ class MissionSpec:
             turn_radius_m=self.vehicle.min_turn_radius_m,
             zones=self.zones(),
             margin_m=self.margin_m,
-            objective=Objective(self.planner.w_length, self.planner.w_overlap_skip),
+            objective=Objective(
+                self.planner.w_length, self.planner.w_overlap_skip, NORMALIZATIONS[self.planner.normalization]
+            ),
         )
 
+
+SEARCHES = ("exact", "ga")
+NORMALIZATIONS: dict[str, Normalization] = {"arctan": ArctanNormalization(), "relative": RelativeNormalization()}
 
 # Every key the schema knows, per table; anything else is a typo and is refused.
 _KEYS = {
@@ -90,8 +103,9 @@ _KEYS = {
     "field": {"polygon", "pass_angle_deg", "margin"},
     "vehicle": {"spray_radius", "speed", "min_turn_radius", "safety_distance", "altitude"},
     "obstacles": {"name", "center", "radius"},
-    "planner": {"method", "weights"},
+    "planner": {"method", "weights", "search", "normalization", "ga"},
     "planner.weights": {"length", "overlap_skip"},
+    "planner.ga": {"population", "generations", "crossover", "mutation", "seed", "elite"},
 }
 
 
@@ -257,4 +271,40 @@ def _planner(rd: _Reader, t: dict[str, Any]) -> PlannerSpec:
     ws = rd.number(weights, "overlap_skip", "[planner] weights.overlap_skip", default=0.5, minimum=0.0)
     if wl + ws <= 0.0:
         raise rd.fail("[planner] weights", "length + overlap_skip must be > 0")
-    return PlannerSpec(method, wl, ws)
+    search = t.get("search", "exact")
+    if search not in SEARCHES:
+        raise rd.fail("[planner] search", f"expected one of {', '.join(SEARCHES)}, got {search!r}")
+    norm = t.get("normalization", "arctan")
+    if norm not in NORMALIZATIONS:
+        raise rd.fail("[planner] normalization", f"expected one of {', '.join(NORMALIZATIONS)}, got {norm!r}")
+    return PlannerSpec(method, wl, ws, search, norm, _ga(rd, rd.table(t, "ga", "[planner] ga", required=False)))
+
+
+def _ga(rd: _Reader, t: dict[str, Any]) -> GeneticSearch:
+    rd.known(t, "planner.ga", "[planner] ga.")
+    d = GeneticSearch()
+
+    def whole(name: str, default: int, minimum: int) -> int:
+        value = t.get(name, default)
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            raise rd.fail(f"[planner] ga.{name}", f"expected a whole number >= {minimum}, got {value!r}")
+        return value
+
+    def fraction(name: str, default: float) -> float:
+        value = rd.number(t, name, f"[planner] ga.{name}", default=default, minimum=0.0)
+        if value > 1.0:
+            raise rd.fail(f"[planner] ga.{name}", f"expected a probability within [0, 1], got {value!r}")
+        return value
+
+    population = whole("population", d.population, 2)
+    elite = whole("elite", d.elite, 0)
+    if elite >= population:
+        raise rd.fail("[planner] ga.elite", f"expected fewer than population ({population}), got {elite!r}")
+    return GeneticSearch(
+        population=population,
+        generations=whole("generations", d.generations, 0),
+        crossover=fraction("crossover", d.crossover),
+        mutation=fraction("mutation", d.mutation),
+        seed=whole("seed", d.seed, 0),
+        elite=elite,
+    )

@@ -32,16 +32,20 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="write DIR/report.json")
     p.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
     p.add_argument("--method", choices=("improved", "traditional"), help="override [planner] method")
+    p.add_argument("--search", choices=("exact", "ga"), help="override [planner] search")
+    p.add_argument(
+        "--check-optimal", action="store_true", help="also run the exact solver and report whether the plan is optimal"
+    )
     c = sub.add_parser("compare", help="plan with both methods and print the paper's comparison table")
     c.add_argument("mission", help="mission file (TOML)")
     c.add_argument("--json", action="store_true", help="print the comparison as JSON on stdout")
     return ap
 
 
-def _planned(spec: MissionSpec, method: str) -> tuple[Plan, float]:
+def _planned(spec: MissionSpec, method: str, search: str | None = None) -> tuple[Plan, float]:
     t0 = time.perf_counter()
     try:
-        result = plan(spec.problem(), method)
+        result = plan(spec.problem(), method, spec.planner.strategy(search))
     except PlanningError as exc:
         names = ", ".join(repr(n) for n in exc.obstacles)
         key = f"[[obstacles]] {names}" if names else "[field]"
@@ -61,8 +65,12 @@ def _write_out(out_dir: str, files: dict[str, str]) -> None:
 def _cmd_plan(args: argparse.Namespace) -> int:
     spec = load_mission(args.mission)
     method = args.method or spec.planner.method
-    result, elapsed = _planned(spec, method)
-    report = plan_report(result, source=spec.source, planning_time_s=elapsed)
+    result, elapsed = _planned(spec, method, args.search)
+    optimal = None
+    if args.check_optimal and method == "improved":
+        exact, _ = _planned(spec, method, "exact")
+        optimal = result.objective <= exact.objective + 1e-12
+    report = plan_report(result, source=spec.source, planning_time_s=elapsed, optimal=optimal)
     if args.out:
         _write_out(args.out, {"report.json": json.dumps(report, indent=1) + "\n"})
     if args.json:

@@ -7,6 +7,8 @@ from typing import Any
 
 __all__ = ["table", "plan_summary", "comparison_table"]
 
+MAX_ROWS = 20  # a terminal summary is read in seconds; the full list is in the JSON report
+
 
 def table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     """A plain aligned text table: first column left-aligned, the others right-aligned."""
@@ -35,7 +37,8 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
         f"  avoided          {', '.join(avoided) or 'none'}"
         + (f" (small-obstacle model: {', '.join(small)})" if small else ""),
         f"  not in the way   {', '.join(not_avoided) or 'none'}",
-        f"  objective f      {report['objective']:.6f}",
+        f"  objective f      {report['objective']:.6f} ({report['search']} search, {report['evaluations']} evaluations"
+        + (", optimal)" if report["optimal"] else ")"),
         f"  planned in       {1000 * report['planning_time_s']:.1f} ms",
     ]
     if report["detours"]:
@@ -43,14 +46,31 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
             [
                 d["name"],
                 str(d["pass_index"]),
+                str(d["cluster"]),
                 d["side"],
                 d["relation"],
                 _num(d["extra_length_m"], ".4f"),
                 _num(d["area_m2"], ".4f"),
             ]
-            for d in report["detours"]
+            for d in report["detours"][:MAX_ROWS]
         ]
-        lines += ["", table(["detour", "pass", "side", "relation", "extra m", "S m^2"], rows)]
+        lines += ["", table(["detour", "pass", "cluster", "side", "relation", "extra m", "S m^2"], rows)]
+        if len(report["detours"]) > MAX_ROWS:
+            lines.append(f"... and {len(report['detours']) - MAX_ROWS} more detours (see --json)")
+    multi = [c for c in report["clusters"] if len(c["obstacles"]) > 1]
+    if multi:
+        rows = [
+            [
+                str(c["id"]),
+                str(c["pass_index"]),
+                ", ".join(c["obstacles"]),
+                "/".join(c["sides"]),
+                f"{c['extra_length_m']:.4f}",
+                f"{c['area_m2']:.4f}",
+            ]
+            for c in multi[:MAX_ROWS]
+        ]
+        lines += ["", table(["cluster", "pass", "obstacles", "sides", "extra m", "S m^2"], rows)]
     return "\n".join(lines)
 
 

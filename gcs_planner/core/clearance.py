@@ -6,11 +6,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from shapely.geometry import LineString, Polygon
+from shapely.geometry import LineString, Polygon, box
 from shapely.prepared import prep
 
 from .obstacles import Zone
-from .segments import Arc, Segment, sample_path
+from .segments import Segment, bounds, sample_path
 
 __all__ = ["ClearanceChecker", "Violation"]
 
@@ -42,13 +42,10 @@ class ClearanceChecker:
         """The first zone (other than index ``skip``) that ``segments`` come closer to than its radius."""
         if not self.zones or not segments:
             return None
-        pts = np.array([seg.start for seg in segments] + [segments[-1].end])
-        for seg in segments:
-            if isinstance(seg, Arc):
-                c, r = seg.center, seg.radius_m
-                pts = np.vstack([pts, [c[0] - r, c[1] - r], [c[0] + r, c[1] + r]])
-        lo, hi = pts.min(axis=0) - self._max_r, pts.max(axis=0) + self._max_r
-        near = np.flatnonzero(np.all((self._centers >= lo) & (self._centers <= hi), axis=1))
+        x0, y0, x1, y1 = bounds(segments)
+        m = self._max_r
+        cx, cy = self._centers[:, 0], self._centers[:, 1]
+        near = np.flatnonzero((cx >= x0 - m) & (cx <= x1 + m) & (cy >= y0 - m) & (cy <= y1 + m))
         for i in near:
             if i == skip:
                 continue
@@ -62,5 +59,7 @@ class ClearanceChecker:
         """True when any part of ``segments`` is outside the flight area."""
         if not segments:
             return False
+        if self._area.contains(box(*bounds(segments))):
+            return False  # the whole bounding box is inside: no need to look closer
         line = LineString(sample_path(segments, _CONTAIN_TOL_M))
         return not self._area.contains(line)

@@ -2,27 +2,31 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+import numpy as np
 from shapely.geometry import Polygon
 
 from ..errors import PlanningError
 from .clearance import ClearanceChecker
-from .detours import Detour, improved_detour
-from .objective import Objective
+from .cluster import Blocker, cluster_path, interaction_interval
+from .detours import improved_detour
+from .objective import Objective, Scale
 from .obstacles import Blockage, Zone, find_blockages, is_small
 from .passes import Pass, generate_passes
-from .search import Option, exhaustive_sides
+from .search import ClusterChoices, Evaluate, ExactSearch, Option, Search
 from .segments import Line, Segment, area_between_path_and_axis, path_length, sample_path
 from .traditional import shortest_taut_path
 
-__all__ = ["Problem", "DetourChoice", "PassPath", "Plan", "plan", "METHODS"]
+__all__ = ["Problem", "DetourChoice", "Cluster", "PassPath", "Plan", "plan", "side_choices", "METHODS", "MAX_CLUSTER"]
 
 METHODS = ("improved", "traditional")
 SIDE_NAMES = {1: "left", -1: "right"}
+MAX_CLUSTER = 12  # side choices in one cluster are enumerated: 2^12 paths at most
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,17 +57,30 @@ class Problem:
 
 @dataclass(frozen=True, slots=True)
 class DetourChoice:
-    """How one avoided obstacle is passed (lengths in m, areas in m^2)."""
+    """How one avoided obstacle is passed on one pass (lengths in m, areas in m^2)."""
 
     zone_name: str
     pass_index: int
     side: str  # "left" / "right" of the direction of travel
-    relation: str  # opposite / same / centred (for the improved detour)
+    relation: str  # opposite / same / centred (improved, alone in its cluster), clustered, shortest
     small: bool
-    extra_length_m: float | None  # None where the baseline path is not separable per obstacle
+    cluster: int  # id of the cluster of interacting detours it belongs to
+    extra_length_m: float | None  # closed form (Eq. 1); None when not separable per obstacle
     area_m2: float | None
     geometric_extra_length_m: float | None = None
     geometric_area_m2: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Cluster:
+    """Obstacles on one pass whose detours interact, passed by one path."""
+
+    id: int
+    pass_index: int
+    zone_names: tuple[str, ...]
+    sides: tuple[str, ...]
+    extra_length_m: float
+    area_m2: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,11 +104,14 @@ class Plan:
     method: str
     passes: tuple[PassPath, ...]
     detours: tuple[DetourChoice, ...]
+    clusters: tuple[Cluster, ...]
     zones: tuple[Zone, ...]
     avoided: tuple[str, ...]
     small: tuple[str, ...]
     baseline_length_m: float
     objective: float
+    search: str
+    evaluations: int
 
     @property
     def path_length_m(self) -> float:
@@ -115,11 +135,34 @@ class Plan:
         return out
 
 
-def plan(problem: Problem, method: str = "improved") -> Plan:
-    """Plan every pass of ``problem`` with the ``improved`` or ``traditional`` detour."""
+@dataclass(frozen=True, slots=True)
+class _Candidate:
+    """One cluster's feasible side choice with its local path."""
+
+    sides: tuple[int, ...]
+    segments: tuple[Segment, ...]  # pass-local frame
+    extra_length_m: float
+    area_m2: float
+    closed_form: tuple[float, float] | None  # (dL, S) by Eq. 1 and its area twin, single detours only
+    relation: str
+
+
+@dataclass(frozen=True, slots=True)
+class _PassCluster:
+    pass_: Pass
+    blockages: tuple[Blockage, ...]
+    candidates: tuple[_Candidate, ...]
+
+
+def plan(problem: Problem, method: str = "improved", search: Search | None = None) -> Plan:
+    """Plan every pass of ``problem`` with the ``improved`` or ``traditional`` detour.
+
+    ``search`` chooses the sides of the improved detours (default: the exact solver).
+    """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    passes = generate_passes(problem.field, problem.pass_angle_rad, 2.0 * problem.spray_radius_m)
+    swath = 2.0 * problem.spray_radius_m
+    passes = generate_passes(problem.field, problem.pass_angle_rad, swath)
     if not passes:
         raise PlanningError("the field yields no pass: is it narrower than the swath?")
     zones = problem.zones
@@ -129,110 +172,226 @@ def plan(problem: Problem, method: str = "improved") -> Plan:
         by_pass[b.pass_index].append(b)
     checker = ClearanceChecker(zones, problem.flight_area)
     baseline = sum(p.length_m for p in passes)
-    rz = problem.turn_radius_m
-    if method == "improved":
-        pass_paths, detours, value = _plan_improved(passes, by_pass, zones, checker, rz, problem.objective, baseline)
-    else:
-        pass_paths, detours = _plan_traditional(passes, by_pass, zones, checker, rz)
-        value = problem.objective(sum(p.length_m for p in pass_paths), sum(p.area_m2 for p in pass_paths))
+    scale = Scale(baseline, swath)
     hit = sorted({b.zone_index for b in blockages})  # in mission-file order
     avoided = tuple(zones[i].name for i in hit)
-    small = tuple(zones[i].name for i in hit if is_small(zones[i].radius_m, rz))
-    return Plan(method, tuple(pass_paths), tuple(detours), zones, avoided, small, baseline, value)
+    small = tuple(zones[i].name for i in hit if is_small(zones[i].radius_m, problem.turn_radius_m))
+    if method == "traditional":
+        trad_paths, trad_detours = _plan_traditional(passes, by_pass, zones, checker, problem.turn_radius_m)
+        total_l, total_s = sum(p.length_m for p in trad_paths), sum(p.area_m2 for p in trad_paths)
+        value = float(problem.objective(total_l, total_s, scale))
+        return Plan(
+            method, tuple(trad_paths), tuple(trad_detours), (), zones, avoided, small, baseline, value, "shortest", 0
+        )
+    strategy = search or ExactSearch()
+    groups = [g for p in passes for g in _pass_clusters(p, by_pass.get(p.index, []), zones, checker, problem)]
+    choices = _choices(groups)
+    result = strategy(choices, lambda dl, ds: problem.objective(baseline + dl, ds, scale))
+    picked = [g.candidates[k] for g, k in zip(groups, result.choice)]
+    pass_paths, detours, clusters = _assemble(passes, groups, picked, zones, problem.turn_radius_m)
+    return Plan(
+        method,
+        pass_paths,
+        detours,
+        clusters,
+        zones,
+        avoided,
+        small,
+        baseline,
+        result.objective,
+        strategy.name,
+        result.evaluations,
+    )
+
+
+def _choices(groups: Sequence[_PassCluster]) -> list[ClusterChoices]:
+    return [
+        ClusterChoices(len(g.blockages), tuple(Option(c.sides, c.extra_length_m, c.area_m2) for c in g.candidates))
+        for g in groups
+    ]
+
+
+def side_choices(problem: Problem) -> tuple[list[ClusterChoices], Evaluate]:
+    """The search problem inside ``plan``: every cluster's feasible options, and f over extra totals.
+
+    For tests and benchmarks that compare searches on the same instance.
+    """
+    swath = 2.0 * problem.spray_radius_m
+    passes = generate_passes(problem.field, problem.pass_angle_rad, swath)
+    by_pass: dict[int, list[Blockage]] = defaultdict(list)
+    for b in find_blockages(passes, list(problem.zones)):
+        by_pass[b.pass_index].append(b)
+    checker = ClearanceChecker(problem.zones, problem.flight_area)
+    groups = [g for p in passes for g in _pass_clusters(p, by_pass.get(p.index, []), problem.zones, checker, problem)]
+    scale = Scale(sum(p.length_m for p in passes), swath)
+    return _choices(groups), lambda dl, ds: problem.objective(scale.baseline_length_m + dl, ds, scale)
 
 
 def _global(segments: Sequence[Segment], p: Pass) -> list[Segment]:
     return [seg.transformed(p.start, p.direction) for seg in segments]
 
 
-def _detour_options(
-    b: Blockage, p: Pass, zones: Sequence[Zone], checker: ClearanceChecker, rz: float
-) -> tuple[list[Detour], list[str]]:
-    """Both sides' detours for one blockage, keeping the safe ones; the reasons for the others."""
-    feasible, reasons = [], []
-    name = zones[b.zone_index].name
-    for side in (1, -1):
-        d = improved_detour(b.s_m, b.t_m, b.radius_m, side, rz)
-        where = f"{SIDE_NAMES[side]} of pass {p.index}"
-        if d.s_from_m < -1e-9 or d.s_to_m > p.length_m + 1e-9:
-            span = f"{d.s_from_m:.2f}..{d.s_to_m:.2f} m"
-            reasons.append(f"{where}: the detour ({span}) runs past the pass ends (0..{p.length_m:.2f} m)")
-            continue
-        segs = _global(d.segments, p)
-        hit = checker.zone_violation(segs, skip=b.zone_index)
-        if hit is not None:
-            reasons.append(f"{where}: the detour enters zone {zones[hit.zone_index or 0].name!r}")
+def _group_along_pass(row: list[Blockage], rz: float) -> list[list[Blockage]]:
+    """Blockages whose detours (either side) or zones overlap along the pass, grouped; s order."""
+    spans = sorted(
+        ((interaction_interval(Blocker(b.s_m, b.t_m, b.radius_m), rz), b) for b in row), key=lambda x: x[0][0]
+    )
+    groups: list[list[Blockage]] = []
+    reach = -math.inf
+    for (lo, hi), b in spans:
+        if groups and lo < reach:
+            groups[-1].append(b)
+            reach = max(reach, hi)
+        else:
+            groups.append([b])
+            reach = hi
+    return [sorted(g, key=lambda b: b.s_m) for g in groups]
+
+
+def _pass_clusters(
+    p: Pass, row: list[Blockage], zones: Sequence[Zone], checker: ClearanceChecker, problem: Problem
+) -> list[_PassCluster]:
+    """The clusters of one pass with their feasible candidates.
+
+    Neighbouring clusters whose candidate paths could overlap along the pass (a detour that took
+    in a neighbouring zone can reach further than first estimated) are merged, so the clusters
+    stay independent and the search over them stays exact.
+    """
+    groups = _group_along_pass(row, problem.turn_radius_m)
+    built = [_cluster(p, g, zones, checker, problem) for g in groups]
+    i = 0
+    while i + 1 < len(built):
+        reach = max(c.segments[-1].end[0] for c in built[i].candidates)
+        start = min(c.segments[0].start[0] for c in built[i + 1].candidates)
+        if reach > start - 1e-9:
+            merged = list(built[i].blockages) + list(built[i + 1].blockages)
+            built[i : i + 2] = [_cluster(p, sorted(merged, key=lambda b: b.s_m), zones, checker, problem)]
+            i = max(0, i - 1)
+        else:
+            i += 1
+    return built
+
+
+def _cluster(
+    p: Pass, group: list[Blockage], zones: Sequence[Zone], checker: ClearanceChecker, problem: Problem
+) -> _PassCluster:
+    rz = problem.turn_radius_m
+    names = tuple(zones[b.zone_index].name for b in group)
+    if len(group) > MAX_CLUSTER:
+        raise PlanningError(
+            f"pass {p.index}: {len(group)} obstacles interact along the pass ({', '.join(names)}); "
+            f"at most {MAX_CLUSTER} can be passed as one cluster (merge them into fewer, larger zones)",
+            names,
+        )
+    candidates, reasons = [], []
+    for sides in itertools.product((1, -1), repeat=len(group)):
+        cand, why = _candidate(p, group, sides, zones, checker, rz)
+        if cand is None:
+            reasons.append(f"{'/'.join(SIDE_NAMES[s] for s in sides)}: {why}")
+        else:
+            candidates.append(cand)
+    if not candidates:
+        what = f"obstacle {names[0]!r}" if len(names) == 1 else f"obstacles {', '.join(map(repr, names))}"
+        raise PlanningError(f"{what} on pass {p.index} cannot be passed safely: " + "; ".join(reasons), names)
+    return _PassCluster(p, tuple(group), tuple(candidates))
+
+
+def _candidate(
+    p: Pass, group: list[Blockage], sides: tuple[int, ...], zones: Sequence[Zone], checker: ClearanceChecker, rz: float
+) -> tuple[_Candidate | None, str]:
+    """The detour of one side choice, or why there is none.
+
+    A zone that touches no pass but is in the detour's way (like the paper's D2 beside pass
+    x = 2) is taken into the detour on its own side and the path is rebuilt, up to
+    ``_MAX_NEIGHBOURS`` times, before the side choice is declared infeasible.
+    """
+    blockers = [Blocker(b.s_m, b.t_m, b.radius_m) for b in group]
+    chain_sides = list(sides)
+    inside = {b.zone_index for b in group}
+    for _ in range(_MAX_NEIGHBOURS + 1):
+        closed: tuple[float, float] | None = None
+        if len(blockers) == 1:
+            b = blockers[0]
+            d = improved_detour(b.s_m, b.t_m, b.radius_m, chain_sides[0], rz)
+            local: list[Segment] = list(d.segments)
+            closed, relation = (d.extra_length_m, d.area_m2), d.relation
+        else:
+            order = sorted(range(len(blockers)), key=lambda i: blockers[i].s_m)
+            built = cluster_path([blockers[i] for i in order], [chain_sides[i] for i in order], rz)
+            relation = "clustered"
+            if built is None:
+                return None, "no curvature-feasible path (the zones overlap or leave no room to weave)"
+            local = built
+        segs = _global(local, p)
+        hit = checker.zone_violation(segs)
+        if hit is not None and hit.zone_index is not None:
+            z = zones[hit.zone_index]
+            if hit.zone_index in inside:
+                return None, f"the detour enters zone {z.name!r}"
+            ((s_z, t_z),) = p.to_local(np.array([z.center]))
+            blockers.append(Blocker(float(s_z), float(t_z), z.radius_m))
+            chain_sides.append(1 if t_z >= 0 else -1)
+            inside.add(hit.zone_index)
             continue
         if checker.leaves_area(segs):
-            reasons.append(f"{where}: the detour leaves the flight area (field + margin)")
-            continue
-        feasible.append(d)
-    if not feasible:
-        raise PlanningError(f"obstacle {name!r} on pass {p.index} cannot be passed: " + "; ".join(reasons), (name,))
-    return feasible, reasons
+            return None, "the detour leaves the flight area (field + margin)"
+        s_from, s_to = local[0].start[0], local[-1].end[0]
+        extra = path_length(local) - (s_to - s_from)
+        area = area_between_path_and_axis(local)
+        return _Candidate(sides, tuple(local), extra, area, closed, relation), ""
+    return None, f"the detour enters zone {zones[hit.zone_index].name!r}"  # type: ignore[union-attr,index]
 
 
-def _plan_improved(
-    passes: list[Pass],
-    by_pass: dict[int, list[Blockage]],
-    zones: Sequence[Zone],
-    checker: ClearanceChecker,
-    rz: float,
-    objective: Objective,
-    baseline: float,
-) -> tuple[list[PassPath], list[DetourChoice], float]:
-    entries: list[tuple[Blockage, list[Detour]]] = []
-    for p in passes:
-        row = by_pass.get(p.index, [])
-        opts = [(b, _detour_options(b, p, zones, checker, rz)[0]) for b in row]
-        for (b0, o0), (b1, o1) in zip(opts, opts[1:]):
-            if max(d.s_to_m for d in o0) > min(d.s_from_m for d in o1) - 1e-9:
-                raise PlanningError(
-                    f"obstacles {zones[b0.zone_index].name!r} and {zones[b1.zone_index].name!r} on pass {p.index} "
-                    "are too close along the pass for separate detours (interacting obstacles are not supported yet)",
-                    (zones[b0.zone_index].name, zones[b1.zone_index].name),
-                )
-        entries += opts
-    result = exhaustive_sides(
-        [[Option(d.extra_length_m, d.area_m2) for d in ds] for _, ds in entries],
-        lambda dl, ds: objective(baseline + dl, ds),
-    )
-    chosen: dict[int, list[Detour]] = defaultdict(list)
+_MAX_NEIGHBOURS = 4
+
+
+def _assemble(
+    passes: list[Pass], groups: list[_PassCluster], picked: list[_Candidate], zones: Sequence[Zone], rz: float
+) -> tuple[tuple[PassPath, ...], tuple[DetourChoice, ...], tuple[Cluster, ...]]:
+    on_pass: dict[int, list[tuple[int, _PassCluster, _Candidate]]] = defaultdict(list)
     detours: list[DetourChoice] = []
-    for (b, ds), k in zip(entries, result.choice):
-        d = ds[k]
-        chosen[b.pass_index].append(d)
-        detours.append(
-            DetourChoice(
-                zones[b.zone_index].name,
-                b.pass_index,
-                SIDE_NAMES[d.side],
-                d.relation,
-                is_small(b.radius_m, rz),
-                d.extra_length_m,
-                d.area_m2,
-                d.geometric_extra_length_m,
-                d.geometric_area_m2,
-            )
+    clusters: list[Cluster] = []
+    for cid, (g, c) in enumerate(zip(groups, picked)):
+        on_pass[g.pass_.index].append((cid, g, c))
+        names = tuple(zones[b.zone_index].name for b in g.blockages)
+        clusters.append(
+            Cluster(cid, g.pass_.index, names, tuple(SIDE_NAMES[s] for s in c.sides), c.extra_length_m, c.area_m2)
         )
+        for b, side in zip(g.blockages, c.sides):
+            closed = c.closed_form
+            detours.append(
+                DetourChoice(
+                    zones[b.zone_index].name,
+                    g.pass_.index,
+                    SIDE_NAMES[side],
+                    c.relation,
+                    is_small(b.radius_m, rz),
+                    cid,
+                    closed[0] if closed else None,
+                    closed[1] if closed else None,
+                    c.extra_length_m if closed else None,
+                    c.area_m2 if closed else None,
+                )
+            )
     pass_paths = []
     for p in passes:
         local: list[Segment] = []
-        s = 0.0
-        for d in chosen.get(p.index, []):
-            if d.s_from_m > s + 1e-12:
-                local.append(Line((s, 0.0), (d.s_from_m, 0.0)))
-            local += d.segments
-            s = d.s_to_m
+        s = min([0.0] + [c.segments[0].start[0] for _, _, c in on_pass.get(p.index, [])])
+        for _, _, c in sorted(on_pass.get(p.index, []), key=lambda x: x[2].segments[0].start[0]):
+            start = c.segments[0].start[0]
+            if start < s - 1e-9:
+                raise PlanningError(f"pass {p.index}: two detour clusters overlap along the pass")
+            if start > s + 1e-12:
+                local.append(Line((s, 0.0), (start, 0.0)))
+            local += c.segments
+            s = c.segments[-1].end[0]
         if p.length_m > s + 1e-12:
             local.append(Line((s, 0.0), (p.length_m, 0.0)))
-        ds_here = chosen.get(p.index, [])
-        pass_paths.append(
-            PassPath(
-                p, tuple(_global(local, p)), sum(d.extra_length_m for d in ds_here), sum(d.area_m2 for d in ds_here)
-            )
-        )
-    return pass_paths, detours, result.objective
+        here = [c for _, _, c in on_pass.get(p.index, [])]
+        extra = sum(c.extra_length_m for c in here)
+        area = sum(c.closed_form[1] if c.closed_form else c.area_m2 for c in here)
+        pass_paths.append(PassPath(p, tuple(_global(local, p)), extra, area))
+    return tuple(pass_paths), tuple(detours), tuple(clusters)
 
 
 def _plan_traditional(
@@ -252,10 +411,8 @@ def _plan_traditional(
 
         found = shortest_taut_path(p.length_m, [(b.s_m, b.t_m, b.radius_m) for b in row], rz, safe)
         if found is None:
-            names = ", ".join(repr(zones[b.zone_index].name) for b in row)
-            raise PlanningError(
-                f"pass {p.index}: no safe shortest path around {names}", tuple(zones[b.zone_index].name for b in row)
-            )
+            names = tuple(zones[b.zone_index].name for b in row)
+            raise PlanningError(f"pass {p.index}: no safe shortest path around {', '.join(map(repr, names))}", names)
         local, sides = found
         pass_paths.append(
             PassPath(p, tuple(_global(local, p)), path_length(local) - p.length_m, area_between_path_and_axis(local))
@@ -268,6 +425,7 @@ def _plan_traditional(
                     SIDE_NAMES[side],
                     "shortest",
                     is_small(b.radius_m, rz),
+                    p.index,
                     None,
                     None,
                 )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -18,6 +18,7 @@ __all__ = [
     "signed_green_area",
     "area_between_path_and_axis",
     "min_distance_to_point",
+    "bounds",
 ]
 
 
@@ -70,10 +71,15 @@ class Arc:
     radius_m: float
     start_angle_rad: float
     sweep_rad: float
+    # End points, computed once: clearance checks ask for them many times.
+    start: tuple[float, float] = field(init=False, repr=False, compare=False)
+    end: tuple[float, float] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not self.radius_m > 0.0:
             raise ValueError(f"radius_m must be > 0, got {self.radius_m!r}")
+        object.__setattr__(self, "start", self.point_at_angle(self.start_angle_rad))
+        object.__setattr__(self, "end", self.point_at_angle(self.start_angle_rad + self.sweep_rad))
 
     @property
     def length_m(self) -> float:
@@ -88,14 +94,6 @@ class Arc:
             self.center[0] + self.radius_m * math.cos(angle_rad),
             self.center[1] + self.radius_m * math.sin(angle_rad),
         )
-
-    @property
-    def start(self) -> tuple[float, float]:
-        return self.point_at_angle(self.start_angle_rad)
-
-    @property
-    def end(self) -> tuple[float, float]:
-        return self.point_at_angle(self.end_angle_rad)
 
     @property
     def turn_sign(self) -> int:
@@ -232,6 +230,21 @@ def _split_arc_at_axis(arc: Arc) -> list[Segment]:
         pieces.append(Arc(arc.center, r, arc.start_angle_rad + arc.turn_sign * done, arc.turn_sign * (rel - done)))
         done = rel
     return pieces
+
+
+def bounds(segments: Sequence[Segment]) -> tuple[float, float, float, float]:
+    """A box (xmin, ymin, xmax, ymax) containing ``segments`` (arcs by their whole circle)."""
+    xs: list[float] = []
+    ys: list[float] = []
+    for seg in segments:
+        if isinstance(seg, Arc):
+            (cx, cy), r = seg.center, seg.radius_m
+            xs += [cx - r, cx + r]
+            ys += [cy - r, cy + r]
+        else:
+            xs += [seg.start[0], seg.end[0]]
+            ys += [seg.start[1], seg.end[1]]
+    return min(xs), min(ys), max(xs), max(ys)
 
 
 def min_distance_to_point(segments: Sequence[Segment], p: tuple[float, float]) -> float:

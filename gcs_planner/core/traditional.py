@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from .obstacles import hugged_circle
 from .segments import Arc, Line, Segment
 
-__all__ = ["DirectedCircle", "taut_path", "shortest_taut_path"]
+__all__ = ["DirectedCircle", "tangent_points", "taut_path", "shortest_taut_path"]
 
 _TAU = 2.0 * math.pi
 
@@ -30,7 +30,7 @@ class DirectedCircle:
     turn: int
 
 
-def _tangent(a: DirectedCircle, b: DirectedCircle) -> tuple[tuple[float, float], tuple[float, float]] | None:
+def tangent_points(a: DirectedCircle, b: DirectedCircle) -> tuple[tuple[float, float], tuple[float, float]] | None:
     """The line leaving ``a`` and joining ``b``, both in their direction of travel; None if none exists."""
     dx, dy = b.center[0] - a.center[0], b.center[1] - a.center[1]
     dist = math.hypot(dx, dy)
@@ -69,7 +69,7 @@ def taut_path(
     inner = list(circles)
     while True:
         chain = [start, *inner, end]
-        tangents = [_tangent(a, b) for a, b in itertools.pairwise(chain)]
+        tangents = [tangent_points(a, b) for a, b in itertools.pairwise(chain)]
         if any(t is None for t in tangents):
             return None
         points: list[tuple[float, float]] = [(0.0, 0.0)]

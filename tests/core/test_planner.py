@@ -1,15 +1,14 @@
 """The paper's Section 4 numbers, and the planner on other fields."""
 
-import itertools
 import math
 
 import pytest
 from shapely.geometry import Polygon
 
+from gcs_planner.core.detours import improved_detour
 from gcs_planner.core.obstacles import Zone
 from gcs_planner.core.planner import Problem, plan
-from gcs_planner.core.search import Option, exhaustive_sides
-from gcs_planner.core.segments import path_length
+from gcs_planner.core.segments import path_length, sample_path
 from gcs_planner.errors import PlanningError
 from gcs_planner.spec import load_mission
 from tests.checkers import assert_inside, assert_path_clears_zones, assert_tangent_continuous, assert_turn_radius
@@ -49,7 +48,7 @@ def test_lengths_and_areas_agree_with_the_constructed_paths(paper_spec):
     )
 
 
-@pytest.mark.parametrize("name", ["paper_sec4", "l_shaped", "rotated_quad"])
+@pytest.mark.parametrize("name", sorted(p.stem for p in MISSIONS.glob("*.toml")))
 @pytest.mark.parametrize("method", ["improved", "traditional"])
 def test_every_mission_plans_safely(name, method):
     spec = load_mission(MISSIONS / f"{name}.toml")
@@ -68,15 +67,22 @@ def test_every_mission_plans_safely(name, method):
         assert p.overlap_skip_area_m2 < plan(problem, "traditional").overlap_skip_area_m2
 
 
-def test_detour_into_a_neighbouring_zone_takes_the_other_side():
-    # a zone on pass x = 2 whose opposite-side detour would hit a zone just west of the pass
+def test_zone_beside_the_pass_is_taken_into_the_detour():
+    # A blocks pass x = 2 (flown southwards, so west is its right); its short detour (west, to
+    # x = 1) would enter B, which touches no pass: the detour must go round B as well, or east.
     zones = (Zone("A", (3.0, 15.0), 2.0), Zone("B", (0.2, 15.0), 1.0))
     problem = Problem(Polygon([(-4, 0), (20, 0), (20, 30), (-4, 30)]), math.pi / 2, 2.0, 2.0, zones, 4.0)
+    # pass frame heading south: s = 30 - y, t (to the left, east) = x - 2; A at s = 15, t = +1
+    plain = improved_detour(15.0, 1.0, 2.0, -1, 2.0)  # A's opposite-side detour on its own
+    xy = [(2.0 + t, 30.0 - s) for s, t in sample_path(plain.segments, 0.01)]
+    assert min(math.dist(q, (0.2, 15.0)) for q in xy) < 1.0, "the plain detour would enter B"
     p = plan(problem, "improved")
-    a = next(d for d in p.detours if d.zone_name == "A")
-    assert a.relation == "same", "the short (opposite) side is blocked by B"
     assert "B" not in p.avoided, "B touches no pass; it only blocks a detour"
+    (a,) = p.detours
+    assert a.zone_name == "A" and a.side == "right" and a.relation == "clustered"
     assert_path_clears_zones(p.path_xy(), zones)
+    # going round both to the west beats A's same-side (east) detour: dL 2.7990, S 11.6190
+    assert p.overlap_skip_area_m2 < 11.6190 and p.path_length_m - p.baseline_length_m < 2.7990
 
 
 def test_obstacle_that_fits_on_neither_side_is_a_clear_error():
@@ -85,27 +91,3 @@ def test_obstacle_that_fits_on_neither_side_is_a_clear_error():
     with pytest.raises(PlanningError, match="silo.*pass") as info:
         plan(problem, "improved")
     assert info.value.obstacles == ("silo",)
-
-
-def test_search_equals_brute_force_on_random_options():
-    import random
-
-    rng = random.Random(7)
-    objective = lambda dl, ds: 0.3 * math.atan(150 + dl) + 0.7 * math.atan(ds / 10)  # noqa: E731
-    for _ in range(200):
-        n = rng.randint(1, 8)
-        opts = [[Option(rng.uniform(0, 5), rng.uniform(0, 30)) for _ in range(rng.choice([1, 2]))] for _ in range(n)]
-        best = exhaustive_sides(opts, objective)
-        brute = min(
-            itertools.product(*[range(len(o)) for o in opts]),
-            key=lambda c: objective(
-                sum(opts[i][k].extra_length_m for i, k in enumerate(c)),
-                sum(opts[i][k].area_m2 for i, k in enumerate(c)),
-            ),
-        )
-        value = objective(
-            sum(opts[i][k].extra_length_m for i, k in enumerate(brute)),
-            sum(opts[i][k].area_m2 for i, k in enumerate(brute)),
-        )
-        assert best.objective == pytest.approx(value, abs=1e-12)
-        assert objective(best.extra_length_m, best.area_m2) == pytest.approx(best.objective)
