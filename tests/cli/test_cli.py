@@ -97,6 +97,9 @@ BAD = {
     "unknown_key": (BASE.replace("speed = 4.0", "sped = 4.0\nspeed = 4.0"), "[vehicle] sped"),
     "not_toml": ("[field\npolygon = 3", "file"),
     "bad_point": (BASE.replace("[0, 30]]", "[0, 30, 1]]"), "[field] polygon[3]"),
+    "bad_search": (BASE + '[planner]\nsearch = "annealing"\n', "[planner] search"),
+    "bad_ga_rate": (BASE + "[planner]\nga = { mutation = 1.5 }\n", "[planner] ga.mutation"),
+    "bad_normalization": (BASE + '[planner]\nnormalization = "minmax"\n', "[planner] normalization"),
 }
 
 
@@ -126,3 +129,22 @@ def test_out_that_is_a_file_is_refused(tmp_path):
     r = run("plan", PAPER, "--out", str(f))
     assert r.returncode == 2 and "--out" in r.stderr
     assert Path(f).read_text() == "x"
+
+
+def test_ga_search_with_optimality_check(capsys):
+    assert main(["plan", PAPER, "--search", "ga", "--check-optimal", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["search"] == "ga" and report["optimal"] is True
+    assert report["evaluations"] == 100 + 200 * 98  # initial population, then 98 children a generation
+    assert report["path_length_m"] == pytest.approx(152.79, abs=0.01)
+
+
+def test_interacting_mission_reports_clusters(capsys):
+    assert main(["plan", str(MISSIONS / "interacting.toml"), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    multi = [c for c in report["clusters"] if len(c["obstacles"]) > 1]
+    assert {tuple(c["obstacles"]) for c in multi} >= {("tree1", "tree2", "tree3"), ("shed", "tank")}
+    trees = {d["name"]: d["cluster"] for d in report["detours"] if d["name"].startswith("tree")}
+    assert len(set(trees.values())) == 1, "the row of trees is one cluster"
+    assert "pole" not in report["avoided_obstacles"]
+    assert report["optimal"] is True and report["search"] == "exact"
