@@ -22,6 +22,7 @@ class InputError(GcsPlannerError):
 class PlanningError(GcsPlannerError):
     """The inputs are well-formed but no safe plan exists; ``obstacles`` names the zones at fault."""
 
-    def __init__(self, message: str, obstacles: tuple[str, ...] = ()) -> None:
+    def __init__(self, message: str, obstacles: tuple[str, ...] = (), key: str | None = None) -> None:
         self.obstacles = obstacles
+        self.key = key  # the mission-file setting at fault, when it is not an obstacle
         super().__init__(message)

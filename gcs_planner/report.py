@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from .core.planner import Plan
+from .core.route import Route
+from .core.segments import Arc
 
-__all__ = ["plan_report", "comparison_rows"]
+__all__ = ["plan_report", "route_report", "comparison_rows", "turning_rows"]
 
 
 def plan_report(
@@ -91,6 +94,68 @@ def comparison_rows(improved: Plan, traditional: Plan) -> list[dict[str, Any]]:
                 "overlap_skip_area_m2": s,
                 "s_reduction_pct": 100.0 * (s_trad - s) / s if s > 0 else None,
                 "s_change_vs_traditional_pct": 100.0 * (s - s_trad) / s_trad if s_trad > 0 else None,
+            }
+        )
+    return rows
+
+
+def route_report(
+    route: Route, *, source: str, planning_time_s: float, optimal: bool | None = None, chord_tol_m: float = 0.05
+) -> dict[str, Any]:
+    """The plan report plus the whole flown route (turns, transit, speeds)."""
+    report = plan_report(
+        route.plan, source=source, planning_time_s=planning_time_s, optimal=optimal, chord_tol_m=chord_tol_m
+    )
+    xy, speed = route.sampled(chord_tol_m)
+    report.update(
+        {
+            "turning_strategy": route.strategy,
+            "pass_order": list(route.pass_order),
+            "home": list(route.home),
+            "turn_length_m": route.turn_length_m,
+            "total_length_m": route.total_length_m,
+            "speed_changes": route.speed_changes,
+            "flight_time_s": route.flight_time_s,
+            "route_xy": xy.tolist(),
+            "route_speed": speed.tolist(),
+            "segments": [_segment(r) for r in route.segments],
+        }
+    )
+    return report
+
+
+def _segment(r: Any) -> dict[str, Any]:
+    seg = r.segment
+    out: dict[str, Any] = {
+        "type": "arc" if isinstance(seg, Arc) else "line",
+        "kind": r.kind,
+        "start": list(seg.start),
+        "end": list(seg.end),
+        "length_m": seg.length_m,
+        "speed_m_s": r.speed_m_s,
+        "spraying": r.spraying,
+    }
+    if isinstance(seg, Arc):
+        out.update({"center": list(seg.center), "radius_m": seg.radius_m, "sweep_deg": math.degrees(seg.sweep_rad)})
+    return out
+
+
+def turning_rows(routes: dict[str, Route | str]) -> list[dict[str, Any]]:
+    """The turning comparison: per strategy its totals, or why it does not fit."""
+    rows = []
+    for name, r in routes.items():
+        if isinstance(r, str):
+            rows.append({"strategy": name, "fits": False, "reason": r})
+            continue
+        rows.append(
+            {
+                "strategy": name,
+                "fits": True,
+                "pass_order": list(r.pass_order),
+                "total_length_m": r.total_length_m,
+                "turn_length_m": r.turn_length_m,
+                "speed_changes": r.speed_changes,
+                "flight_time_s": r.flight_time_s,
             }
         )
     return rows

@@ -14,10 +14,21 @@ from shapely.validation import explain_validity
 from .core.objective import ArctanNormalization, Normalization, Objective, RelativeNormalization
 from .core.obstacles import Zone
 from .core.planner import METHODS, Problem
+from .core.route import TURNING
 from .core.search import ExactSearch, GeneticSearch, Search
+from .core.vehicle import VehicleLimits
 from .errors import InputError
 
-__all__ = ["FieldSpec", "VehicleSpec", "ObstacleSpec", "PlannerSpec", "MissionSpec", "load_mission", "parse_mission"]
+__all__ = [
+    "FieldSpec",
+    "VehicleSpec",
+    "MissionSection",
+    "ObstacleSpec",
+    "PlannerSpec",
+    "MissionSpec",
+    "load_mission",
+    "parse_mission",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -34,6 +45,19 @@ class VehicleSpec:
     min_turn_radius_m: float
     safety_distance_m: float
     altitude_m: float
+    max_lateral_accel_m_s2: float | None = None  # None: speed^2 / min_turn_radius
+    max_accel_m_s2: float = 2.0
+
+    def limits(self) -> VehicleLimits:
+        """The limits every planning stage shares."""
+        return VehicleLimits.from_cruise(
+            self.speed_m_s, self.min_turn_radius_m, self.max_lateral_accel_m_s2, self.max_accel_m_s2
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class MissionSection:
+    home: tuple[float, float] | None  # None: the first pass's start
 
 
 @dataclass(frozen=True, slots=True)
@@ -51,6 +75,7 @@ class PlannerSpec:
     search: str = "exact"
     normalization: str = "arctan"
     ga: GeneticSearch = GeneticSearch()
+    turning: str = "auto"
 
     def strategy(self, name: str | None = None) -> Search:
         """The side-choice search named ``name`` (default: the file's ``search``)."""
@@ -66,11 +91,12 @@ class MissionSpec:
     vehicle: VehicleSpec
     obstacles: tuple[ObstacleSpec, ...]
     planner: PlannerSpec
+    mission: MissionSection = MissionSection(None)
 
     @property
     def margin_m(self) -> float:
         m = self.field.margin_m
-        return 2.0 * self.vehicle.min_turn_radius_m if m is None else m
+        return 2.0 * self.vehicle.limits().turn_radius_m if m is None else m
 
     def zones(self) -> tuple[Zone, ...]:
         """Obstacle zones: radius r = r_d + r_1 (the vehicle's safety distance)."""
@@ -85,7 +111,7 @@ class MissionSpec:
             field=Polygon(self.field.polygon),
             pass_angle_rad=math.radians(self.field.pass_angle_deg),
             spray_radius_m=self.vehicle.spray_radius_m,
-            turn_radius_m=self.vehicle.min_turn_radius_m,
+            turn_radius_m=self.vehicle.limits().turn_radius_m,
             zones=self.zones(),
             margin_m=self.margin_m,
             objective=Objective(
@@ -99,11 +125,20 @@ NORMALIZATIONS: dict[str, Normalization] = {"arctan": ArctanNormalization(), "re
 
 # Every key the schema knows, per table; anything else is a typo and is refused.
 _KEYS = {
-    "": {"field", "vehicle", "obstacles", "planner", "schema"},
+    "": {"field", "vehicle", "obstacles", "planner", "mission", "schema"},
+    "mission": {"home"},
     "field": {"polygon", "pass_angle_deg", "margin"},
-    "vehicle": {"spray_radius", "speed", "min_turn_radius", "safety_distance", "altitude"},
+    "vehicle": {
+        "spray_radius",
+        "speed",
+        "min_turn_radius",
+        "safety_distance",
+        "altitude",
+        "max_lateral_accel",
+        "max_accel",
+    },
     "obstacles": {"name", "center", "radius"},
-    "planner": {"method", "weights", "search", "normalization", "ga"},
+    "planner": {"method", "weights", "search", "normalization", "ga", "turning"},
     "planner.weights": {"length", "overlap_skip"},
     "planner.ga": {"population", "generations", "crossover", "mutation", "seed", "elite"},
 }
@@ -199,7 +234,14 @@ def parse_mission(data: dict[str, Any], source: str = "<mission>") -> MissionSpe
     vehicle = _vehicle(rd, rd.table(data, "vehicle", "[vehicle]"))
     obstacles = _obstacles(rd, data.get("obstacles", []))
     planner = _planner(rd, rd.table(data, "planner", "[planner]", required=False))
-    return MissionSpec(source, field, vehicle, obstacles, planner)
+    mission = _mission(rd, rd.table(data, "mission", "[mission]", required=False))
+    return MissionSpec(source, field, vehicle, obstacles, planner, mission)
+
+
+def _mission(rd: _Reader, t: dict[str, Any]) -> MissionSection:
+    rd.known(t, "mission", "[mission] ")
+    home = rd.point(t["home"], "[mission] home") if "home" in t else None
+    return MissionSection(home)
 
 
 def _field(rd: _Reader, t: dict[str, Any]) -> FieldSpec:
@@ -233,6 +275,12 @@ def _vehicle(rd: _Reader, t: dict[str, Any]) -> VehicleSpec:
         min_turn_radius_m=rd.number(t, "min_turn_radius", "[vehicle] min_turn_radius", positive=True),
         safety_distance_m=rd.number(t, "safety_distance", "[vehicle] safety_distance", default=0.0, minimum=0.0),
         altitude_m=rd.number(t, "altitude", "[vehicle] altitude", default=3.0, positive=True),
+        max_lateral_accel_m_s2=(
+            rd.number(t, "max_lateral_accel", "[vehicle] max_lateral_accel", positive=True)
+            if "max_lateral_accel" in t
+            else None
+        ),
+        max_accel_m_s2=rd.number(t, "max_accel", "[vehicle] max_accel", default=2.0, positive=True),
     )
 
 
@@ -277,7 +325,11 @@ def _planner(rd: _Reader, t: dict[str, Any]) -> PlannerSpec:
     norm = t.get("normalization", "arctan")
     if norm not in NORMALIZATIONS:
         raise rd.fail("[planner] normalization", f"expected one of {', '.join(NORMALIZATIONS)}, got {norm!r}")
-    return PlannerSpec(method, wl, ws, search, norm, _ga(rd, rd.table(t, "ga", "[planner] ga", required=False)))
+    turning = t.get("turning", "auto")
+    if turning not in TURNING:
+        raise rd.fail("[planner] turning", f"expected one of {', '.join(TURNING)}, got {turning!r}")
+    ga = _ga(rd, rd.table(t, "ga", "[planner] ga", required=False))
+    return PlannerSpec(method, wl, ws, search, norm, ga, turning)
 
 
 def _ga(rd: _Reader, t: dict[str, Any]) -> GeneticSearch:

@@ -6,20 +6,21 @@ import argparse
 import json
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
-from ..core.planner import Plan, plan
+from ..core.route import STRATEGIES, TURNING, Route, plan_route
 from ..errors import InputError, PlanningError
 from ..fileio import write_text_atomic
-from ..report import comparison_rows, plan_report
+from ..report import comparison_rows, route_report, turning_rows
 from ..spec import MissionSpec, load_mission
-from .render import comparison_table, plan_summary
+from .render import comparison_table, plan_summary, turning_table
 
 __all__ = ["main"]
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
+T = TypeVar("T")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -33,24 +34,38 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
     p.add_argument("--method", choices=("improved", "traditional"), help="override [planner] method")
     p.add_argument("--search", choices=("exact", "ga"), help="override [planner] search")
+    p.add_argument("--turning", choices=TURNING, help="override [planner] turning")
     p.add_argument(
         "--check-optimal", action="store_true", help="also run the exact solver and report whether the plan is optimal"
     )
-    c = sub.add_parser("compare", help="plan with both methods and print the paper's comparison table")
+    c = sub.add_parser("compare", help="compare detour methods and turning strategies (the paper's tables)")
     c.add_argument("mission", help="mission file (TOML)")
     c.add_argument("--json", action="store_true", help="print the comparison as JSON on stdout")
     return ap
 
 
-def _planned(spec: MissionSpec, method: str, search: str | None = None) -> tuple[Plan, float]:
-    t0 = time.perf_counter()
+def _safely(spec: MissionSpec, fn: Callable[[], T]) -> T:
+    """Run a planning step; a plan that cannot be made is the mission file's fault (exit 2)."""
     try:
-        result = plan(spec.problem(), method, spec.planner.strategy(search))
+        return fn()
     except PlanningError as exc:
         names = ", ".join(repr(n) for n in exc.obstacles)
-        key = f"[[obstacles]] {names}" if names else "[field]"
+        key = exc.key or (f"[[obstacles]] {names}" if names else "[field]")
         raise InputError(spec.source, key, str(exc)) from None
-    return result, time.perf_counter() - t0
+
+
+def _route(spec: MissionSpec, method: str, search: str | None = None, turning: str | None = None) -> Route:
+    return _safely(
+        spec,
+        lambda: plan_route(
+            spec.problem(),
+            spec.vehicle.limits(),
+            turning=turning or spec.planner.turning,
+            method=method,
+            search=spec.planner.strategy(search),
+            home=spec.mission.home,
+        ),
+    )
 
 
 def _write_out(out_dir: str, files: dict[str, str]) -> None:
@@ -65,12 +80,14 @@ def _write_out(out_dir: str, files: dict[str, str]) -> None:
 def _cmd_plan(args: argparse.Namespace) -> int:
     spec = load_mission(args.mission)
     method = args.method or spec.planner.method
-    result, elapsed = _planned(spec, method, args.search)
+    t0 = time.perf_counter()
+    route = _route(spec, method, args.search, args.turning)
+    elapsed = time.perf_counter() - t0
     optimal = None
     if args.check_optimal and method == "improved":
-        exact, _ = _planned(spec, method, "exact")
-        optimal = result.objective <= exact.objective + 1e-12
-    report = plan_report(result, source=spec.source, planning_time_s=elapsed, optimal=optimal)
+        exact = _route(spec, method, "exact", route.strategy)
+        optimal = route.plan.objective <= exact.plan.objective + 1e-12
+    report = route_report(route, source=spec.source, planning_time_s=elapsed, optimal=optimal)
     if args.out:
         _write_out(args.out, {"report.json": json.dumps(report, indent=1) + "\n"})
     if args.json:
@@ -84,14 +101,26 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     spec = load_mission(args.mission)
-    improved, _ = _planned(spec, "improved")
-    traditional, _ = _planned(spec, "traditional")
-    rows = comparison_rows(improved, traditional)
+    improved = _route(spec, "improved")
+    traditional = _route(spec, "traditional", turning=improved.strategy)
+    rows = comparison_rows(improved.plan, traditional.plan)
+    routes: dict[str, Route | str] = {}
+    for name in STRATEGIES:
+        try:
+            routes[name] = _route(spec, "improved", turning=name)
+        except InputError as exc:
+            routes[name] = exc.problem
+    turns = turning_rows(routes)
     if args.json:
-        print(json.dumps({"mission": spec.source, "methods": rows}))
+        print(json.dumps({"mission": spec.source, "methods": rows, "turning": turns}))
     else:
         print(f"{spec.source}: improved vs traditional Dubins detours\n")
         print(comparison_table(rows))
+        print(
+            f"\nturning strategies (r_p = {spec.vehicle.spray_radius_m:g} m, "
+            f"r_z = {spec.vehicle.limits().turn_radius_m:g} m)\n"
+        )
+        print(turning_table(turns))
     return EXIT_OK
 
 

@@ -10,12 +10,14 @@ __all__ = ["table", "plan_summary", "comparison_table"]
 MAX_ROWS = 20  # a terminal summary is read in seconds; the full list is in the JSON report
 
 
-def table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    """A plain aligned text table: first column left-aligned, the others right-aligned."""
+def table(headers: Sequence[str], rows: Sequence[Sequence[str]], left: frozenset[int] = frozenset({0})) -> str:
+    """A plain aligned text table: columns in ``left`` left-aligned, the others right-aligned."""
     widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(headers)]
 
     def line(cells: Sequence[str]) -> str:
-        return "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths))).rstrip()
+        return "  ".join(
+            c.ljust(w) if i in left else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths))
+        ).rstrip()
 
     return "\n".join([line(headers), line(["-" * w for w in widths]), *(line(r) for r in rows)])
 
@@ -37,6 +39,9 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
         f"  avoided          {', '.join(avoided) or 'none'}"
         + (f" (small-obstacle model: {', '.join(small)})" if small else ""),
         f"  not in the way   {', '.join(not_avoided) or 'none'}",
+        f"  route            {report['turning_strategy']} turns, passes {_order(report['pass_order'])}",
+        f"  total flown      {report['total_length_m']:.2f} m (turns {report['turn_length_m']:.2f} m), "
+        f"{report['speed_changes']} speed changes, about {report['flight_time_s']:.1f} s",
         f"  objective f      {report['objective']:.6f} ({report['search']} search, {report['evaluations']} evaluations"
         + (", optimal)" if report["optimal"] else ")"),
         f"  planned in       {1000 * report['planning_time_s']:.1f} ms",
@@ -72,6 +77,33 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
         ]
         lines += ["", table(["cluster", "pass", "obstacles", "sides", "extra m", "S m^2"], rows)]
     return "\n".join(lines)
+
+
+def _order(order: Sequence[int]) -> str:
+    text = " ".join(str(i) for i in order[:24])
+    return text + (" ..." if len(order) > 24 else "")
+
+
+def turning_table(rows: Sequence[dict[str, Any]]) -> str:
+    """The turning strategies side by side."""
+    body = []
+    for r in rows:
+        if not r["fits"]:
+            body.append([r["strategy"], "-", "-", "-", "-", "does not fit: " + r["reason"].split(": ", 1)[-1]])
+            continue
+        body.append(
+            [
+                r["strategy"],
+                f"{r['total_length_m']:.2f}",
+                f"{r['turn_length_m']:.2f}",
+                str(r["speed_changes"]),
+                f"{r['flight_time_s']:.1f}",
+                _order(r["pass_order"]),
+            ]
+        )
+    return table(
+        ["strategy", "total (m)", "turns (m)", "speed changes", "time (s)", "pass order"], body, frozenset({0, 5})
+    )
 
 
 def comparison_table(rows: Sequence[dict[str, Any]]) -> str:

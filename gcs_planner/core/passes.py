@@ -10,7 +10,7 @@ import shapely
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
-__all__ = ["Pass", "generate_passes", "pass_axes"]
+__all__ = ["Pass", "generate_passes", "pass_axes", "lines_of", "fly_lines", "boustrophedon"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -36,6 +36,10 @@ class Pass:
         n = self.length_m
         return ((self.end[0] - self.start[0]) / n, (self.end[1] - self.start[1]) / n)
 
+    def reversed(self) -> Pass:
+        """The same pass flown the other way."""
+        return Pass(self.index, self.line_index, self.end, self.start)
+
     def to_local(self, xy: np.ndarray) -> np.ndarray:
         """(N, 2) ENU points -> (N, 2) (s along travel, t to the left of travel)."""
         ux, uy = self.direction
@@ -53,7 +57,7 @@ def pass_axes(pass_angle_rad: float) -> tuple[tuple[float, float], tuple[float, 
 def generate_passes(
     field: Polygon, pass_angle_rad: float, swath_width_m: float, min_pass_length_m: float = 1e-6
 ) -> list[Pass]:
-    """Swath centre lines across ``field``, ``swath_width_m`` apart, in boustrophedon order.
+    """Swath centre lines across ``field``, ``swath_width_m`` apart, all oriented along the pass direction.
 
     The first line lies half a swath inside the field's edge on the right of the pass direction
     (the west edge for passes heading north, as in the paper). When the width is not a whole number
@@ -81,14 +85,38 @@ def generate_passes(
     for line_index, t in enumerate(offsets):
         a = (s_lo * u[0] + t * n[0], s_lo * u[1] + t * n[1])
         b = (s_hi * u[0] + t * n[0], s_hi * u[1] + t * n[1])
-        pieces = _line_pieces(field.intersection(LineString([a, b])), u)
-        forward = line_index % 2 == 0
-        for p0, p1 in pieces if forward else reversed(pieces):
-            if math.hypot(p1[0] - p0[0], p1[1] - p0[1]) < min_pass_length_m:
-                continue
-            start, end = (p0, p1) if forward else (p1, p0)
-            passes.append(Pass(len(passes), line_index, start, end))
+        for p0, p1 in _line_pieces(field.intersection(LineString([a, b])), u):
+            if math.hypot(p1[0] - p0[0], p1[1] - p0[1]) >= min_pass_length_m:
+                passes.append(Pass(len(passes), line_index, p0, p1))
     return passes
+
+
+def lines_of(passes: list[Pass]) -> list[list[Pass]]:
+    """Passes grouped by swath line, lines in order across the field, pieces along the line."""
+    out: dict[int, list[Pass]] = {}
+    for p in passes:
+        out.setdefault(p.line_index, []).append(p)
+    return [out[k] for k in sorted(out)]
+
+
+def fly_lines(lines: list[list[Pass]], order: list[int], first_forward: bool = True) -> list[Pass]:
+    """Directed passes flying the lines in ``order`` (positions in ``lines``), alternating direction.
+
+    The pieces of a line are flown one after the other in its direction of travel.
+    """
+    out: list[Pass] = []
+    forward = first_forward
+    for k in order:
+        pieces = lines[k] if forward else [p.reversed() for p in reversed(lines[k])]
+        out += pieces
+        forward = not forward
+    return out
+
+
+def boustrophedon(passes: list[Pass]) -> list[Pass]:
+    """The adjacent ("II"-shaped) order: line after line, directions alternating."""
+    lines = lines_of(passes)
+    return fly_lines(lines, list(range(len(lines))))
 
 
 def _line_pieces(geom: BaseGeometry, u: tuple[float, float]) -> list[tuple[tuple[float, float], tuple[float, float]]]:

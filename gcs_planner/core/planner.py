@@ -17,7 +17,7 @@ from .cluster import Blocker, cluster_path, interaction_interval
 from .detours import improved_detour
 from .objective import Objective, Scale
 from .obstacles import Blockage, Zone, find_blockages, is_small
-from .passes import Pass, generate_passes
+from .passes import Pass, boustrophedon, generate_passes
 from .search import ClusterChoices, Evaluate, ExactSearch, Option, Search
 from .segments import Line, Segment, area_between_path_and_axis, path_length, sample_path
 from .traditional import shortest_taut_path
@@ -154,15 +154,19 @@ class _PassCluster:
     candidates: tuple[_Candidate, ...]
 
 
-def plan(problem: Problem, method: str = "improved", search: Search | None = None) -> Plan:
+def plan(
+    problem: Problem, method: str = "improved", search: Search | None = None, passes: list[Pass] | None = None
+) -> Plan:
     """Plan every pass of ``problem`` with the ``improved`` or ``traditional`` detour.
 
     ``search`` chooses the sides of the improved detours (default: the exact solver).
+    ``passes``: the directed passes in flight order (default: the adjacent boustrophedon order).
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     swath = 2.0 * problem.spray_radius_m
-    passes = generate_passes(problem.field, problem.pass_angle_rad, swath)
+    if passes is None:
+        passes = boustrophedon(generate_passes(problem.field, problem.pass_angle_rad, swath))
     if not passes:
         raise PlanningError("the field yields no pass: is it narrower than the swath?")
     zones = problem.zones
@@ -217,7 +221,7 @@ def side_choices(problem: Problem) -> tuple[list[ClusterChoices], Evaluate]:
     For tests and benchmarks that compare searches on the same instance.
     """
     swath = 2.0 * problem.spray_radius_m
-    passes = generate_passes(problem.field, problem.pass_angle_rad, swath)
+    passes = boustrophedon(generate_passes(problem.field, problem.pass_angle_rad, swath))
     by_pass: dict[int, list[Blockage]] = defaultdict(list)
     for b in find_blockages(passes, list(problem.zones)):
         by_pass[b.pass_index].append(b)

@@ -148,3 +148,30 @@ def test_interacting_mission_reports_clusters(capsys):
     assert len(set(trees.values())) == 1, "the row of trees is one cluster"
     assert "pole" not in report["avoided_obstacles"]
     assert report["optimal"] is True and report["search"] == "exact"
+
+
+def test_plan_report_has_the_whole_route(capsys):
+    assert main(["plan", str(MISSIONS / "paper_rz3.toml"), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["turning_strategy"] == "paper"
+    assert report["pass_order"] == [0, 2, 4, 3, 1]
+    assert report["speed_changes"] == 2
+    assert report["total_length_m"] > report["path_length_m"] + report["turn_length_m"] - 1e-9
+    assert len(report["route_xy"]) == len(report["route_speed"])
+    kinds = {s["kind"] for s in report["segments"]}
+    assert {"pass", "turn"} <= kinds
+    for s in report["segments"]:
+        assert s["spraying"] == (s["kind"] == "pass")
+        if s["type"] == "arc":
+            assert s["radius_m"] > 0 and len(s["center"]) == 2
+    assert report["flight_time_s"] > report["total_length_m"] / 4.0
+
+
+def test_compare_prints_the_turning_table(capsys):
+    assert main(["compare", str(MISSIONS / "paper_rz3.toml"), "--json"]) == 0
+    turning = {r["strategy"]: r for r in json.loads(capsys.readouterr().out)["turning"]}
+    assert turning["paper"]["speed_changes"] == 2 and turning["slow-down"]["speed_changes"] == 8
+    assert turning["bulb"]["fits"] is False and "flight area" in turning["bulb"]["reason"]
+    assert main(["compare", str(MISSIONS / "paper_rz3.toml")]) == 0
+    text = capsys.readouterr().out
+    assert "turning strategies" in text and "0 2 4 3 1" in text

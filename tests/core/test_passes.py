@@ -3,11 +3,11 @@ import math
 import pytest
 from shapely.geometry import Point, Polygon
 
-from gcs_planner.core.passes import generate_passes
+from gcs_planner.core.passes import boustrophedon, generate_passes
 
 
 def test_paper_field_gives_five_boustrophedon_passes():
-    passes = generate_passes(Polygon([(0, 0), (20, 0), (20, 30), (0, 30)]), math.pi / 2, 4.0)
+    passes = boustrophedon(generate_passes(Polygon([(0, 0), (20, 0), (20, 30), (0, 30)]), math.pi / 2, 4.0))
     assert [p.start[0] for p in passes] == [2, 6, 10, 14, 18]
     assert [p.start[1] for p in passes] == [0, 30, 0, 30, 0]
     assert [p.end[1] for p in passes] == [30, 0, 30, 0, 30]
@@ -25,7 +25,7 @@ def test_width_not_a_whole_number_of_swaths_leaves_no_strip():
 def test_non_convex_field_splits_lines_into_passes():
     # a U shape, passes along +x: the lines across both arms (y > 10) are cut in two
     u = Polygon([(0, 0), (30, 0), (30, 30), (20, 30), (20, 10), (10, 10), (10, 30), (0, 30)])
-    passes = generate_passes(u, 0.0, 4.0)
+    passes = boustrophedon(generate_passes(u, 0.0, 4.0))
     lines = sorted({p.line_index for p in passes})
     pieces = {line: [p for p in passes if p.line_index == line] for line in lines}
     for ps in pieces.values():

@@ -1,0 +1,232 @@
+"""The whole route: home, transit, passes with their detours, turns, return; with its speed plan."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from shapely.geometry import LineString, Point
+from shapely.prepared import prep
+
+from ..errors import PlanningError
+from .clearance import ClearanceChecker
+from .dubins import dubins_shortest
+from .passes import Pass, fly_lines, generate_passes, lines_of, pass_axes
+from .planner import Plan, Problem, plan
+from .search import Search
+from .segments import Segment, sample_path
+from .turns import STRATEGIES, line_order, turn_segments, turn_speed_radius
+from .vehicle import VehicleLimits
+
+__all__ = ["RouteSegment", "Route", "plan_route", "TURNING", "STRATEGIES"]
+
+TURNING = ("auto", *STRATEGIES)
+
+
+@dataclass(frozen=True, slots=True)
+class RouteSegment:
+    """One analytic piece of the route with its commanded speed and whether the pump is on."""
+
+    segment: Segment
+    speed_m_s: float
+    spraying: bool
+    kind: str  # transit | pass | turn | return
+
+
+@dataclass(frozen=True, slots=True)
+class Route:
+    """A flyable route: one continuous curvature-bounded path from home back to home."""
+
+    strategy: str
+    plan: Plan
+    segments: tuple[RouteSegment, ...]
+    pass_order: tuple[int, ...]
+    home: tuple[float, float]
+    limits: VehicleLimits
+
+    @property
+    def total_length_m(self) -> float:
+        return sum(r.segment.length_m for r in self.segments)
+
+    @property
+    def turn_length_m(self) -> float:
+        return sum(r.segment.length_m for r in self.segments if r.kind == "turn")
+
+    @property
+    def speed_changes(self) -> int:
+        """Commanded speed changes along the route (take-off and landing not counted)."""
+        speeds = [r.speed_m_s for r in self.segments if r.segment.length_m > 0]
+        return sum(1 for a, b in zip(speeds, speeds[1:]) if not math.isclose(a, b, rel_tol=1e-9))
+
+    @property
+    def flight_time_s(self) -> float:
+        """Time along the route: each piece at its speed, plus the time lost accelerating from
+        rest, at each speed change, and braking to rest at the end (``max_accel``)."""
+        segs = [r for r in self.segments if r.segment.length_m > 0]
+        if not segs:
+            return 0.0
+        t = sum(r.segment.length_m / r.speed_m_s for r in segs)
+        t += sum(self.limits.speed_change_loss_s(a.speed_m_s, b.speed_m_s) for a, b in zip(segs, segs[1:]))
+        # from rest to the first speed and from the last speed to rest: v / (2 a) each
+        return t + (segs[0].speed_m_s + segs[-1].speed_m_s) / (2 * self.limits.max_accel_m_s2)
+
+    def sampled(self, chord_tol_m: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
+        """(N, 2) points along the route within ``chord_tol_m`` of it, and the speed at each."""
+        pts, speeds = [], []
+        for r in self.segments:
+            s = r.segment.sample(chord_tol_m)
+            pts.append(s)
+            speeds.append(np.full(len(s), r.speed_m_s))
+        last = self.segments[-1]
+        pts.append(np.array([last.segment.end]))
+        speeds.append(np.array([last.speed_m_s]))
+        return np.concatenate(pts), np.concatenate(speeds)
+
+
+def plan_route(
+    problem: Problem,
+    limits: VehicleLimits,
+    *,
+    turning: str = "auto",
+    method: str = "improved",
+    search: Search | None = None,
+    home: tuple[float, float] | None = None,
+) -> Route:
+    """Plan the whole route with one turning strategy, or with ``auto`` the fastest that fits.
+
+    A strategy fits when every piece of its route stays in the flight area and clears every zone.
+    """
+    if turning not in TURNING:
+        raise ValueError(f"turning must be one of {TURNING}, got {turning!r}")
+    if home is not None and not problem.flight_area.buffer(1e-9).contains(Point(home)):
+        raise PlanningError(
+            f"home {home} is outside the flight area (the field grown by its margin)", key="[mission] home"
+        )
+    names = STRATEGIES if turning == "auto" else (turning,)
+    fitted, reasons = [], []
+    for name in names:
+        try:
+            fitted.append(_route(problem, limits, name, method, search, home))
+        except _DoesNotFit as exc:
+            reasons.append(str(exc) if len(names) == 1 else f"{name}: {exc}")
+    if not fitted:
+        what = f"the {names[0]} turning strategy does not fit" if len(names) == 1 else "no turning strategy fits"
+        raise PlanningError(f"{what}: " + "; ".join(reasons), key="[planner] turning")
+    return min(fitted, key=lambda r: r.flight_time_s)
+
+
+class _DoesNotFit(Exception):
+    pass
+
+
+def _pose(p: Pass, point: tuple[float, float]) -> tuple[float, float, float]:
+    """``point`` with the heading of pass ``p``."""
+    ux, uy = p.direction
+    return (point[0], point[1], math.atan2(uy, ux))
+
+
+def _route(
+    problem: Problem,
+    limits: VehicleLimits,
+    strategy: str,
+    method: str,
+    search: Search | None,
+    home: tuple[float, float] | None,
+) -> Route:
+    swath = 2.0 * problem.spray_radius_m
+    lines = lines_of(generate_passes(problem.field, problem.pass_angle_rad, swath))
+    if not lines:
+        raise PlanningError("the field yields no pass: is it narrower than the swath?")
+    order = line_order(strategy, len(lines), problem.spray_radius_m, limits.turn_radius_m)
+    passes = fly_lines(lines, list(order.order))
+    p = plan(problem, method, search, passes)
+    _, normal = pass_axes(problem.pass_angle_rad)
+    v, rz = limits.speed_m_s, limits.turn_radius_m
+    line_pos = {line[0].line_index: k for k, line in enumerate(lines)}
+    out: list[RouteSegment] = []
+    first = p.passes[0]
+    start_xy = first.segments[0].start
+    home_xy = start_xy if home is None else home
+    if math.dist(home_xy, start_xy) > 1e-9:
+        heading = math.atan2(start_xy[1] - home_xy[1], start_xy[0] - home_xy[0])
+        path = turn_segments((*home_xy, heading), _pose(first.pass_, start_xy), rz)
+        out += [RouteSegment(s, v, False, "transit") for s in path]
+    for i, pp in enumerate(p.passes):
+        out += [RouteSegment(s, v, True, "pass") for s in pp.segments]
+        if i + 1 == len(p.passes):
+            break
+        nxt = p.passes[i + 1]
+        a, b = pp.pass_, nxt.pass_
+        gap = abs(_lateral(b.start, normal) - _lateral(a.start, normal))
+        k = order.order.index(line_pos[a.line_index])
+        may_slow = k in order.slow_turns and a.line_index != b.line_index
+        speed, radius = turn_speed_radius(limits, gap, may_slow)
+        path = turn_segments(_pose(a, pp.segments[-1].end), _pose(b, nxt.segments[0].start), radius)
+        out += [RouteSegment(s, speed, False, "turn") for s in path]
+    last = p.passes[-1]
+    back = _return(last.segments[-1].end, last.pass_, home_xy, problem, rz)
+    out += [RouteSegment(s, v, False, "return") for s in back]
+    route = Route(strategy, p, tuple(out), tuple(pp.pass_.index for pp in p.passes), home_xy, limits)
+    _check_fits(route, problem)
+    return route
+
+
+def _lateral(xy: tuple[float, float], normal: tuple[float, float]) -> float:
+    return xy[0] * normal[0] + xy[1] * normal[1]
+
+
+def _return(
+    from_xy: tuple[float, float], last: Pass, home: tuple[float, float], problem: Problem, rz: float
+) -> list[Segment]:
+    """Back home from the end of the last pass, clear of every zone and inside the flight area.
+
+    The shortest Dubins path (over arrival headings) when it is clear; otherwise through one or
+    two headland corners (the field's hull grown by half the margin), shortest first.
+    """
+    if math.dist(from_xy, home) < 1e-9:
+        return []
+    checker = ClearanceChecker(problem.zones, problem.flight_area)
+    area = prep(problem.flight_area.buffer(1e-6))
+
+    def ok(segs: list[Segment]) -> bool:
+        return checker.zone_violation(segs) is None and area.contains(LineString(sample_path(segs, 0.05)))
+
+    def leg(a: tuple[float, float, float], b: tuple[float, float]) -> list[Segment]:
+        arrive = [2 * math.pi * k / 36 for k in range(36)]
+        return min((dubins_shortest(a, (*b, h), rz) for h in arrive), key=lambda d: d.length_m).segments()
+
+    start = _pose(last, from_xy)
+    direct = leg(start, home)
+    if ok(direct):
+        return direct
+    hull = problem.field.convex_hull.buffer(problem.margin_m / 2.0, join_style="mitre")
+    corners = [tuple(c) for c in np.asarray(hull.exterior.coords)[:-1]]
+    via: list[list[tuple[float, float]]] = [[c] for c in corners]
+    via += [[c, d] for c in corners for d in corners if c != d]
+    via.sort(key=lambda w: sum(math.dist(a, b) for a, b in zip([from_xy, *w], [*w, home])))
+    for waypoints in via[:60]:
+        segs: list[Segment] = []
+        pose = start
+        for w in [*waypoints, home]:
+            piece = leg(pose, w)
+            segs += piece
+            pose = (w[0], w[1], piece[-1].end_heading_rad) if piece else pose
+        if ok(segs):
+            return segs
+    raise _DoesNotFit("no clear way back home (set [mission] home elsewhere)")
+
+
+def _check_fits(route: Route, problem: Problem) -> None:
+    area = prep(problem.flight_area.buffer(1e-6))
+    xy, _ = route.sampled(0.05)
+    if not area.contains(LineString(xy)):
+        outside = [r.kind for r in route.segments if not area.contains(LineString(sample_path([r.segment], 0.05)))]
+        raise _DoesNotFit(f"the {outside[0] if outside else 'route'} leaves the flight area (field + margin)")
+    checker = ClearanceChecker(problem.zones, problem.flight_area)
+    for r in route.segments:
+        if r.kind == "pass":
+            continue  # the detours were checked when they were planned
+        hit = checker.zone_violation([r.segment])
+        if hit is not None and hit.zone_index is not None:
+            raise _DoesNotFit(f"a {r.kind} enters zone {problem.zones[hit.zone_index].name!r}")

@@ -1,0 +1,159 @@
+"""The whole route: turning strategies, pass orders, speed plan, and the route contracts."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from gcs_planner.core.route import plan_route
+from gcs_planner.core.scenarios import random_problem
+from gcs_planner.core.segments import Arc
+from gcs_planner.core.turns import line_order
+from gcs_planner.core.vehicle import VehicleLimits
+from gcs_planner.errors import PlanningError
+from gcs_planner.spec import load_mission
+from tests.checkers import assert_inside, assert_tangent_continuous
+from tests.conftest import MISSIONS
+
+
+def _route(name, turning):
+    spec = load_mission(MISSIONS / f"{name}.toml")
+    return plan_route(spec.problem(), spec.vehicle.limits(), turning=turning, home=spec.mission.home), spec
+
+
+def _turns(route):
+    """The turns between passes, each as its list of route segments."""
+    out, current = [], []
+    for r in route.segments:
+        if r.kind == "turn":
+            current.append(r)
+        elif current:
+            out.append(current)
+            current = []
+    return out
+
+
+def test_equal_radii_fly_passes_in_order_with_four_semicircles():
+    route, _ = _route("paper_sec4", "paper")
+    assert route.pass_order == (0, 1, 2, 3, 4)
+    turns = _turns(route)
+    assert len(turns) == 4
+    for t in turns:
+        (arc,) = [r.segment for r in t]
+        assert isinstance(arc, Arc) and arc.radius_m == pytest.approx(2.0)
+        assert abs(arc.sweep_rad) == pytest.approx(math.pi)
+    assert route.speed_changes == 0
+    assert all(r.speed_m_s == 4.0 for r in route.segments)
+
+
+@pytest.mark.parametrize(
+    ("name", "order", "adjacent_turns"),
+    [("paper_rz3", (0, 2, 4, 3, 1), 4), ("even_passes_rz3", (0, 2, 4, 5, 3, 1), 5)],
+)
+def test_skip_row_order_has_one_slow_down_resume_pair(name, order, adjacent_turns):
+    route, spec = _route(name, "paper")
+    v = spec.vehicle.speed_m_s
+    assert route.pass_order == order
+    assert route.speed_changes == 2
+    slow = [r for r in route.segments if r.speed_m_s < v - 1e-9]
+    assert slow and all(r.kind == "turn" for r in slow)
+    assert slow[0].speed_m_s == pytest.approx(v * math.sqrt(2.0 / 3.0))  # v' = v sqrt(r / r_z), r = r_p
+    # the slow turn is the one between the two classes of lines
+    assert len(_turns(route)) == len(order) - 1
+    baseline, _ = _route(name, "slow-down")
+    assert baseline.pass_order == tuple(range(len(order)))
+    assert baseline.speed_changes == 2 * adjacent_turns
+
+
+def test_skip_step_generalises_when_r_z_exceeds_twice_r_p():
+    plan = line_order("paper", 8, 1.0, 2.5)  # k = 3: 0 3 6 | 7 4 1 | 2 5
+    assert plan.order == (0, 3, 6, 7, 4, 1, 2, 5)
+    assert sorted(plan.order) == list(range(8))
+    assert len(plan.slow_turns) == 2
+
+
+def test_bulb_keeps_cruise_speed_where_it_fits():
+    spec = load_mission(MISSIONS / "paper_rz3.toml")
+    problem = replace(spec.problem(), margin_m=12.0)
+    route = plan_route(problem, spec.vehicle.limits(), turning="bulb")
+    assert route.speed_changes == 0 and route.pass_order == (0, 1, 2, 3, 4)
+    for t in _turns(route):
+        assert sum(abs(r.segment.sweep_rad) for r in t if isinstance(r.segment, Arc)) > math.pi + 0.1  # omega
+
+
+def test_auto_picks_the_fastest_strategy_that_fits():
+    spec = load_mission(MISSIONS / "paper_rz3.toml")
+    fits = {}
+    for t in ("paper", "slow-down", "bulb"):
+        try:
+            fits[t] = plan_route(spec.problem(), spec.vehicle.limits(), turning=t).flight_time_s
+        except PlanningError:
+            pass
+    auto = plan_route(spec.problem(), spec.vehicle.limits(), turning="auto")
+    assert auto.flight_time_s == pytest.approx(min(fits.values()))
+    assert auto.strategy == min(fits, key=fits.get)
+
+
+def test_flight_time_is_distance_over_speed_plus_acceleration():
+    route, spec = _route("paper_sec4", "paper")
+    v, a = spec.vehicle.speed_m_s, spec.vehicle.limits().max_accel_m_s2
+    assert route.flight_time_s == pytest.approx(route.total_length_m / v + v / a)
+    slow, _ = _route("paper_rz3", "paper")
+    vs = 4.0 * math.sqrt(2.0 / 3.0)
+    pure = sum(r.segment.length_m / r.speed_m_s for r in slow.segments)
+    assert slow.flight_time_s == pytest.approx(pure + 4.0 / 2.0 + 2 * (4.0 - vs) ** 2 / (2 * 2.0 * 4.0))
+
+
+def test_spraying_only_on_passes_and_route_starts_and_ends_at_home():
+    route, _ = _route("paper_sec4", "auto")
+    assert all(r.spraying == (r.kind == "pass") for r in route.segments)
+    assert math.dist(route.segments[0].segment.start, route.home) < 1e-9
+    assert math.dist(route.segments[-1].segment.end, route.home) < 1e-9
+
+
+def _check_route_contracts(route, problem):
+    segs = [r.segment for r in route.segments]
+    assert_tangent_continuous(segs)
+    for r in route.segments:
+        if isinstance(r.segment, Arc):
+            assert r.segment.radius_m >= route.limits.radius_at(r.speed_m_s) - 1e-9
+    xy, speed = route.sampled(0.05)
+    assert len(xy) == len(speed)
+    assert_inside(xy, problem.flight_area)
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in MISSIONS.glob("*.toml")))
+def test_every_bundled_mission_route_is_tangent_continuous_and_inside(name):
+    route, spec = _route(name, "auto")
+    _check_route_contracts(route, spec.problem())
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_random_scenarios_route_contracts(seed):
+    rng = np.random.default_rng(100 + seed)
+    rp, rz = float(rng.uniform(1.5, 4.0)), float(rng.uniform(1.0, 5.0))
+    problem = random_problem(
+        rng,
+        width_m=60,
+        length_m=80,
+        obstacles=int(rng.integers(0, 6)),
+        radius_m=(0.5, 3.0),
+        spray_radius_m=rp,
+        turn_radius_m=rz,
+        clustered=0.3,
+    )
+    limits = VehicleLimits.from_cruise(float(rng.uniform(3, 7)), rz)
+    try:
+        route = plan_route(problem, limits, turning="auto")
+    except PlanningError as exc:
+        pytest.skip(f"seeded scenario has no safe plan: {exc}")
+    _check_route_contracts(route, problem)
+    assert sorted(route.pass_order) == list(range(len(route.pass_order)))
+
+
+def test_home_outside_the_flight_area_is_refused():
+    spec = load_mission(MISSIONS / "paper_sec4.toml")
+    with pytest.raises(PlanningError, match="home") as info:
+        plan_route(spec.problem(), spec.vehicle.limits(), home=(100.0, 100.0))
+    assert info.value.key == "[mission] home"
