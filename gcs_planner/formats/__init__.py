@@ -1,0 +1,1 @@
+"""File formats: pure dump/load functions (text in, text out)."""

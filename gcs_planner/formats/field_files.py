@@ -1,0 +1,164 @@
+"""Fields and obstacles in geographic coordinates: GeoJSON and KML input.
+
+Conventions (documented in the README):
+- the field is the Polygon or MultiPolygon feature (Placemark) whose ``role`` is ``field``, or
+  else the first one whose ``role`` is not ``obstacle``; its holes are no-fly / no-spray areas;
+- obstacles are Point features with a ``radius`` property (metres), and Polygon features with
+  ``role = "obstacle"`` (turned into their minimum enclosing circle by the caller);
+- an obstacle's name is its ``name`` property (KML: the Placemark name).
+"""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import InputError
+
+__all__ = ["GeoRing", "GeoPolygon", "GeoObstacle", "GeoField", "load_geojson_field", "load_kml_field"]
+
+GeoRing = tuple[tuple[float, float], ...]  # (lat, lon) pairs
+
+
+@dataclass(frozen=True, slots=True)
+class GeoPolygon:
+    exterior: GeoRing
+    holes: tuple[GeoRing, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class GeoObstacle:
+    name: str
+    point: tuple[float, float] | None  # (lat, lon) for a point obstacle
+    radius_m: float | None
+    outline: GeoRing | None  # for a polygon obstacle
+
+
+@dataclass(frozen=True, slots=True)
+class GeoField:
+    parts: tuple[GeoPolygon, ...]
+    obstacles: tuple[GeoObstacle, ...]
+
+
+def _ring(coords: Any, source: str, key: str) -> GeoRing:
+    if not isinstance(coords, list) or len(coords) < 4:
+        raise InputError(source, key, "expected a closed ring of at least 4 [lon, lat] positions")
+    out = []
+    for c in coords:
+        if not (isinstance(c, list) and len(c) >= 2 and all(isinstance(v, (int, float)) for v in c[:2])):
+            raise InputError(source, key, f"expected [lon, lat] positions, got {c!r}")
+        lon, lat = float(c[0]), float(c[1])
+        if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+            raise InputError(source, key, f"position out of range: lon {lon}, lat {lat}")
+        out.append((lat, lon))
+    return tuple(out)
+
+
+def _polygons(geom: dict[str, Any], source: str, key: str) -> list[GeoPolygon]:
+    kind, coords = geom.get("type"), geom.get("coordinates")
+    polys = [coords] if kind == "Polygon" else coords if kind == "MultiPolygon" else None
+    if not isinstance(polys, list):
+        raise InputError(source, key, f"expected a Polygon or MultiPolygon, got {kind!r}")
+    out = []
+    for k, rings in enumerate(polys):
+        if not isinstance(rings, list) or not rings:
+            raise InputError(source, f"{key}[{k}]", "expected a list of rings")
+        out.append(GeoPolygon(_ring(rings[0], source, key), tuple(_ring(r, source, key) for r in rings[1:])))
+    return out
+
+
+def load_geojson_field(text: str, source: str) -> GeoField:
+    """Field and obstacles from a GeoJSON FeatureCollection (or a single Feature)."""
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(source, "file", f"not JSON ({exc.msg} at line {exc.lineno})") from None
+    feats = doc.get("features") if isinstance(doc, dict) and doc.get("type") == "FeatureCollection" else [doc]
+    if not isinstance(feats, list):
+        raise InputError(source, "features", "expected a list of features")
+    field: list[GeoPolygon] | None = None
+    obstacles: list[GeoObstacle] = []
+    for i, f in enumerate(feats):
+        key = f"features[{i}]"
+        if not isinstance(f, dict) or not isinstance(f.get("geometry"), dict):
+            raise InputError(source, key, "expected a Feature with a geometry")
+        props = f.get("properties") or {}
+        role, geom = props.get("role"), f["geometry"]
+        name = str(props.get("name", f"O{len(obstacles) + 1}"))
+        if geom.get("type") == "Point":
+            obstacles.append(_point_obstacle(name, geom.get("coordinates"), props.get("radius"), source, key))
+        elif role == "obstacle":
+            (poly,) = _polygons(geom, source, f"{key}.geometry")[:1]
+            obstacles.append(GeoObstacle(name, None, None, poly.exterior))
+        elif field is None or role == "field":
+            field = _polygons(geom, source, f"{key}.geometry")
+    if not field:
+        raise InputError(source, "features", "no field polygon (a Polygon or MultiPolygon feature)")
+    return GeoField(tuple(field), tuple(obstacles))
+
+
+def _point_obstacle(name: str, coords: Any, radius: Any, source: str, key: str) -> GeoObstacle:
+    if not (isinstance(coords, list) and len(coords) >= 2 and all(isinstance(v, (int, float)) for v in coords[:2])):
+        raise InputError(source, f"{key}.geometry", f"expected [lon, lat], got {coords!r}")
+    if isinstance(radius, bool) or not isinstance(radius, (int, float)) or not radius > 0:
+        raise InputError(source, f"{key}.properties.radius", f"expected a radius in metres > 0, got {radius!r}")
+    return GeoObstacle(name, (float(coords[1]), float(coords[0])), float(radius), None)
+
+
+_KML = "{http://www.opengis.net/kml/2.2}"
+
+
+def _kml_ring(el: ET.Element | None, source: str, key: str) -> GeoRing:
+    text = el.findtext(f"{_KML}LinearRing/{_KML}coordinates") if el is not None else None
+    if not text:
+        raise InputError(source, key, "expected a LinearRing with coordinates")
+    coords = []
+    for tup in text.split():
+        parts = tup.split(",")
+        try:
+            coords.append([float(parts[0]), float(parts[1])])
+        except (ValueError, IndexError):
+            raise InputError(source, key, f"expected lon,lat[,alt] tuples, got {tup!r}") from None
+    return _ring(coords, source, key)
+
+
+def load_kml_field(text: str, source: str) -> GeoField:
+    """Field and obstacles from KML Placemarks (Polygon with outer/inner boundaries, Point)."""
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise InputError(source, "file", f"not XML ({exc})") from None
+    field: list[GeoPolygon] | None = None
+    obstacles: list[GeoObstacle] = []
+    for i, pm in enumerate(root.iter(f"{_KML}Placemark")):
+        key = f"Placemark[{i}]"
+        name = (pm.findtext(f"{_KML}name") or f"O{len(obstacles) + 1}").strip()
+        data = {d.get("name"): (d.findtext(f"{_KML}value") or "").strip() for d in pm.iter(f"{_KML}Data")}
+        role = data.get("role")
+        point = pm.find(f".//{_KML}Point/{_KML}coordinates")
+        if point is not None and point.text:
+            lonlat = [float(v) for v in point.text.strip().split(",")[:2]]
+            try:
+                radius: Any = float(data.get("radius", ""))
+            except ValueError:
+                radius = data.get("radius")
+            obstacles.append(_point_obstacle(name, lonlat, radius, source, key))
+            continue
+        polys = [
+            GeoPolygon(
+                _kml_ring(p.find(f"{_KML}outerBoundaryIs"), source, key),
+                tuple(_kml_ring(h, source, key) for h in p.findall(f"{_KML}innerBoundaryIs")),
+            )
+            for p in pm.iter(f"{_KML}Polygon")
+        ]
+        if not polys:
+            continue
+        if role == "obstacle":
+            obstacles.append(GeoObstacle(name, None, None, polys[0].exterior))
+        elif field is None or role == "field":
+            field = polys
+    if not field:
+        raise InputError(source, "Placemark", "no field Polygon")
+    return GeoField(tuple(field), tuple(obstacles))

@@ -1,0 +1,1 @@
+"""From route to MAVLink mission: items, autopilot profiles, densification, fence, validation."""

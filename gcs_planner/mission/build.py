@@ -1,0 +1,48 @@
+"""A planned route -> the mission bundle (mission, fence, rally) for one autopilot."""
+
+from __future__ import annotations
+
+from shapely.geometry import Polygon
+
+from ..core.route import Route
+from ..geo import LocalFrame
+from .bundle import MissionBundle
+from .convert import MissionSettings, route_to_mission
+from .fence import FencePlan, fence_items, plan_fence, rally_items
+from .profiles import AutopilotProfile
+
+__all__ = ["build_bundle"]
+
+
+def build_bundle(
+    route: Route,
+    frame: LocalFrame,
+    profile: AutopilotProfile,
+    settings: MissionSettings,
+    flight_area: Polygon,
+    holes: list[Polygon],
+) -> tuple[MissionBundle, FencePlan]:
+    """Mission items for ``route``; a fence (flight area in, zones and holes out); a rally point at home."""
+    mission = route_to_mission(route, frame, profile, settings)
+    xy, _ = route.sampled(0.05)
+    fence = plan_fence(
+        flight_area,
+        holes,
+        route.plan.zones,
+        xy,
+        fence_capacity=profile.fence_capacity,
+        max_circles=profile.max_fence_circles,
+        max_vertices=profile.max_fence_vertices,
+    )
+    home_ll = frame.to_geo([route.home])[0]
+    bundle = MissionBundle(
+        profile=profile,
+        home_lat_deg=float(home_ll[0]),
+        home_lon_deg=float(home_ll[1]),
+        home_alt_m=frame.alt_m,
+        cruise_speed_m_s=route.limits.speed_m_s,
+        mission=tuple(mission),
+        fence=tuple(fence_items(fence, frame)),
+        rally=tuple(rally_items([route.home], settings.altitude_m, frame)),
+    )
+    return bundle, fence

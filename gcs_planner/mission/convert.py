@@ -1,0 +1,120 @@
+"""Route (analytic segments with speeds and spray flags) -> MAVLink mission items."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..core.route import Route
+from ..core.segments import Arc
+from ..geo import LocalFrame
+from .densify import arc_waypoints
+from .items import Cmd, Frame, MissionItem, MissionType, item
+from .profiles import AutopilotProfile
+
+__all__ = ["SprayOutput", "MissionSettings", "route_to_mission", "waypoint_xy"]
+
+
+@dataclass(frozen=True, slots=True)
+class SprayOutput:
+    """How the pump is switched: DO_SPRAYER (ArduPilot), a servo PWM, or a relay."""
+
+    kind: str = "sprayer"  # sprayer | servo | relay
+    channel: int = 0  # servo or relay number
+    on_pwm: int = 1900
+    off_pwm: int = 1100
+
+    def command(self, on: bool) -> tuple[int, tuple[float, float, float, float]]:
+        if self.kind == "servo":
+            return Cmd.DO_SET_SERVO, (float(self.channel), float(self.on_pwm if on else self.off_pwm), 0.0, 0.0)
+        if self.kind == "relay":
+            return Cmd.DO_SET_RELAY, (float(self.channel), 1.0 if on else 0.0, 0.0, 0.0)
+        return Cmd.DO_SPRAYER, (1.0 if on else 0.0, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class MissionSettings:
+    """How a route becomes items ([mission] and [vehicle] keys)."""
+
+    altitude_m: float
+    chord_tolerance_m: float = 0.1
+    min_waypoint_spacing_m: float = 0.3
+    arc_mode: str = "waypoints"  # waypoints | arc (MAV_CMD_NAV_ARC_WAYPOINT, ArduCopter 4.7+)
+    end: str = "rtl"  # rtl | land
+    spray: SprayOutput = SprayOutput()
+
+
+def _deg_e7(value_deg: float) -> int:
+    return int(round(value_deg * 1e7))
+
+
+def route_to_mission(
+    route: Route, frame: LocalFrame, profile: AutopilotProfile, settings: MissionSettings
+) -> list[MissionItem]:
+    """The mission items flying ``route``.
+
+    - ArduPilot: item 0 is home (MAV_FRAME_GLOBAL, altitude AMSL); PX4 has none;
+    - NAV_TAKEOFF to the spray altitude at home, then DO_CHANGE_SPEED to the first leg's speed;
+    - a straight segment is one NAV_WAYPOINT at its end; an arc is the corners of a polygon
+      circumscribing it (see ``densify``) or, with ``arc_mode = "arc"``, one NAV_ARC_WAYPOINT
+      (param1 = arc angle in degrees, positive clockwise);
+    - DO_CHANGE_SPEED (ground speed, m/s, throttle unchanged) before every leg whose speed
+      differs, and the spray command before every leg where the pump switches;
+    - RTL or LAND at the end. Positions in MAV_FRAME_GLOBAL_RELATIVE_ALT with lat/lon in degE7.
+    """
+    yaw = math.nan if profile.nan_yaw else 0.0
+    alt = settings.altitude_m
+    home_ll = frame.to_geo(np.array([route.home]))[0]
+    hx, hy = _deg_e7(home_ll[0]), _deg_e7(home_ll[1])
+    out: list[MissionItem] = []
+
+    def add(command: int, **kw: object) -> None:
+        out.append(item(len(out), command, **kw))  # type: ignore[arg-type]
+
+    def add_do(command: int, params: tuple[float, float, float, float]) -> None:
+        add(command, frame=Frame.MISSION, params=params)
+
+    if profile.home_at_seq0:
+        add(Cmd.NAV_WAYPOINT, frame=Frame.GLOBAL, x=hx, y=hy, z=frame.alt_m)
+    first = len(out)
+    add(Cmd.NAV_TAKEOFF, params=(0.0, 0.0, 0.0, yaw), x=hx, y=hy, z=alt)
+    speed: float | None = None
+    spraying = False
+    for r in route.segments:
+        seg = r.segment
+        if seg.length_m <= 1e-9:
+            continue
+        if speed is None or not math.isclose(r.speed_m_s, speed, rel_tol=1e-9):
+            add_do(Cmd.DO_CHANGE_SPEED, (1.0, float(r.speed_m_s), -1.0, 0.0))
+            speed = r.speed_m_s
+        if r.spraying != spraying:
+            add_do(*settings.spray.command(r.spraying))
+            spraying = r.spraying
+        if isinstance(seg, Arc) and settings.arc_mode == "arc":
+            e = frame.to_geo(np.array([seg.end]))[0]
+            angle = -math.degrees(seg.sweep_rad)  # MAVLink: positive clockwise
+            add(Cmd.NAV_ARC_WAYPOINT, params=(angle, 0.0, 0.0, 0.0), x=_deg_e7(e[0]), y=_deg_e7(e[1]), z=alt)
+            continue
+        pts = (
+            arc_waypoints(seg, settings.chord_tolerance_m, settings.min_waypoint_spacing_m)
+            if isinstance(seg, Arc)
+            else [seg.end]
+        )
+        for lat, lon in frame.to_geo(np.array(pts)):
+            add(Cmd.NAV_WAYPOINT, params=(0.0, 0.0, 0.0, yaw), x=_deg_e7(lat), y=_deg_e7(lon), z=alt)
+    if spraying:
+        add_do(*settings.spray.command(False))
+    if settings.end == "land":
+        add(Cmd.NAV_LAND, params=(0.0, 0.0, 0.0, yaw), x=hx, y=hy, z=0.0)
+    else:
+        add(Cmd.NAV_RETURN_TO_LAUNCH, frame=Frame.MISSION)
+    out[first] = replace(out[first], current=1)  # as QGC and MAVSDK mark the first item
+    return out
+
+
+def waypoint_xy(items: list[MissionItem], frame: LocalFrame) -> np.ndarray:
+    """Local (x, y) of the items that have a position, in order (for checks and plots)."""
+    ll = np.array([(i.lat_deg, i.lon_deg) for i in items if i.has_position and i.mission_type == MissionType.MISSION])
+    return frame.to_local(ll) if len(ll) else np.empty((0, 2))

@@ -1,0 +1,62 @@
+"""Arcs as waypoints an autopilot can fly: a polygon circumscribing the arc.
+
+An autopilot flies straight legs between waypoints. Legs of a polygon *inscribed* in an arc (its
+chords) cut inside the arc, and so into a zone the arc hugs. The legs of the *circumscribed*
+polygon are tangent to the arc's circle, so they never come closer to its centre than the arc,
+and at the arc's ends they lie on the arc's own tangent: a zone the arc touches from outside
+stays on the far side of that tangent. The price is a deviation outwards, R / cos(d / 2) - R at
+the polygon's corners for an angular step d.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..core.segments import Arc, Segment
+
+__all__ = ["arc_waypoints", "polyline_deviation"]
+
+
+def _step(radius_m: float, chord_tol_m: float, min_spacing_m: float) -> float:
+    """Angular step: deviation R / cos(d / 2) - R <= tol, legs 2 R tan(d / 2) >= min spacing."""
+    by_tol = 2.0 * math.acos(radius_m / (radius_m + chord_tol_m))
+    by_spacing = 2.0 * math.atan(min_spacing_m / (2.0 * radius_m)) if min_spacing_m > 0 else 0.0
+    return max(by_tol, by_spacing)
+
+
+def arc_waypoints(arc: Arc, chord_tol_m: float, min_spacing_m: float = 0.0) -> list[tuple[float, float]]:
+    """The waypoints after the arc's start: the circumscribed polygon's corners, then the arc's end.
+
+    Within ``chord_tol_m`` of the arc unless ``min_spacing_m`` forces fewer, longer legs.
+    """
+    if chord_tol_m <= 0:
+        raise ValueError(f"chord_tol_m must be > 0, got {chord_tol_m!r}")
+    sweep = abs(arc.sweep_rad)
+    n = max(1, math.ceil(sweep / _step(arc.radius_m, chord_tol_m, min_spacing_m) - 1e-9))
+    d = sweep / n
+    corner_r = arc.radius_m / math.cos(d / 2.0)
+    out = []
+    for k in range(n):
+        a = arc.start_angle_rad + arc.turn_sign * d * (k + 0.5)
+        out.append((arc.center[0] + corner_r * math.cos(a), arc.center[1] + corner_r * math.sin(a)))
+    out.append(arc.end)
+    return out
+
+
+def polyline_deviation(segments: Sequence[Segment], points: np.ndarray) -> float:
+    """Largest distance from a polyline through ``points`` to the analytic ``segments`` (m).
+
+    Measured at the polyline's corners and along each leg at fine steps, against the nearest of
+    the segments: how far the flown legs stray from the planned arcs.
+    """
+    pts = np.asarray(points, dtype=float)
+    worst = 0.0
+    for a, b in zip(pts[:-1], pts[1:]):
+        length = float(np.hypot(*(b - a)))
+        for t in np.linspace(0.0, 1.0, max(2, int(length / 0.01) + 1)):
+            p = (float(a[0] + t * (b[0] - a[0])), float(a[1] + t * (b[1] - a[1])))
+            worst = max(worst, min(seg.distance_to(p) for seg in segments))
+    return worst

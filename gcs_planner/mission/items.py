@@ -1,0 +1,118 @@
+"""The MISSION_ITEM_INT record and the MAVLink numbers this project uses."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+__all__ = ["MissionItem", "Cmd", "Frame", "MissionType", "POSITION_COMMANDS", "item"]
+
+
+class Cmd:
+    """MAV_CMD values (common.xml; DO_SPRAYER from ardupilotmega.xml)."""
+
+    NAV_WAYPOINT = 16
+    NAV_RETURN_TO_LAUNCH = 20
+    NAV_LAND = 21
+    NAV_TAKEOFF = 22
+    NAV_ARC_WAYPOINT = 36
+    DO_JUMP = 177
+    DO_CHANGE_SPEED = 178
+    DO_SET_RELAY = 181
+    DO_SET_SERVO = 183
+    DO_SPRAYER = 216
+    NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001
+    NAV_FENCE_POLYGON_VERTEX_EXCLUSION = 5002
+    NAV_FENCE_CIRCLE_INCLUSION = 5003
+    NAV_FENCE_CIRCLE_EXCLUSION = 5004
+    NAV_RALLY_POINT = 5100
+
+
+class Frame:
+    """MAV_FRAME values."""
+
+    GLOBAL = 0
+    MISSION = 2
+    GLOBAL_RELATIVE_ALT = 3
+    GLOBAL_INT = 5
+    GLOBAL_RELATIVE_ALT_INT = 6
+
+
+class MissionType:
+    MISSION = 0
+    FENCE = 1
+    RALLY = 2
+
+
+# Commands whose x/y are a position the vehicle flies to (or that locate a fence/rally point).
+POSITION_COMMANDS = frozenset(
+    {Cmd.NAV_WAYPOINT, Cmd.NAV_LAND, Cmd.NAV_TAKEOFF, Cmd.NAV_ARC_WAYPOINT, Cmd.NAV_RALLY_POINT}
+)
+
+
+@dataclass(frozen=True, slots=True)
+class MissionItem:
+    """Exactly the fields of MAVLink's MISSION_ITEM_INT; x/y are degE7 for global frames."""
+
+    target_system: int
+    target_component: int
+    seq: int
+    frame: int
+    command: int
+    current: int
+    autocontinue: int
+    param1: float
+    param2: float
+    param3: float
+    param4: float
+    x: int
+    y: int
+    z: float
+    mission_type: int
+
+    @property
+    def lat_deg(self) -> float:
+        return self.x / 1e7
+
+    @property
+    def lon_deg(self) -> float:
+        return self.y / 1e7
+
+    @property
+    def has_position(self) -> bool:
+        return self.command in POSITION_COMMANDS
+
+    def renumbered(self, seq: int) -> MissionItem:
+        return replace(self, seq=seq)
+
+    def same_as(self, other: MissionItem, float_tol: float = 0.0) -> bool:
+        """Field-by-field equality, NaN equal to NaN, floats within ``float_tol`` (for float32 round trips)."""
+        for name in self.__dataclass_fields__:
+            a, b = getattr(self, name), getattr(other, name)
+            if isinstance(a, float) or isinstance(b, float):
+                fa, fb = float(a), float(b)
+                if math.isnan(fa) and math.isnan(fb):
+                    continue
+                if not math.isclose(fa, fb, rel_tol=float_tol, abs_tol=float_tol):
+                    return False
+            elif a != b:
+                return False
+        return True
+
+
+def item(
+    seq: int,
+    command: int,
+    *,
+    frame: int = Frame.GLOBAL_RELATIVE_ALT,
+    params: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
+    x: int = 0,
+    y: int = 0,
+    z: float = 0.0,
+    mission_type: int = MissionType.MISSION,
+    current: int = 0,
+) -> MissionItem:
+    """A MissionItem with the usual defaults (target 0/0, autocontinue on)."""
+    return MissionItem(
+        0, 0, seq, frame, command, current, 1, *(float(v) for v in params), int(x), int(y), float(z), mission_type
+    )

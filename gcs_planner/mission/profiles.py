@@ -1,0 +1,104 @@
+"""What each autopilot takes: capacities, supported commands, and its home-item convention."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from .items import Cmd
+
+__all__ = ["AutopilotProfile", "PROFILES", "profile_named"]
+
+_FENCE = frozenset(
+    {
+        Cmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+        Cmd.NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+        Cmd.NAV_FENCE_CIRCLE_INCLUSION,
+        Cmd.NAV_FENCE_CIRCLE_EXCLUSION,
+    }
+)
+
+
+@dataclass(frozen=True, slots=True)
+class AutopilotProfile:
+    """An autopilot family's mission conventions and limits (overridable in the mission file)."""
+
+    name: str
+    autopilot_id: int  # MAV_AUTOPILOT (also QGC's firmwareType): 3 ArduPilot, 12 PX4
+    home_at_seq0: bool  # ArduPilot keeps home as mission item 0
+    mission_capacity: int
+    fence_capacity: int
+    max_fence_circles: int
+    max_fence_vertices: int  # per polygon
+    rally_capacity: int
+    commands: frozenset[int]
+    nan_yaw: bool  # NaN yaw (param4) means "keep the heading mode" on this autopilot
+
+    def with_overrides(self, **limits: int) -> AutopilotProfile:
+        return replace(self, **limits)
+
+
+# ArduPilot copter as measured on ArduCopter 4.7 SITL (650 items without SD-card storage; fence
+# 70 items in all, 42 exclusion circles, 69 vertices per polygon). Rally: AP_Rally's default.
+ARDUPILOT = AutopilotProfile(
+    name="ardupilot",
+    autopilot_id=3,
+    home_at_seq0=True,
+    mission_capacity=650,
+    fence_capacity=70,
+    max_fence_circles=42,
+    max_fence_vertices=69,
+    rally_capacity=10,
+    commands=frozenset(
+        {
+            Cmd.NAV_WAYPOINT,
+            Cmd.NAV_RETURN_TO_LAUNCH,
+            Cmd.NAV_LAND,
+            Cmd.NAV_TAKEOFF,
+            Cmd.NAV_ARC_WAYPOINT,
+            Cmd.DO_JUMP,
+            Cmd.DO_CHANGE_SPEED,
+            Cmd.DO_SET_RELAY,
+            Cmd.DO_SET_SERVO,
+            Cmd.DO_SPRAYER,
+            Cmd.NAV_RALLY_POINT,
+        }
+    )
+    | _FENCE,
+    nan_yaw=False,
+)
+
+# PX4: 500 mission items (dataman default). It has no DO_SPRAYER and no NAV_ARC_WAYPOINT; fence and
+# rally limits here are conservative assumptions, not measurements: override them if yours differ.
+PX4 = AutopilotProfile(
+    name="px4",
+    autopilot_id=12,
+    home_at_seq0=False,
+    mission_capacity=500,
+    fence_capacity=64,
+    max_fence_circles=32,
+    max_fence_vertices=64,
+    rally_capacity=8,
+    commands=frozenset(
+        {
+            Cmd.NAV_WAYPOINT,
+            Cmd.NAV_RETURN_TO_LAUNCH,
+            Cmd.NAV_LAND,
+            Cmd.NAV_TAKEOFF,
+            Cmd.DO_JUMP,
+            Cmd.DO_CHANGE_SPEED,
+            Cmd.DO_SET_RELAY,
+            Cmd.DO_SET_SERVO,
+            Cmd.NAV_RALLY_POINT,
+        }
+    )
+    | _FENCE,
+    nan_yaw=True,
+)
+
+PROFILES = {p.name: p for p in (ARDUPILOT, PX4)}
+
+
+def profile_named(name: str) -> AutopilotProfile:
+    if name not in PROFILES:
+        raise ValueError(f"autopilot must be one of {', '.join(PROFILES)}, got {name!r}")
+    return PROFILES[name]

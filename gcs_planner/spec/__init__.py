@@ -1,0 +1,15 @@
+"""Mission files (TOML) -> validated, frozen spec objects and the objects each stage needs."""
+
+from .model import FieldSpec, MissionSection, MissionSpec, ObstacleSpec, PlannerSpec, VehicleSpec
+from .parse import load_mission, parse_mission
+
+__all__ = [
+    "FieldSpec",
+    "MissionSection",
+    "MissionSpec",
+    "ObstacleSpec",
+    "PlannerSpec",
+    "VehicleSpec",
+    "load_mission",
+    "parse_mission",
+]

@@ -1,0 +1,170 @@
+"""The validated, frozen mission: what a mission file says, and the objects each stage needs from it."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import shapely
+from shapely.geometry import Polygon
+
+from ..core.objective import ArctanNormalization, Normalization, Objective, RelativeNormalization
+from ..core.obstacles import Zone
+from ..core.planner import Problem
+from ..core.search import ExactSearch, GeneticSearch, Search
+from ..core.vehicle import VehicleLimits
+from ..geo import LocalFrame
+from ..mission.convert import MissionSettings, SprayOutput
+from ..mission.profiles import PROFILES, AutopilotProfile
+
+__all__ = [
+    "FieldSpec",
+    "VehicleSpec",
+    "ObstacleSpec",
+    "PlannerSpec",
+    "MissionSection",
+    "MissionSpec",
+    "NORMALIZATIONS",
+    "SEARCHES",
+    "enclosing_circle",
+]
+
+SEARCHES = ("exact", "ga")
+NORMALIZATIONS: dict[str, Normalization] = {"arctan": ArctanNormalization(), "relative": RelativeNormalization()}
+
+
+@dataclass(frozen=True, slots=True)
+class FieldSpec:
+    polygon: tuple[tuple[float, float], ...]  # local metres
+    pass_angle_deg: float
+    margin_m: float | None  # None: the default, 2 r_z
+    holes: tuple[tuple[tuple[float, float], ...], ...] = ()  # no-fly / no-spray areas, local metres
+    parts: int = 1  # polygons in a MultiPolygon field (only single-part fields are planned)
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleSpec:
+    spray_radius_m: float
+    speed_m_s: float
+    min_turn_radius_m: float
+    safety_distance_m: float
+    altitude_m: float
+    max_lateral_accel_m_s2: float | None = None  # None: speed^2 / min_turn_radius
+    max_accel_m_s2: float = 2.0
+    tracking_margin_m: float = 0.5
+    max_altitude_m: float = 30.0
+    spray: SprayOutput = SprayOutput()
+
+    def limits(self) -> VehicleLimits:
+        """The limits every planning stage shares."""
+        return VehicleLimits.from_cruise(
+            self.speed_m_s, self.min_turn_radius_m, self.max_lateral_accel_m_s2, self.max_accel_m_s2
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class ObstacleSpec:
+    name: str
+    center: tuple[float, float]
+    radius_m: float
+    from_polygon: bool = False  # a polygon obstacle, replaced by its minimum enclosing circle
+
+
+@dataclass(frozen=True, slots=True)
+class PlannerSpec:
+    method: str = "improved"
+    w_length: float = 0.5
+    w_overlap_skip: float = 0.5
+    search: str = "exact"
+    normalization: str = "arctan"
+    ga: GeneticSearch = GeneticSearch()
+    turning: str = "auto"
+
+    def strategy(self, name: str | None = None) -> Search:
+        """The side-choice search named ``name`` (default: the file's ``search``)."""
+        return self.ga if (name or self.search) == "ga" else ExactSearch()
+
+
+@dataclass(frozen=True, slots=True)
+class MissionSection:
+    home: tuple[float, float] | None = None  # None: the first pass's start
+    origin: tuple[float, float, float] | None = None  # lat, lon, alt AMSL
+    autopilot: str = "ardupilot"
+    chord_tolerance_m: float = 0.1
+    min_waypoint_spacing_m: float = 0.3
+    arc_mode: str = "waypoints"
+    end: str = "rtl"
+    limits: dict[str, int] = field(default_factory=dict)  # overrides of the profile's capacities
+
+
+@dataclass(frozen=True, slots=True)
+class MissionSpec:
+    """A whole mission file, validated. ``source`` names the file in error messages."""
+
+    source: str
+    field: FieldSpec
+    vehicle: VehicleSpec
+    obstacles: tuple[ObstacleSpec, ...]
+    planner: PlannerSpec
+    mission: MissionSection = MissionSection()
+
+    @property
+    def margin_m(self) -> float:
+        m = self.field.margin_m
+        return 2.0 * self.vehicle.limits().turn_radius_m if m is None else m
+
+    def zones(self) -> tuple[Zone, ...]:
+        """Zones to keep clear of: r = r_d + r_1 (safety distance) + the autopilot tracking margin.
+
+        Holes in the field are zones too (their minimum enclosing circle), named ``hole1``, ...
+        """
+        grow = self.vehicle.safety_distance_m + self.vehicle.tracking_margin_m
+        zones = [Zone(o.name, o.center, o.radius_m + grow) for o in self.obstacles]
+        for k, ring in enumerate(self.field.holes):
+            c, r = enclosing_circle(ring)
+            zones.append(Zone(f"hole{k + 1}", c, r + self.vehicle.tracking_margin_m))
+        return tuple(zones)
+
+    def problem(self) -> Problem:
+        """The pure planning problem this file describes."""
+        return Problem(
+            field=Polygon(self.field.polygon),
+            pass_angle_rad=math.radians(self.field.pass_angle_deg),
+            spray_radius_m=self.vehicle.spray_radius_m,
+            turn_radius_m=self.vehicle.limits().turn_radius_m,
+            zones=self.zones(),
+            margin_m=self.margin_m,
+            objective=Objective(
+                self.planner.w_length, self.planner.w_overlap_skip, NORMALIZATIONS[self.planner.normalization]
+            ),
+        )
+
+    def frame(self) -> LocalFrame | None:
+        """The local frame at ``[mission] origin``; None when the file has none (no mission files)."""
+        o = self.mission.origin
+        return None if o is None else LocalFrame(*o)
+
+    def profile(self) -> AutopilotProfile:
+        return PROFILES[self.mission.autopilot].with_overrides(**self.mission.limits)
+
+    def mission_settings(self) -> MissionSettings:
+        m = self.mission
+        return MissionSettings(
+            altitude_m=self.vehicle.altitude_m,
+            chord_tolerance_m=m.chord_tolerance_m,
+            min_waypoint_spacing_m=m.min_waypoint_spacing_m,
+            arc_mode=m.arc_mode,
+            end=m.end,
+            spray=self.vehicle.spray,
+        )
+
+    def hole_polygons(self) -> list[Polygon]:
+        return [Polygon(h) for h in self.field.holes]
+
+
+def enclosing_circle(ring: tuple[tuple[float, float], ...]) -> tuple[tuple[float, float], float]:
+    """Centre and radius of the smallest circle containing the polygon ``ring`` (local metres)."""
+    poly = Polygon(ring)
+    circle = shapely.minimum_bounding_circle(poly)
+    c = circle.centroid
+    return (float(c.x), float(c.y)), float(shapely.minimum_bounding_radius(poly))
