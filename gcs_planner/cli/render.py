@@ -42,6 +42,14 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
         f"  route            {report['turning_strategy']} turns, passes {_order(report['pass_order'])}",
         f"  total flown      {report['total_length_m']:.2f} m (turns {report['turn_length_m']:.2f} m), "
         f"{report['speed_changes']} speed changes, about {report['flight_time_s']:.1f} s",
+        *(
+            [
+                f"  mission          {report['mission_items']} items, fence {report['fence_items']}, "
+                f"rally {report['rally_items']}"
+            ]
+            if "mission_items" in report
+            else []
+        ),
         f"  objective f      {report['objective']:.6f} ({report['search']} search, {report['evaluations']} evaluations"
         + (", optimal)" if report["optimal"] else ")"),
         f"  planned in       {1000 * report['planning_time_s']:.1f} ms",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from shapely.geometry import Polygon
 
 from ..core.route import Route
@@ -34,7 +35,7 @@ def build_bundle(
         max_circles=profile.max_fence_circles,
         max_vertices=profile.max_fence_vertices,
     )
-    home_ll = frame.to_geo([route.home])[0]
+    home_ll = frame.to_geo(np.array([route.home]))[0]
     bundle = MissionBundle(
         profile=profile,
         home_lat_deg=float(home_ll[0]),

@@ -34,6 +34,8 @@ def arc_waypoints(arc: Arc, chord_tol_m: float, min_spacing_m: float = 0.0) -> l
     """
     if chord_tol_m <= 0:
         raise ValueError(f"chord_tol_m must be > 0, got {chord_tol_m!r}")
+    if arc.length_m < min_spacing_m:
+        return [arc.end]  # too short for a corner: its chord strays at most L^2 / 8R inside
     sweep = abs(arc.sweep_rad)
     n = max(1, math.ceil(sweep / _step(arc.radius_m, chord_tol_m, min_spacing_m) - 1e-9))
     d = sweep / n

@@ -112,7 +112,8 @@ def item(
     mission_type: int = MissionType.MISSION,
     current: int = 0,
 ) -> MissionItem:
-    """A MissionItem with the usual defaults (target 0/0, autocontinue on)."""
-    return MissionItem(
-        0, 0, seq, frame, command, current, 1, *(float(v) for v in params), int(x), int(y), float(z), mission_type
-    )
+    """A MissionItem with the usual defaults: target 0/0; autocontinue on for mission items, off for
+    fence and rally items (where it has no meaning; QGC and MAVSDK leave it 0)."""
+    p1, p2, p3, p4 = (float(v) for v in params)
+    auto = 1 if mission_type == MissionType.MISSION else 0
+    return MissionItem(0, 0, seq, frame, command, current, auto, p1, p2, p3, p4, int(x), int(y), float(z), mission_type)

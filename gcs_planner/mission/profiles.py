@@ -34,7 +34,17 @@ class AutopilotProfile:
     nan_yaw: bool  # NaN yaw (param4) means "keep the heading mode" on this autopilot
 
     def with_overrides(self, **limits: int) -> AutopilotProfile:
-        return replace(self, **limits)
+        """The profile with some capacities replaced (``mission_capacity=1000``, ...)."""
+        unknown = set(limits) - {
+            "mission_capacity",
+            "fence_capacity",
+            "max_fence_circles",
+            "max_fence_vertices",
+            "rally_capacity",
+        }
+        if unknown:
+            raise ValueError(f"not a capacity: {', '.join(sorted(unknown))}")
+        return replace(self, **limits)  # type: ignore[arg-type]
 
 
 # ArduPilot copter as measured on ArduCopter 4.7 SITL (650 items without SD-card storage; fence

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -162,15 +161,15 @@ def _field(
         frame = LocalFrame(*mission.origin)  # type: ignore[misc]
         part = max(geo.parts, key=lambda p: Polygon(p.exterior).area)
         parts = len(geo.parts)
-        pts = tuple(map(tuple, frame.to_local(np.array(part.exterior[:-1]))))  # type: ignore[arg-type]
-        holes = tuple(tuple(map(tuple, frame.to_local(np.array(h[:-1])))) for h in part.holes)  # type: ignore[misc]
+        pts = tuple(map(tuple, frame.to_local(np.array(part.exterior[:-1]))))
+        holes = tuple(tuple(map(tuple, frame.to_local(np.array(h[:-1])))) for h in part.holes)
         for o in geo.obstacles:
             if o.point is not None and o.radius_m is not None:
                 ((x, y),) = frame.to_local(np.array([o.point]))
                 obstacles.append(ObstacleSpec(o.name, (float(x), float(y)), o.radius_m))
             elif o.outline is not None:
                 ring = tuple(map(tuple, frame.to_local(np.array(o.outline))))
-                c, r = enclosing_circle(ring)  # type: ignore[arg-type]
+                c, r = enclosing_circle(ring)
                 obstacles.append(ObstacleSpec(o.name, c, r, from_polygon=True))
     poly = Polygon(pts)
     if not poly.is_valid:
@@ -184,7 +183,7 @@ def _field(
         raise rd.fail("[field] " + given[0], f"a MultiPolygon of {parts} parts: plan each part as its own mission")
     angle = rd.number(t, "pass_angle_deg", "[field] pass_angle_deg", default=90.0)
     margin = rd.number(t, "margin", "[field] margin", minimum=0.0) if "margin" in t else None
-    return FieldSpec(pts, angle, margin, holes, parts), obstacles, mission  # type: ignore[arg-type]
+    return FieldSpec(pts, angle, margin, holes, parts), obstacles, mission
 
 
 def _geo_field(

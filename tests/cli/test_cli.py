@@ -175,3 +175,37 @@ def test_compare_prints_the_turning_table(capsys):
     assert main(["compare", str(MISSIONS / "paper_rz3.toml")]) == 0
     text = capsys.readouterr().out
     assert "turning strategies" in text and "0 2 4 3 1" in text
+
+
+def test_plan_out_writes_every_mission_file(tmp_path):
+    out = tmp_path / "out"
+    r = run("plan", PAPER, "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["mission.plan", "mission.waypoints", "plan.geojson", "report.json"]
+    report = json.loads((out / "report.json").read_text())
+    assert report["mission_items"] > 50 and report["fence_items"] > 4 and report["rally_items"] == 1
+    assert report["validation"] == [] and report["fence_left_out"] == []
+    geo = json.loads((out / "plan.geojson").read_text())
+    kinds = {f["properties"]["kind"] for f in geo["features"]}
+    assert {"field", "flight_area", "zone", "route", "spray_on", "waypoint"} <= kinds
+
+
+@pytest.mark.parametrize("fmt", ["plan", "waypoints", "geojson"])
+def test_export_writes_one_file(fmt, tmp_path):
+    target = tmp_path / f"m.{fmt}"
+    r = run("export", PAPER, "--format", fmt, "-o", str(target))
+    assert r.returncode == 0, r.stderr
+    assert target.read_text().strip()
+
+
+def test_validate_exit_codes(tmp_path):
+    plans = Path(__file__).resolve().parents[1] / "fixtures" / "plans"
+    ok = run("validate", PAPER)
+    assert ok.returncode == 0 and "valid" in ok.stdout
+    bad = run("validate", str(plans / "leg_through_zone.plan"), "--mission", PAPER, "--json")
+    assert bad.returncode == 1
+    found = json.loads(bad.stdout)
+    assert found["valid"] is False and found["findings"][0]["check"] == "zone"
+    for broken in ("wrong_mission_version", "not_a_plan", "short_params"):
+        r = run("validate", str(plans / f"{broken}.plan"))
+        assert r.returncode == 2 and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1

@@ -1,0 +1,158 @@
+"""The planning commands: plan, compare, export, validate."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+from ..core.route import STRATEGIES
+from ..errors import InputError
+from ..fileio import write_text_atomic
+from ..formats.geojson import dump_geojson
+from ..formats.qgc_plan import dump_plan
+from ..formats.waypoints import dump_waypoints
+from ..mission.validate import validate_bundle
+from ..pipeline import Planned, checks_for, load_bundle, plan_mission
+from ..report import comparison_rows, route_report, turning_rows
+from ..spec import load_mission
+from .render import comparison_table, plan_summary, turning_table
+
+__all__ = ["cmd_plan", "cmd_compare", "cmd_export", "cmd_validate", "EXPORTS"]
+
+EXPORTS = ("plan", "waypoints", "geojson")
+
+
+def _mission_files(planned: Planned) -> dict[str, str]:
+    """The mission in every export format (empty without an origin)."""
+    b, spec = planned.bundle, planned.spec
+    frame = spec.frame()
+    if b is None or frame is None:
+        return {}
+    problem = spec.problem()
+    return {
+        "plan": dump_plan(b),
+        "waypoints": dump_waypoints(b),
+        "geojson": dump_geojson(planned.route, frame, b, problem.field, problem.flight_area),
+    }
+
+
+def _write_out(out_dir: str, files: dict[str, str]) -> None:
+    target = Path(out_dir)
+    if target.exists() and not target.is_dir():
+        raise InputError(out_dir, "--out", "exists and is not a folder")
+    target.mkdir(parents=True, exist_ok=True)
+    for name, text in files.items():
+        write_text_atomic(target / name, text)
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    spec = load_mission(args.mission)
+    method = args.method or spec.planner.method
+    t0 = time.perf_counter()
+    planned = plan_mission(spec, method=method, search=args.search, turning=args.turning)
+    elapsed = time.perf_counter() - t0
+    optimal = None
+    if args.check_optimal and method == "improved":
+        exact = plan_mission(spec, method=method, search="exact", turning=planned.route.strategy)
+        optimal = planned.route.plan.objective <= exact.route.plan.objective + 1e-12
+    report = route_report(planned.route, source=spec.source, planning_time_s=elapsed, optimal=optimal)
+    files = _mission_files(planned)
+    findings = []
+    if planned.bundle is not None and planned.fence is not None:
+        findings = validate_bundle(planned.bundle, checks_for(spec))
+        report.update(
+            {
+                "mission_items": len(planned.bundle.mission),
+                "fence_items": len(planned.bundle.fence),
+                "rally_items": len(planned.bundle.rally),
+                "fence_left_out": list(planned.fence.left_out),
+                "validation": [asdict(f) for f in findings],
+            }
+        )
+    if args.out:
+        names = {"plan": "mission.plan", "waypoints": "mission.waypoints", "geojson": "plan.geojson"}
+        out = {names[k]: v for k, v in files.items()}
+        out["report.json"] = json.dumps(report, indent=1) + "\n"
+        _write_out(args.out, out)
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    print(plan_summary(report, [o.name for o in spec.obstacles]))
+    if not files:
+        print("  mission files    none: the mission file has no [mission] origin")
+    for f in findings:
+        print(f"  warning          {f}")
+    if args.out:
+        written = ["report.json"] + (["mission.plan", "mission.waypoints", "plan.geojson"] if files else [])
+        print(f"  wrote            {args.out}/ ({', '.join(written)})")
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    spec = load_mission(args.mission)
+    improved = plan_mission(spec, method="improved").route
+    traditional = plan_mission(spec, method="traditional", turning=improved.strategy).route
+    rows = comparison_rows(improved.plan, traditional.plan)
+    routes: dict[str, object] = {}
+    for name in STRATEGIES:
+        try:
+            routes[name] = plan_mission(spec, method="improved", turning=name).route
+        except InputError as exc:
+            routes[name] = exc.problem
+    turns = turning_rows(routes)  # type: ignore[arg-type]
+    if args.json:
+        print(json.dumps({"mission": spec.source, "methods": rows, "turning": turns}))
+        return 0
+    print(f"{spec.source}: improved vs traditional Dubins detours\n")
+    print(comparison_table(rows))
+    print(
+        f"\nturning strategies (r_p = {spec.vehicle.spray_radius_m:g} m, "
+        f"r_z = {spec.vehicle.limits().turn_radius_m:g} m)\n"
+    )
+    print(turning_table(turns))
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    spec = load_mission(args.mission)
+    files = _mission_files(plan_mission(spec))
+    if not files:
+        raise InputError(spec.source, "[mission] origin", "missing (needed to export a mission in lat/lon)")
+    write_text_atomic(args.output, files[args.format])
+    print(f"wrote {args.output}")
+    return 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    bundle, checks, _ = load_bundle(args.file, args.autopilot)
+    if args.mission:
+        checks = checks_for(load_mission(args.mission))
+    findings = validate_bundle(bundle, checks)
+    counts = {"mission": len(bundle.mission), "fence": len(bundle.fence), "rally": len(bundle.rally)}
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "file": args.file,
+                    "profile": bundle.profile.name,
+                    "items": counts,
+                    "valid": not findings,
+                    "findings": [asdict(f) for f in findings],
+                    "skipped": list(checks.skipped),
+                }
+            )
+        )
+    else:
+        status = "valid" if not findings else f"{len(findings)} finding(s)"
+        print(
+            f"{args.file}: {status} ({bundle.profile.name}; {counts['mission']} mission, {counts['fence']} fence, "
+            f"{counts['rally']} rally items)"
+        )
+        for f in findings:
+            print(f"  {f}")
+        for s in checks.skipped:
+            print(f"  not checked: {s}")
+    return 0 if not findings else 1

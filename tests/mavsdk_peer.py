@@ -1,0 +1,52 @@
+"""MAVSDK (the mavsdk wheel, native binding) as an independent peer, on 127.0.0.1 ports picked here."""
+
+from __future__ import annotations
+
+import contextlib
+import socket
+import threading
+import time
+from collections.abc import Iterator
+
+from pymavlink import mavutil
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@contextlib.contextmanager
+def mavsdk_ground_station_with_fake_autopilot(autopilot_id: int) -> Iterator[object]:
+    """A MAVSDK ground station that sees an autopilot of type ``autopilot_id`` (3 ArduPilot, 12 PX4).
+
+    The autopilot is only a pymavlink HEARTBEAT sender: enough for MAVSDK to know the firmware,
+    which decides how it imports a .plan (ArduPilot gets home as item 0). Yields MissionRaw.
+    """
+    from mavsdk import ComponentType, Configuration, Mavsdk
+    from mavsdk.plugins.mission_raw import MissionRaw
+
+    port = free_udp_port()
+    gcs = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    gcs.add_any_connection(f"udpin://127.0.0.1:{port}")
+    ap = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=1, source_component=1)
+    stop = threading.Event()
+
+    def beat() -> None:
+        while not stop.is_set():
+            ap.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_QUADROTOR, autopilot_id, 0, 0, 0)
+            stop.wait(0.1)
+
+    t = threading.Thread(target=beat, daemon=True)
+    t.start()
+    try:
+        system = gcs.first_autopilot(5.0)
+        assert system is not None, "MAVSDK saw no autopilot"
+        time.sleep(0.2)  # let MAVSDK read the autopilot type from a few heartbeats
+        yield MissionRaw(system)
+    finally:
+        stop.set()
+        t.join(1.0)
+        ap.close()
+        gcs.destroy()

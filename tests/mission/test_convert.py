@@ -1,0 +1,100 @@
+"""Route -> mission items: densification, speed and spray commands, profiles."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from gcs_planner.core.segments import Arc
+from gcs_planner.mission.convert import MissionSettings, SprayOutput, route_to_mission, waypoint_xy
+from gcs_planner.mission.densify import arc_waypoints, polyline_deviation
+from gcs_planner.mission.items import Cmd, Frame
+from gcs_planner.mission.profiles import PROFILES
+from gcs_planner.pipeline import plan_mission
+from gcs_planner.spec import load_mission
+from tests.conftest import MISSIONS
+
+
+def _planned(name="paper_sec4", **mission):
+    spec = load_mission(MISSIONS / f"{name}.toml")
+    if mission:
+        spec = replace(spec, mission=replace(spec.mission, **mission))
+    return spec, plan_mission(spec)
+
+
+@pytest.mark.parametrize("tol", [0.02, 0.05, 0.1, 0.2])
+def test_densified_legs_stay_within_the_chord_tolerance_of_the_arcs(tol):
+    spec, planned = _planned(chord_tolerance_m=tol, min_waypoint_spacing_m=0.0)
+    route = planned.route
+    segs = [r.segment for r in route.segments]
+    # the polyline the autopilot flies, in local metres, before degE7 rounding
+    pts = [segs[0].start]
+    for s in segs:
+        pts += arc_waypoints(s, tol) if isinstance(s, Arc) else [s.end]
+    assert polyline_deviation(segs, np.array(pts)) <= tol + 1e-9
+    # and after rounding to degE7, within a centimetre more
+    xy = waypoint_xy(list(planned.bundle.mission), spec.frame())
+    assert polyline_deviation(segs, xy) <= tol + 0.01
+
+
+def test_circumscribed_legs_never_come_closer_to_an_arc_centre_than_the_arc():
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        arc = Arc((0.0, 0.0), float(rng.uniform(0.5, 10)), float(rng.uniform(-3, 3)), float(rng.uniform(-3, 3)))
+        pts = np.array([arc.start, *arc_waypoints(arc, float(rng.uniform(0.01, 0.3)))])
+        for a, b in zip(pts[:-1], pts[1:]):
+            # distance from the centre to the segment a-b
+            d = b - a
+            t = np.clip(-(a @ d) / (d @ d), 0, 1) if d @ d > 0 else 0.0
+            assert np.hypot(*(a + t * d)) >= arc.radius_m - 1e-9
+
+
+def test_paper_mission_legs_keep_the_zone_clearance():
+    spec, planned = _planned(chord_tolerance_m=0.1)
+    xy = waypoint_xy(list(planned.bundle.mission), spec.frame())
+    for z in spec.problem().zones:
+        for a, b in zip(xy[:-1], xy[1:]):
+            d = b - a
+            c = np.asarray(z.center)
+            t = np.clip(((c - a) @ d) / (d @ d), 0, 1) if d @ d > 0 else 0.0
+            assert np.hypot(*(a + t * d - c)) >= z.radius_m - 0.01  # degE7 rounding
+
+
+def test_items_follow_the_route():
+    spec, planned = _planned("paper_rz3")
+    items = planned.bundle.mission
+    assert items[0].command == Cmd.NAV_WAYPOINT and items[0].frame == Frame.GLOBAL  # ArduPilot home
+    assert items[1].command == Cmd.NAV_TAKEOFF and items[1].z == spec.vehicle.altitude_m and items[1].current == 1
+    assert items[-1].command == Cmd.NAV_RETURN_TO_LAUNCH
+    speeds = [i.param2 for i in items if i.command == Cmd.DO_CHANGE_SPEED]
+    v = spec.vehicle.speed_m_s
+    assert speeds[0] == v and speeds[1:] == [pytest.approx(v * math.sqrt(2 / 3)), v]  # one slow-down pair
+    for i in items:
+        if i.command == Cmd.DO_CHANGE_SPEED:
+            assert (i.param1, i.param3) == (1.0, -1.0)  # ground speed, throttle unchanged
+    spray = [i.param1 for i in items if i.command == Cmd.DO_SPRAYER]
+    assert spray == [1.0, 0.0] * len(planned.route.pass_order), "on and off once per pass"
+    nav = [i for i in items[1:] if i.has_position]
+    assert all(i.frame == Frame.GLOBAL_RELATIVE_ALT for i in nav)
+
+
+def test_px4_profile_has_no_home_item_and_uses_the_servo():
+    spec, planned = _planned()
+    route = planned.route
+    items = route_to_mission(
+        route, spec.frame(), PROFILES["px4"], MissionSettings(3.0, spray=SprayOutput("servo", 9, 1900, 1100))
+    )
+    assert items[0].command == Cmd.NAV_TAKEOFF and math.isnan(items[0].param4)
+    servo = [(i.param1, i.param2) for i in items if i.command == Cmd.DO_SET_SERVO]
+    assert servo[:2] == [(9.0, 1900.0), (9.0, 1100.0)]
+    assert all(i.command in PROFILES["px4"].commands for i in items)
+
+
+def test_arc_mode_emits_one_arc_waypoint_per_arc():
+    spec, planned = _planned(arc_mode="arc")
+    arcs = [r for r in planned.route.segments if isinstance(r.segment, Arc) and r.segment.length_m > 1e-9]
+    items = [i for i in planned.bundle.mission if i.command == Cmd.NAV_ARC_WAYPOINT]
+    assert len(items) == len(arcs)
+    for it, r in zip(items, arcs):
+        assert it.param1 == pytest.approx(-math.degrees(r.segment.sweep_rad))  # positive clockwise
