@@ -2,7 +2,15 @@
 
 from __future__ import annotations
 
-__all__ = ["GcsPlannerError", "InputError", "PlanningError"]
+__all__ = [
+    "GcsPlannerError",
+    "InputError",
+    "PlanningError",
+    "LinkError",
+    "LinkTimeout",
+    "MissionRejected",
+    "VerifyMismatch",
+]
 
 
 class GcsPlannerError(Exception):
@@ -26,3 +34,25 @@ class PlanningError(GcsPlannerError):
         self.obstacles = obstacles
         self.key = key  # the mission-file setting at fault, when it is not an obstacle
         super().__init__(message)
+
+
+class LinkError(GcsPlannerError):
+    """The link to the vehicle failed: nobody answers, or the transfer timed out (exit 3)."""
+
+
+class LinkTimeout(LinkError):
+    """No answer within the timeout after every retry."""
+
+
+class MissionRejected(GcsPlannerError):
+    """The vehicle refused a transfer with a MISSION_ACK error (exit 1)."""
+
+    def __init__(self, message: str, ack_code: int, mission_type: int, capacity: int | None = None) -> None:
+        self.ack_code = ack_code
+        self.mission_type = mission_type
+        self.capacity = capacity
+        super().__init__(message)
+
+
+class VerifyMismatch(GcsPlannerError):
+    """What the vehicle holds differs from what was uploaded (exit 1)."""

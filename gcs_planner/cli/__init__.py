@@ -10,6 +10,7 @@ from typing import Any
 from ..core.route import TURNING
 from ..errors import InputError
 from . import plan_cmds
+from .link_cmds import add_link_commands
 
 __all__ = ["main"]
 
@@ -51,6 +52,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     v.add_argument("--json", action="store_true", help="print the findings as JSON")
     v.set_defaults(run=plan_cmds.cmd_validate)
+    add_link_commands(sub)
     return ap
 
 

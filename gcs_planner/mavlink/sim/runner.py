@@ -1,0 +1,323 @@
+"""The simulated autopilot on a real socket: heartbeat, mission protocol, commands, flight, faults."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import random
+import select
+import socket
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from pymavlink import mavutil
+
+from ...fileio import write_text_atomic
+from ...geo import LocalFrame
+from ...mission.items import Cmd, Frame, MissionType, item
+from ...mission.profiles import PROFILES
+from ..link import encode_message, to_message
+from ..messages import ItemInt
+from .flight import FlightModel
+from .mission_server import MissionServer
+
+__all__ = ["Faults", "SimConfig", "SimVehicle", "free_udp_port"]
+
+mav = mavutil.mavlink
+ARDUPILOT_AUTO, PX4_AUTO_MAIN, PX4_AUTO_MISSION = 3, 4, 4
+
+
+def free_udp_port() -> int:
+    """A UDP port on 127.0.0.1 that nobody uses right now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@dataclass(frozen=True, slots=True)
+class Faults:
+    """Link faults, both directions: loss, duplication and reordering probabilities, latency."""
+
+    loss: float = 0.0
+    duplicate: float = 0.0
+    reorder: float = 0.0
+    latency_ms: float = 0.0
+    reboot_after_items: int | None = None
+    seed: int = 0
+
+
+@dataclass(frozen=True, slots=True)
+class SimConfig:
+    autopilot: str = "ardupilot"
+    home: tuple[float, float, float] = (47.397742, 8.545594, 488.0)
+    mission_capacity: int | None = None  # None: the profile's
+    speed_m_s: float = 5.0
+    max_lateral_accel_m_s2: float = 12.5
+    boot_s: float = 2.0  # ArduPilot refuses uploads this long after boot
+    timeout_s: float = 1.5
+    retries: int = 5
+    speedup: float = 1.0
+    signing_key: bytes | None = None
+    track_path: str | None = None
+    system_id: int = 1
+    spray_on_pwm: int = 1900
+
+
+class SimVehicle:
+    """``start()`` runs the vehicle in a thread; ``stop()`` ends it (and writes the track)."""
+
+    def __init__(self, url: str, config: SimConfig = SimConfig(), faults: Faults = Faults()) -> None:
+        os.environ.setdefault("MAVLINK20", "1")
+        self.cfg, self.faults = config, faults
+        self.profile = PROFILES[config.autopilot]
+        self.conn = mavutil.mavlink_connection(
+            url, source_system=config.system_id, source_component=1, dialect="ardupilotmega"
+        )
+        self.conn.WIRE_PROTOCOL_VERSION = "2.0"
+        if config.signing_key is not None:
+            self.conn.setup_signing(config.signing_key, sign_outgoing=True, allow_unsigned_callback=lambda *a: False)
+        lat, lon, alt = config.home
+        self.frame = LocalFrame(lat, lon, alt)
+        home = item(0, Cmd.NAV_WAYPOINT, frame=Frame.GLOBAL, x=round(lat * 1e7), y=round(lon * 1e7), z=alt)
+        caps = {
+            0: config.mission_capacity or self.profile.mission_capacity,
+            1: self.profile.fence_capacity,
+            2: self.profile.rally_capacity,
+        }
+        now = time.monotonic()
+        self.server = MissionServer(
+            self.profile,
+            home,
+            caps,
+            ready_at=now + (config.boot_s if self.profile.home_at_seq0 else 0.0),
+            timeout_s=config.timeout_s,
+            retries=config.retries,
+        )
+        self.flight = FlightModel(
+            self.frame, config.speed_m_s, config.max_lateral_accel_m_s2, spray_on_pwm=config.spray_on_pwm
+        )
+        self.rng = random.Random(faults.seed)
+        self._out: list[tuple[float, Any]] = []  # (release time, message)
+        self._held: tuple[Any, float] | None = None  # a message held back to be reordered, and since when
+        self._items_seen = 0
+        self._silent_until = 0.0
+        self._gcs: tuple[int, int] = (255, 190)
+        self._mode_auto = False
+        self._heard_gcs = False
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.on_event: Callable[[str], None] | None = None
+
+    # -- faults ---------------------------------------------------------------------------------
+    def _emit(self, msg: Any, now: float) -> None:
+        """Queue an outgoing message through the fault model."""
+        f = self.faults
+        if self.rng.random() < f.loss:
+            return
+        copies = 2 if self.rng.random() < f.duplicate else 1
+        for _ in range(copies):
+            self._out.append((now + f.latency_ms / 1000.0, msg))
+
+    def _flush(self, now: float) -> None:
+        ready = [m for t, m in self._out if t <= now]
+        self._out = [(t, m) for t, m in self._out if t > now]
+        for m in ready:
+            if self.rng.random() < self.faults.reorder and self._held is None:
+                self._held = (m, now)  # goes out after the next one, or a few milliseconds late
+                continue
+            self._write(m)
+            if self._held is not None:
+                self._write(self._held[0])
+                self._held = None
+        if self._held is not None and now - self._held[1] > 0.003:
+            self._write(self._held[0])
+            self._held = None
+
+    def _write(self, m: Any) -> None:
+        try:
+            self.conn.mav.send(m)
+        except OSError:
+            pass  # no ground station yet
+
+    def _incoming(self) -> list[Any]:
+        got = []
+        while True:
+            m = self.conn.recv_match(blocking=False)
+            if m is None:
+                break
+            if m.get_type() == "BAD_DATA":
+                continue
+            if self.rng.random() < self.faults.loss:
+                continue
+            got.append(m)
+            if self.rng.random() < self.faults.duplicate:
+                got.append(m)
+        if len(got) > 1 and self.rng.random() < self.faults.reorder:
+            got[-1], got[-2] = got[-2], got[-1]
+        return got
+
+    # -- the loop -------------------------------------------------------------------------------
+    def start(self) -> SimVehicle:
+        self._thread = threading.Thread(target=self.run, daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(5.0)
+        self.write_track()
+        self.conn.close()
+
+    def run(self) -> None:
+        last_beat = last_pos = 0.0
+        last_step = time.monotonic()
+        reported_current = -1
+        reported_reached = 0
+        while not self._stop.is_set():
+            now = time.monotonic()
+            if now < self._silent_until:  # rebooting: deaf and mute
+                self._incoming()
+                self._out.clear()
+                time.sleep(0.01)
+                last_step = now
+                continue
+            for m in self._incoming():
+                self._handle(m, now)
+            for out in self.server.tick(now):
+                self._emit(encode_message(self.conn, out, self._gcs), now)
+            self._texts(now)
+            if now - last_beat >= 1.0:
+                self._heartbeat(now)
+                last_beat = now
+            dt = (now - last_step) * self.cfg.speedup
+            last_step = now
+            while dt > 1e-9:
+                step = min(dt, 0.05)
+                self.flight.step(step)
+                dt -= step
+            if self.flight.running and self.flight.current != reported_current:
+                reported_current = self.flight.current
+                self._emit(self.conn.mav.mission_current_encode(self.flight.current, len(self.flight.items), 0, 0), now)
+            while reported_reached < len(self.flight.reached):
+                self._emit(self.conn.mav.mission_item_reached_encode(self.flight.reached[reported_reached]), now)
+                reported_reached += 1
+            if now - last_pos >= 0.2:
+                self._position(now)
+                last_pos = now
+            self._flush(now)
+            self._wait(0.002 if not self._out else 0.0005)
+
+    def _wait(self, timeout_s: float) -> None:
+        """Sleep until data arrives or ``timeout_s`` passes (answers go out at once)."""
+        port = getattr(self.conn, "port", None)
+        try:
+            if port is not None:
+                select.select([port], [], [], timeout_s)
+                return
+        except (OSError, ValueError, TypeError):
+            pass
+        time.sleep(timeout_s)
+
+    def _texts(self, now: float) -> None:
+        for text in self.server.statustext:
+            self._emit(self.conn.mav.statustext_encode(mav.MAV_SEVERITY_WARNING, text.encode()[:50]), now)
+        self.server.statustext.clear()
+
+    def _heartbeat(self, now: float) -> None:
+        base = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (mav.MAV_MODE_FLAG_SAFETY_ARMED if self.flight.armed else 0)
+        ap = mav.MAV_AUTOPILOT_ARDUPILOTMEGA if self.profile.home_at_seq0 else mav.MAV_AUTOPILOT_PX4
+        custom = (
+            (ARDUPILOT_AUTO if self.profile.home_at_seq0 else (PX4_AUTO_MAIN << 16) | (PX4_AUTO_MISSION << 24))
+            if self._mode_auto
+            else 0
+        )
+        state = mav.MAV_STATE_ACTIVE if self.flight.armed else mav.MAV_STATE_STANDBY
+        self._emit(self.conn.mav.heartbeat_encode(mav.MAV_TYPE_QUADROTOR, ap, base, custom, state), now)
+
+    def _position(self, now: float) -> None:
+        f = self.flight
+        ((lat, lon),) = self.frame.to_geo(np.array([[f.x, f.y]]))
+        v = f.speed_m_s if f.running else 0.0
+        vx, vy = v * math.sin(f.heading), v * math.cos(f.heading)  # north, east cm/s below
+        self._emit(
+            self.conn.mav.global_position_int_encode(
+                int(f.t * 1000) & 0xFFFFFFFF,
+                round(lat * 1e7),
+                round(lon * 1e7),
+                int((self.cfg.home[2] + f.alt) * 1000),
+                int(f.alt * 1000),
+                int(vy * 100),
+                int(vx * 100),
+                0,
+                int(math.degrees(math.pi / 2 - f.heading) % 360 * 100),
+            ),
+            now,
+        )
+
+    def _handle(self, m: Any, now: float) -> None:
+        if m.get_type() != "HEARTBEAT":
+            self._gcs = (m.get_srcSystem(), m.get_srcComponent())  # answer whoever asks
+        elif not self._heard_gcs:
+            self._heard_gcs = True  # a new ground station: tell it at once who we are
+            self._heartbeat(now)
+        if m.get_type() == "COMMAND_LONG":
+            return self._command(m, now)
+        msg = to_message(m)
+        if msg is None:
+            return None
+        if isinstance(msg, ItemInt):
+            self._items_seen += 1
+            n = self.faults.reboot_after_items
+            if n is not None and self._items_seen == n:
+                self._reboot(now)
+                return None
+        for out in self.server.receive(msg, now):
+            self._emit(encode_message(self.conn, out, self._gcs), now)
+        return None
+
+    def _reboot(self, now: float) -> None:
+        self.server.abort()
+        self._silent_until = now + 1.0
+        self.server.ready_at = now + 1.0 + (self.cfg.boot_s if self.profile.home_at_seq0 else 0.0)
+        if self.on_event:
+            self.on_event("reboot")
+
+    def _command(self, m: Any, now: float) -> None:
+        result = mav.MAV_RESULT_ACCEPTED
+        if m.command == mav.MAV_CMD_COMPONENT_ARM_DISARM:
+            self.flight.armed = m.param1 > 0.5
+        elif m.command == mav.MAV_CMD_DO_SET_MODE:
+            self._mode_auto = int(m.param2) in (ARDUPILOT_AUTO, PX4_AUTO_MAIN)
+        elif m.command == mav.MAV_CMD_MISSION_START:
+            items = self.server.stored[MissionType.MISSION]
+            if not self.flight.armed or not items:
+                result = mav.MAV_RESULT_DENIED
+            else:
+                self.flight.load(items, 1 if self.profile.home_at_seq0 else 0)
+                self.flight.running = True
+        else:
+            result = mav.MAV_RESULT_UNSUPPORTED
+        self._emit(
+            self.conn.mav.command_ack_encode(m.command, result, 0, 0, m.get_srcSystem(), m.get_srcComponent()), now
+        )
+
+    def write_track(self) -> None:
+        if not self.cfg.track_path or not self.flight.track:
+            return
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        w.writerow(["time_s", "lat_deg", "lon_deg", "alt_m", "speed_m_s", "spraying"])
+        pts = self.flight.track
+        ll = self.frame.to_geo(np.array([[p.x_m, p.y_m] for p in pts]))
+        for p, (lat, lon) in zip(pts, ll):
+            w.writerow(
+                [f"{p.t_s:.2f}", f"{lat:.8f}", f"{lon:.8f}", f"{p.alt_m:.2f}", f"{p.speed_m_s:.2f}", int(p.spraying)]
+            )
+        write_text_atomic(self.cfg.track_path, buf.getvalue())
