@@ -50,3 +50,34 @@ def mavsdk_ground_station_with_fake_autopilot(autopilot_id: int) -> Iterator[obj
         t.join(1.0)
         ap.close()
         gcs.destroy()
+
+
+@contextlib.contextmanager
+def mavsdk_mission_server() -> Iterator[tuple[int, list]]:
+    """MAVSDK's autopilot-side mission implementation (MissionRawServer) listening on a free port.
+
+    Yields (port, incoming): each upload MAVSDK accepts appends (result, mission items) to
+    ``incoming``.
+    """
+    from mavsdk import ComponentType, Configuration, Mavsdk
+    from mavsdk.plugins.mission_raw_server import MissionRawServer
+
+    port = free_udp_port()
+    ap = Mavsdk(Configuration.create_with_component_type(ComponentType.AUTOPILOT))
+    ap.add_any_connection(f"udpin://127.0.0.1:{port}")
+    server = MissionRawServer(ap.server_component())
+    incoming: list = []
+    server.subscribe_incoming_mission(lambda result, plan, _ud: incoming.append((result, plan.mission_items)))
+    try:
+        yield port, incoming
+    finally:
+        ap.destroy()
+
+
+def wait_for(predicate, timeout_s: float = 10.0) -> bool:
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.02)
+    return False

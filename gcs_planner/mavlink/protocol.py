@@ -131,10 +131,24 @@ class Upload(_Transfer):
         return []
 
     def tick(self, now: float) -> list[Message]:
-        out = super().tick(now)
+        """On timeout resend MISSION_COUNT (nothing requested yet) or the final item (its ack is
+        missing); in between, the vehicle drives the transfer by asking again: an item it did not
+        ask for would be taken as the next one by some autopilots (MAVSDK's server appends every
+        item it receives), so none is resent unasked. Each timeout still counts as a retry."""
+        in_between = bool(self.requested) and len(self.requested) < len(self.items) and not self.final_sent
+        if in_between and not self.done and now >= self.deadline:
+            saved, self.resend = self.resend, []
+            out = super().tick(now)
+            self.resend = saved
+        else:
+            out = super().tick(now)
         if self.done and isinstance(self.error, LinkTimeout) and len(self.requested) == len(self.items):
             self.final_ack_lost = True  # every item went out; only the vehicle's ack is missing
         return out
+
+    @property
+    def final_sent(self) -> bool:
+        return bool(self.items) and (len(self.items) - 1) in self.requested
 
 
 class Download(_Transfer):

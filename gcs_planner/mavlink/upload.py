@@ -15,7 +15,7 @@ from ..mission.bundle import MissionBundle
 from ..mission.items import Frame, MissionItem
 from ..mission.profiles import AutopilotProfile
 from .link import Link, to_message
-from .messages import Result
+from .messages import Ack, Result
 from .protocol import TYPE_NAMES, Clear, Download, Timing, Upload, _Transfer
 
 __all__ = [
@@ -59,8 +59,18 @@ def run_transfer(link: Link, machine: _Transfer, target: tuple[int, int], progre
                 progress(TYPE_NAMES[machine.mission_type], len(machine.requested), total)
             elif isinstance(machine, Download) and machine.count:
                 progress(TYPE_NAMES[machine.mission_type], len(machine.items), machine.count)
-    if machine.error is not None:
-        raise machine.error
+    err = machine.error
+    if isinstance(machine, Upload) and isinstance(err, MissionRejected) and err.ack_code == Result.NO_SPACE:
+        if machine.capacity_hint is None:  # the explaining STATUSTEXT may trail the ack: listen a moment
+            end = clock() + 0.3
+            while clock() < end and machine.capacity_hint is None:
+                raw = link.recv(0.05)
+                if raw is not None and raw.get_type() == "STATUSTEXT" and _ONLY_N.search(raw.text):
+                    machine.capacity_hint = int(_ONLY_N.search(raw.text).group(1))  # type: ignore[union-attr]
+        err = machine._rejected(Ack(Result.NO_SPACE, machine.mission_type), machine.capacity_hint,
+                                f"{TYPE_NAMES[machine.mission_type]} upload")
+    if err is not None:
+        raise err
 
 
 def _f32(v: float) -> float:

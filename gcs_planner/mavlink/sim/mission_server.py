@@ -82,6 +82,9 @@ class MissionServer:
             t = msg.item.mission_type
             rx = self._rx.get(t)
             if rx is None:
+                stored = self.stored.get(t, [])
+                if stored and msg.item.seq == len(stored) - 1:
+                    return [Ack(Result.ACCEPTED, t)]  # the final item again: our ack was lost
                 return []
             if msg.item.seq < len(rx.items):
                 return []  # a duplicate of an item we have

@@ -278,7 +278,9 @@ class SimVehicle:
             if n is not None and self._items_seen == n:
                 self._reboot(now)
                 return None
-        for out in self.server.receive(msg, now):
+        answers = self.server.receive(msg, now)
+        self._texts(now)  # ArduPilot explains a refusal in a STATUSTEXT before its MISSION_ACK
+        for out in answers:
             self._emit(encode_message(self.conn, out, self._gcs), now)
         return None
 
