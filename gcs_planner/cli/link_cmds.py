@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import tempfile
 import time
@@ -11,11 +12,14 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..errors import InputError, LinkError, MissionRejected, VerifyMismatch
 from ..fileio import write_text_atomic
 from ..formats.qgc_plan import dump_plan
 from ..formats.waypoints import dump_waypoints
-from ..mavlink.commands import start_mission, wait_mission_end
+from ..geo import LocalFrame
+from ..mavlink.commands import start_mission, vehicle_position, wait_mission_end
 from ..mavlink.link import Link, Vehicle, signing_key
 from ..mavlink.protocol import TYPE_NAMES, Timing
 from ..mavlink.sim.runner import Faults, SimConfig, SimVehicle, free_udp_port
@@ -316,8 +320,9 @@ def cmd_fly(args: argparse.Namespace) -> int:
             return _fail(args, EXIT_LINK, str(exc))
         with link:
             try:
-                reports = _upload(args, bundle, link, vehicle)
                 target = (vehicle.system, vehicle.component)
+                _check_at_home(link, target, bundle)
+                reports = _upload(args, bundle, link, vehicle)
                 start_mission(link, target, vehicle.autopilot)
                 expected = 56.0 if spec is None else 3 * 60.0
                 wait_mission_end(link, target, timeout_s=max(60.0, expected))
@@ -349,6 +354,26 @@ def cmd_fly(args: argparse.Namespace) -> int:
                 print(f"coverage         {summary['coverage_pct']:.1f} % of the target (from the flown track)")
             print(f"track            {track}")
     return EXIT_OK
+
+
+MAX_HOME_OFFSET_M = 50.0
+
+
+def _check_at_home(link: Link, target: tuple[int, int], bundle: Any) -> None:
+    """Refuse to fly a mission planned for somewhere else than where the vehicle stands."""
+    here = vehicle_position(link, target)
+    if here is None:
+        raise LinkError("the vehicle sends no position (GLOBAL_POSITION_INT): not flying blind")
+    frame = LocalFrame(bundle.home_lat_deg, bundle.home_lon_deg, bundle.home_alt_m)
+    ((dx, dy),) = frame.to_local(np.array([here]))
+    off = math.hypot(dx, dy)
+    if off > MAX_HOME_OFFSET_M:
+        raise InputError(
+            "fly",
+            "[mission] home",
+            f"the vehicle is {off:.0f} m from the mission's take-off point "
+            f"(more than {MAX_HOME_OFFSET_M:g} m): move it there, or plan with its position as home",
+        )
 
 
 def replace_ns(ns: argparse.Namespace, **changes: Any) -> argparse.Namespace:

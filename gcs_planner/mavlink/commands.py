@@ -10,7 +10,7 @@ from pymavlink import mavutil
 from ..errors import LinkTimeout, MissionRejected
 from .link import Link
 
-__all__ = ["command", "start_mission", "wait_mission_end"]
+__all__ = ["command", "start_mission", "wait_mission_end", "vehicle_position"]
 
 mav = mavutil.mavlink
 _AUTO = {3: (mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 3, 0), 12: (mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4, 4)}
@@ -60,3 +60,13 @@ def wait_mission_end(
                 return
             was_armed = was_armed or armed
     raise LinkTimeout(f"the mission did not end within {timeout_s:g} s")
+
+
+def vehicle_position(link: Link, target: tuple[int, int], timeout_s: float = 3.0) -> tuple[float, float] | None:
+    """The vehicle's (lat, lon) from its GLOBAL_POSITION_INT, or None when it sends none in time."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        m = link.recv(0.2)
+        if m is not None and m.get_type() == "GLOBAL_POSITION_INT" and m.get_srcSystem() == target[0]:
+            return m.lat / 1e7, m.lon / 1e7
+    return None

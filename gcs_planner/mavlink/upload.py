@@ -67,8 +67,11 @@ def run_transfer(link: Link, machine: _Transfer, target: tuple[int, int], progre
                 raw = link.recv(0.05)
                 if raw is not None and raw.get_type() == "STATUSTEXT" and _ONLY_N.search(raw.text):
                     machine.capacity_hint = int(_ONLY_N.search(raw.text).group(1))  # type: ignore[union-attr]
-        err = machine._rejected(Ack(Result.NO_SPACE, machine.mission_type), machine.capacity_hint,
-                                f"{TYPE_NAMES[machine.mission_type]} upload")
+        err = machine._rejected(
+            Ack(Result.NO_SPACE, machine.mission_type),
+            machine.capacity_hint,
+            f"{TYPE_NAMES[machine.mission_type]} upload",
+        )
     if err is not None:
         raise err
 

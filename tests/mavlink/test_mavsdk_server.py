@@ -6,8 +6,8 @@ from gcs_planner.mavlink.link import Link
 from gcs_planner.mavlink.protocol import Timing, Upload
 from gcs_planner.mavlink.upload import run_transfer
 from gcs_planner.mission.items import Cmd, item
-from tests.mavsdk_peer import mavsdk_mission_server, wait_for
 from tests.mavlink.test_sim_link import paper_bundle
+from tests.mavsdk_peer import mavsdk_mission_server, wait_for
 from tests.udp_relay import LossyRelay
 
 

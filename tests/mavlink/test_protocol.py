@@ -15,8 +15,9 @@ T = Timing(timeout_s=1.0, retries=3)
 
 
 def items(n, mission_type=0):
-    return [item(k, Cmd.NAV_WAYPOINT, x=470000000 + k, y=80000000 + k, z=3.0, mission_type=mission_type)
-            for k in range(n)]
+    return [
+        item(k, Cmd.NAV_WAYPOINT, x=470000000 + k, y=80000000 + k, z=3.0, mission_type=mission_type) for k in range(n)
+    ]
 
 
 def test_upload_sends_count_first():
@@ -106,8 +107,15 @@ def test_upload_ignores_random_unrelated_messages():
     its = items(2)
     up = Upload(its, 0, T)
     up.start(0.0)
-    junk = [Request(rng.randint(-5, 50), 1), Ack(Result.ACCEPTED, 2), Count(9, 0), RequestList(0), ClearAll(0),
-            Request(99, 0), ItemInt(its[0])]
+    junk = [
+        Request(rng.randint(-5, 50), 1),
+        Ack(Result.ACCEPTED, 2),
+        Count(9, 0),
+        RequestList(0),
+        ClearAll(0),
+        Request(99, 0),
+        ItemInt(its[0]),
+    ]
     for _ in range(200):
         assert up.receive(rng.choice(junk), 0.1) in ([], [ItemInt(its[0])])
     assert not up.done

@@ -20,7 +20,9 @@ FAST = Timing(0.1, 20)
 
 
 @contextlib.contextmanager
-def sim_and_link(config=SimConfig(boot_s=0.0, timeout_s=0.05), faults=Faults(), key=None):
+def sim_and_link(config=None, faults=None, key=None):
+    config = config or SimConfig(boot_s=0.0, timeout_s=0.05)
+    faults = faults or Faults()
     port = free_udp_port()
     sim = SimVehicle(f"udpin:127.0.0.1:{port}", config, faults).start()
     try:
@@ -38,8 +40,11 @@ def paper_bundle(autopilot="ardupilot"):
 
     spec = load_mission(MISSIONS / "paper_sec4.toml")
     if autopilot == "px4":
-        spec = replace(spec, mission=replace(spec.mission, autopilot="px4"),
-                       vehicle=replace(spec.vehicle, spray=SprayOutput("servo", 9)))
+        spec = replace(
+            spec,
+            mission=replace(spec.mission, autopilot="px4"),
+            vehicle=replace(spec.vehicle, spray=SprayOutput("servo", 9)),
+        )
     return plan_mission(spec).bundle
 
 
@@ -56,8 +61,11 @@ def test_paper_mission_download_equals_upload(autopilot):
         reports = upload_bundle(link, target, bundle, timing=FAST)
         assert all(r.verified and r.attempts == 1 for r in reports)
         back = download_bundle(link, target, bundle.profile, timing=FAST)
-    for sent, got, t in ((bundle.mission, back.mission, 0), (bundle.fence, back.fence, 1),
-                         (bundle.rally, back.rally, 2)):
+    for sent, got, t in (
+        (bundle.mission, back.mission, 0),
+        (bundle.fence, back.fence, 1),
+        (bundle.rally, back.rally, 2),
+    ):
         assert compare_items(list(sent), list(got), bundle.profile, t) == []
     if autopilot == "ardupilot":  # the documented read-back changes, and nothing else
         assert all(g.frame == Frame.GLOBAL for s, g in zip(bundle.mission, back.mission) if s.frame == Frame.MISSION)
@@ -99,13 +107,21 @@ def test_signing_rejects_unsigned_and_wrong_keys_and_accepts_the_right_one():
             # unsigned: the vehicle ignores us (upload times out); wrong key: we cannot even read it
             with pytest.raises(LinkError), Link(f"udpout:127.0.0.1:{port}", key=wrong) as link:
                 v = link.find_vehicle(2.0)
-                upload_verified(link, (v.system, v.component), synthetic(5), 0, PROFILES["ardupilot"],
-                                timing=Timing(0.05, 3), attempts=1)
+                upload_verified(
+                    link,
+                    (v.system, v.component),
+                    synthetic(5),
+                    0,
+                    PROFILES["ardupilot"],
+                    timing=Timing(0.05, 3),
+                    attempts=1,
+                )
             assert sim.server.stored[0] == [sim.server.home], "nothing got through"
         with Link(f"udpout:127.0.0.1:{port}", key=key) as link:
             v = link.find_vehicle(5.0)
-            assert upload_verified(link, (v.system, v.component), synthetic(5), 0, PROFILES["ardupilot"],
-                                   timing=FAST).verified
+            assert upload_verified(
+                link, (v.system, v.component), synthetic(5), 0, PROFILES["ardupilot"], timing=FAST
+            ).verified
         assert len(sim.server.stored[0]) == 5
     finally:
         sim.stop()

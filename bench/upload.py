@@ -1,0 +1,147 @@
+"""Benchmark: mission upload rate over loopback UDP, this uploader against MAVSDK's, same peer.
+
+Run: python bench/upload.py [--sizes 100,1000,5000] [--loss 0,0.2] [--cap-s 120] [--json FILE]
+
+The peer is MAVSDK's MissionRawServer (the autopilot side shipped in the mavsdk wheel). Between
+uploader and server sits a loopback relay that drops each datagram with the given probability in
+each direction. For each size and loss it prints items/s for both uploaders, measured in the same
+run, and their ratio; a run that does not finish within --cap-s seconds, or fails, is reported so.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import threading
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from gcs_planner.mavlink.link import Link  # noqa: E402
+from gcs_planner.mavlink.protocol import Timing, Upload  # noqa: E402
+from gcs_planner.mavlink.upload import run_transfer  # noqa: E402
+from gcs_planner.mission.items import Cmd, item  # noqa: E402
+from tests.mavsdk_peer import mavsdk_mission_server, wait_for  # noqa: E402
+from tests.udp_relay import LossyRelay  # noqa: E402
+
+
+def _items(n: int) -> list:
+    # exactly one item marked current: MAVSDK's uploader refuses anything else (CURRENT_INVALID)
+    return [
+        item(k, Cmd.NAV_WAYPOINT, x=473977420 + 10 * k, y=85455940 + 7 * k, z=3.0, current=int(k == 0))
+        for k in range(n)
+    ]
+
+
+def ours(port: int, n: int, cap_s: float) -> dict:
+    items = _items(n)
+    with Link(f"udpout:127.0.0.1:{port}") as link:
+        v = link.find_vehicle(5.0)
+        t0 = time.perf_counter()
+        up = Upload(items, 0, Timing(0.25, max(5, int(cap_s / 0.25))))
+        try:
+            run_transfer(link, up, (v.system, v.component))
+        except Exception as exc:  # reported, not raised: a benchmark row
+            return {"ok": False, "error": str(exc), "seconds": time.perf_counter() - t0}
+        return {"ok": True, "seconds": time.perf_counter() - t0}
+
+
+def theirs(port: int, n: int, cap_s: float) -> dict:
+    from mavsdk import ComponentType, Configuration, Mavsdk
+    from mavsdk.plugins.mission_raw import MissionItem, MissionRaw
+
+    gcs = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    gcs.add_any_connection(f"udpout://127.0.0.1:{port}")
+    try:
+        system = gcs.first_autopilot(5.0)
+        if system is None:
+            return {"ok": False, "error": "MAVSDK found no autopilot", "seconds": 0.0}
+        raw = MissionRaw(system)
+        items = [
+            MissionItem(
+                i.seq,
+                i.frame,
+                i.command,
+                i.current,
+                i.autocontinue,
+                i.param1,
+                i.param2,
+                i.param3,
+                i.param4,
+                i.x,
+                i.y,
+                i.z,
+                i.mission_type,
+            )
+            for i in _items(n)
+        ]
+        result: dict = {}
+
+        def run() -> None:
+            try:
+                raw.upload_mission(items)
+                result["ok"] = True
+            except Exception as exc:
+                result["error"] = str(exc).split(";")[0]
+
+        t0 = time.perf_counter()
+        th = threading.Thread(target=run, daemon=True)
+        th.start()
+        th.join(cap_s)
+        seconds = time.perf_counter() - t0
+        if th.is_alive():
+            raw.cancel_mission_upload()
+            return {"ok": False, "error": f"not done after {cap_s:g} s", "seconds": seconds}
+        return {"ok": "ok" in result, "error": result.get("error"), "seconds": seconds}
+    finally:
+        gcs.destroy()
+
+
+def measure(which: str, n: int, loss: float, cap_s: float, seed: int) -> dict:
+    with mavsdk_mission_server() as (port, incoming), LossyRelay(port, loss, seed) as relay:
+        r = (ours if which == "ours" else theirs)(relay.port, n, cap_s)
+        if r["ok"]:
+            arrived = wait_for(lambda: incoming, 5.0)
+            r["ok"] = arrived and len(incoming[-1][1]) == n
+            if not r["ok"]:
+                r["error"] = "the server did not receive the whole mission"
+        r["items_per_s"] = n / r["seconds"] if r["ok"] and r["seconds"] > 0 else None
+        return r
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="100,1000,5000")
+    ap.add_argument("--loss", default="0,0.2")
+    ap.add_argument("--cap-s", type=float, default=120.0, help="give up on a run after this many seconds")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--json", metavar="FILE")
+    args = ap.parse_args()
+    rows = []
+    print(f"{'items':>6} {'loss':>5} {'ours items/s':>13} {'MAVSDK items/s':>15} {'ratio':>7}")
+    for loss in (float(x) for x in args.loss.split(",")):
+        for n in (int(x) for x in args.sizes.split(",")):
+            a = measure("ours", n, loss, args.cap_s, args.seed)
+            b = measure("mavsdk", n, loss, args.cap_s, args.seed)
+            ratio = a["items_per_s"] / b["items_per_s"] if a["items_per_s"] and b["items_per_s"] else None
+
+            def cell(r: dict) -> str:
+                return f"{r['items_per_s']:.0f}" if r["items_per_s"] else "failed"
+
+            ratio_text = "-" if ratio is None else f"{ratio:.2f}"
+            print(
+                f"{n:>6} {loss:>5.2f} {cell(a):>13} {cell(b):>15} {ratio_text:>7}"
+                + ("" if b["ok"] else f"   MAVSDK: {b.get('error')}")
+                + ("" if a["ok"] else f"   ours: {a.get('error')}")
+            )
+            rows.append({"items": n, "loss": loss, "ours": a, "mavsdk": b, "ratio": ratio})
+    text = json.dumps({"benchmark": "upload", "rows": rows}, indent=1)
+    if args.json:
+        Path(args.json).write_text(text + "\n")
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
