@@ -7,7 +7,10 @@ from pathlib import Path
 
 from shapely.geometry import Polygon
 
+from .core.coverage import Coverage, footprint, measure_coverage, target_area
 from .core.route import Route, plan_route
+from .core.segments import Line
+from .core.spray import apply_spray_control
 from .errors import InputError, PlanningError
 from .formats.qgc_plan import load_plan
 from .formats.waypoints import load_waypoints
@@ -18,21 +21,40 @@ from .mission.profiles import PROFILES
 from .mission.validate import Checks, checks_from_fence
 from .spec import MissionSpec, load_mission
 
-__all__ = ["Planned", "plan_mission", "checks_for", "load_bundle"]
+__all__ = ["Planned", "plan_mission", "coverage_of", "checks_for", "load_bundle"]
 
 
 @dataclass(frozen=True, slots=True)
 class Planned:
-    """A planned mission: the route, and the MAVLink bundle when the file gives an origin."""
+    """A planned mission: the route with its spray switching, its true coverage, and the MAVLink
+    bundle when the file gives an origin."""
 
     spec: MissionSpec
     route: Route
+    coverage: Coverage
     bundle: MissionBundle | None
     fence: FencePlan | None
 
 
+def coverage_of(spec: MissionSpec, route: Route) -> Coverage:
+    """The swath coverage of ``route``'s spraying pieces over the field less zones and holes."""
+    problem = spec.problem()
+    target = target_area(problem.field, problem.zones, spec.hole_polygons())
+    pieces = [(r.pass_index or 0, r.segment) for r in route.segments if r.spraying]
+    strips = {
+        pp.pass_.index: footprint(Line(pp.pass_.start, pp.pass_.end), problem.spray_radius_m)
+        for pp in route.plan.passes
+    }
+    return measure_coverage(problem.field, target, pieces, problem.spray_radius_m, strips)
+
+
 def plan_mission(
-    spec: MissionSpec, *, method: str | None = None, search: str | None = None, turning: str | None = None
+    spec: MissionSpec,
+    *,
+    method: str | None = None,
+    search: str | None = None,
+    turning: str | None = None,
+    spray_control: str | None = None,
 ) -> Planned:
     """Plan ``spec``; a plan that cannot be made is the mission file's fault (InputError, exit 2)."""
     try:
@@ -48,9 +70,13 @@ def plan_mission(
         names = ", ".join(repr(n) for n in exc.obstacles)
         key = exc.key or (f"[[obstacles]] {names}" if names else "[field]")
         raise InputError(spec.source, key, str(exc)) from None
+    problem = spec.problem()
+    target = target_area(problem.field, problem.zones, spec.hole_polygons())
+    route = apply_spray_control(route, problem.field, target, problem.spray_radius_m, spec.spray_control(spray_control))
+    coverage = coverage_of(spec, route)
     frame = spec.frame()
     if frame is None:
-        return Planned(spec, route, None, None)
+        return Planned(spec, route, coverage, None, None)
     # The inclusion fence leaves room for the densified legs (chord tolerance) and the tracking error.
     slack = spec.mission.chord_tolerance_m + spec.vehicle.tracking_margin_m
     bundle, fence = build_bundle(
@@ -61,7 +87,7 @@ def plan_mission(
         spec.problem().flight_area.buffer(slack),
         spec.hole_polygons(),
     )
-    return Planned(spec, route, bundle, fence)
+    return Planned(spec, route, coverage, bundle, fence)
 
 
 def checks_for(spec: MissionSpec) -> Checks:

@@ -5,11 +5,12 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from .core.coverage import Coverage
 from .core.planner import Plan
 from .core.route import Route
 from .core.segments import Arc
 
-__all__ = ["plan_report", "route_report", "comparison_rows", "turning_rows"]
+__all__ = ["plan_report", "route_report", "coverage_report", "comparison_rows", "turning_rows"]
 
 
 def plan_report(
@@ -159,3 +160,38 @@ def turning_rows(routes: dict[str, Route | str]) -> list[dict[str, Any]]:
             }
         )
     return rows
+
+
+def coverage_report(cov: Coverage, route: Route, spray_control: str) -> dict[str, Any]:
+    """True coverage and the spray switching (keys documented in the README)."""
+    switches = []
+    pos, spraying, pump = 0.0, False, False
+    for r in route.segments:
+        if r.spraying != spraying:
+            switches.append(
+                {"what": "spray_on" if r.spraying else "spray_off", "at": list(r.segment.start), "route_m": pos}
+            )
+            spraying = r.spraying
+        if r.pump != pump:
+            switches.append({"what": "pump_on" if r.pump else "pump_off", "at": list(r.segment.start), "route_m": pos})
+            pump = r.pump
+        pos += r.segment.length_m
+    return {
+        "spray_control": spray_control,
+        "target_area_m2": cov.target_m2,
+        "skip_area_m2": cov.skip_area_m2,
+        "overlap_area_m2": cov.overlap_area_m2,
+        "outside_area_m2": cov.outside_area_m2,
+        "coverage_pct": cov.coverage_pct,
+        "coverage_passes": [
+            {
+                "index": p.pass_index,
+                "sprayed_m2": p.sprayed_m2,
+                "overlap_m2": p.overlap_m2,
+                "outside_m2": p.outside_m2,
+                "skip_m2": p.skip_m2,
+            }
+            for p in cov.passes
+        ],
+        "spray_switches": switches,
+    }

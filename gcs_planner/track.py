@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from .core.coverage import measure_coverage, target_area
+from .core.segments import Line
 from .errors import InputError
 
 __all__ = ["Track", "read_track", "track_summary"]
@@ -61,5 +63,15 @@ def track_summary(track: Track, spec: Any = None) -> dict[str, Any]:
     moving = np.flatnonzero(track.speed_m_s > 0)
     out["flown_length_m"] = float(step.sum())
     out["flight_time_s"] = float(track.t_s[moving[-1]] - track.t_s[moving[0]]) if len(moving) else 0.0
-    out["sprayed_length_m"] = float(step[track.spraying[1:] & track.spraying[:-1]].sum())
+    both = track.spraying[1:] & track.spraying[:-1]
+    out["sprayed_length_m"] = float(step[both].sum())
+    # true coverage of what was flown: the swath along each spraying step of the track
+    problem = spec.problem()
+    target = target_area(problem.field, problem.zones, spec.hole_polygons())
+    keep = np.flatnonzero(both & (step > 1e-6))
+    pieces = [(0, Line((float(xy[i, 0]), float(xy[i, 1])), (float(xy[i + 1, 0]), float(xy[i + 1, 1])))) for i in keep]
+    if pieces:
+        cov = measure_coverage(problem.field, target, pieces, problem.spray_radius_m)
+        out["coverage_pct"] = cov.coverage_pct
+        out["skip_area_m2"] = cov.skip_area_m2
     return out

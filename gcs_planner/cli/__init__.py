@@ -29,6 +29,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=("improved", "traditional"), help="override [planner] method")
     p.add_argument("--search", choices=("exact", "ga"), help="override [planner] search")
     p.add_argument("--turning", choices=TURNING, help="override [planner] turning")
+    p.add_argument("--spray-control", choices=("pass", "section"), help="override [planner] spray_control")
+    p.add_argument("--plot", metavar="FILE.png|FILE.svg", help="draw the plan")
     p.add_argument(
         "--check-optimal", action="store_true", help="also run the exact solver and report whether the plan is optimal"
     )

@@ -308,6 +308,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
             track_path=track,
             boot_s=0.0,
             spray_on_pwm=spec.vehicle.spray.on_pwm if spec is not None else 1900,
+            pump_latency_s=spec.vehicle.pump_latency_s if spec is not None else 0.3,
         )
         sim = SimVehicle(f"udpin:127.0.0.1:{port}", cfg).start()
         args = replace_ns(args, port=f"udpout:127.0.0.1:{port}", attempts=3)

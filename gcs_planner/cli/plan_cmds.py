@@ -16,9 +16,9 @@ from ..formats.qgc_plan import dump_plan
 from ..formats.waypoints import dump_waypoints
 from ..mission.validate import validate_bundle
 from ..pipeline import Planned, checks_for, load_bundle, plan_mission
-from ..report import comparison_rows, route_report, turning_rows
+from ..report import comparison_rows, coverage_report, route_report, turning_rows
 from ..spec import load_mission
-from .render import comparison_table, plan_summary, turning_table
+from .render import comparison_table, coverage_table, plan_summary, turning_table
 
 __all__ = ["cmd_plan", "cmd_compare", "cmd_export", "cmd_validate", "EXPORTS"]
 
@@ -52,13 +52,22 @@ def cmd_plan(args: argparse.Namespace) -> int:
     spec = load_mission(args.mission)
     method = args.method or spec.planner.method
     t0 = time.perf_counter()
-    planned = plan_mission(spec, method=method, search=args.search, turning=args.turning)
+    planned = plan_mission(
+        spec, method=method, search=args.search, turning=args.turning, spray_control=args.spray_control
+    )
     elapsed = time.perf_counter() - t0
     optimal = None
     if args.check_optimal and method == "improved":
         exact = plan_mission(spec, method=method, search="exact", turning=planned.route.strategy)
         optimal = planned.route.plan.objective <= exact.route.plan.objective + 1e-12
     report = route_report(planned.route, source=spec.source, planning_time_s=elapsed, optimal=optimal)
+    report.update(
+        coverage_report(
+            planned.coverage,
+            planned.route,
+            spec.planner.spray_control if args.spray_control is None else args.spray_control,
+        )
+    )
     files = _mission_files(planned)
     findings = []
     if planned.bundle is not None and planned.fence is not None:
@@ -72,11 +81,14 @@ def cmd_plan(args: argparse.Namespace) -> int:
                 "validation": [asdict(f) for f in findings],
             }
         )
+    if args.plot:
+        _picture(args.plot, planned, report)
     if args.out:
         names = {"plan": "mission.plan", "waypoints": "mission.waypoints", "geojson": "plan.geojson"}
         out = {names[k]: v for k, v in files.items()}
         out["report.json"] = json.dumps(report, indent=1) + "\n"
         _write_out(args.out, out)
+        _picture(str(Path(args.out) / "plan.png"), planned, report)
     if args.json:
         print(json.dumps(report))
         return 0
@@ -86,9 +98,22 @@ def cmd_plan(args: argparse.Namespace) -> int:
     for f in findings:
         print(f"  warning          {f}")
     if args.out:
-        written = ["report.json"] + (["mission.plan", "mission.waypoints", "plan.geojson"] if files else [])
+        written = ["report.json", "plan.png"] + (["mission.plan", "mission.waypoints", "plan.geojson"] if files else [])
         print(f"  wrote            {args.out}/ ({', '.join(written)})")
     return 0
+
+
+def _picture(path: str, planned: Planned, report: dict[str, object]) -> None:
+    if Path(path).suffix.lower() not in (".png", ".svg"):
+        raise InputError(path, "--plot", "expected a .png or .svg file name")
+    from ..plot import plot_plan  # matplotlib loads only when a picture is wanted
+
+    title = (
+        f"{Path(str(report['mission'])).name}: L = {report['path_length_m']:.2f} m, "
+        f"S = {report['overlap_skip_area_m2']:.2f} m², coverage {report['coverage_pct']:.2f} % "
+        f"({report['spray_control']} spray control, {report['turning_strategy']} turns)"
+    )
+    plot_plan(path, planned.spec.problem(), planned.route, planned.coverage, title)
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -96,6 +121,23 @@ def cmd_compare(args: argparse.Namespace) -> int:
     improved = plan_mission(spec, method="improved").route
     traditional = plan_mission(spec, method="traditional", turning=improved.strategy).route
     rows = comparison_rows(improved.plan, traditional.plan)
+    cover = []
+    for method in ("improved", "traditional"):
+        for control in ("pass", "section"):
+            pl = plan_mission(spec, method=method, turning=improved.strategy, spray_control=control)
+            c = pl.coverage
+            cover.append(
+                {
+                    "method": method,
+                    "spray_control": control,
+                    "path_length_m": pl.route.plan.path_length_m,
+                    "overlap_skip_area_m2": pl.route.plan.overlap_skip_area_m2,
+                    "skip_area_m2": c.skip_area_m2,
+                    "overlap_area_m2": c.overlap_area_m2,
+                    "outside_area_m2": c.outside_area_m2,
+                    "coverage_pct": c.coverage_pct,
+                }
+            )
     routes: dict[str, object] = {}
     for name in STRATEGIES:
         try:
@@ -104,10 +146,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
             routes[name] = exc.problem
     turns = turning_rows(routes)  # type: ignore[arg-type]
     if args.json:
-        print(json.dumps({"mission": spec.source, "methods": rows, "turning": turns}))
+        print(json.dumps({"mission": spec.source, "methods": rows, "coverage": cover, "turning": turns}))
         return 0
     print(f"{spec.source}: improved vs traditional Dubins detours\n")
     print(comparison_table(rows))
+    print("\ntrue coverage (swath footprint on the field less the zones)\n")
+    print(coverage_table(cover))
     print(
         f"\nturning strategies (r_p = {spec.vehicle.spray_radius_m:g} m, "
         f"r_z = {spec.vehicle.limits().turn_radius_m:g} m)\n"

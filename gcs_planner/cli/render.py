@@ -27,29 +27,48 @@ def _num(value: float | None, fmt: str) -> str:
 
 
 def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
-    """Five-second summary of one plan report."""
+    """Five-second summary of one plan report: a small table, then the details."""
     avoided = report["avoided_obstacles"]
     not_avoided = [n for n in all_obstacles if n not in avoided]
     small = report["small_obstacles"]
+    head = [
+        [
+            "sprayed path L",
+            f"{report['path_length_m']:.2f} m",
+            f"{report['length_increase_pct']:+.2f} % vs obstacle-free",
+        ],
+        ["flown in all", f"{report['total_length_m']:.2f} m", f"turns {report['turn_length_m']:.2f} m"],
+        ["flight time", f"{report['flight_time_s']:.1f} s", f"{report['speed_changes']} speed changes"],
+        ["S (paper)", f"{report['overlap_skip_area_m2']:.2f} m^2", "area between path and pre-planned lines"],
+    ]
+    if "coverage_pct" in report:
+        head += [
+            ["coverage", f"{report['coverage_pct']:.2f} %", f"of {report['target_area_m2']:.0f} m^2 target"],
+            ["skip", f"{report['skip_area_m2']:.2f} m^2", "target left unsprayed"],
+            ["overlap", f"{report['overlap_area_m2']:.2f} m^2", "extra layers on the target"],
+            [
+                "outside",
+                f"{report['outside_area_m2']:.2f} m^2",
+                f"spray off the field ({report['spray_control']} control)",
+            ],
+        ]
+    if "mission_items" in report:
+        head.append(
+            [
+                "mission items",
+                str(report["mission_items"]),
+                f"fence {report['fence_items']}, rally {report['rally_items']}",
+            ]
+        )
     lines = [
-        f"{report['mission']}: {report['method']} detours",
-        f"  passes           {report['pass_count']} (obstacle-free length {report['baseline_length_m']:.2f} m)",
-        f"  path length L    {report['path_length_m']:.2f} m ({report['length_increase_pct']:+.2f} % vs obstacle-free)",
-        f"  overlap/skip S   {report['overlap_skip_area_m2']:.2f} m^2",
+        f"{report['mission']}: {report['method']} detours, {report['turning_strategy']} turns",
+        "",
+        table(["", "value", ""], head, frozenset({0, 2})),
+        "",
+        f"  passes           {report['pass_count']}, flown {_order(report['pass_order'])}",
         f"  avoided          {', '.join(avoided) or 'none'}"
         + (f" (small-obstacle model: {', '.join(small)})" if small else ""),
         f"  not in the way   {', '.join(not_avoided) or 'none'}",
-        f"  route            {report['turning_strategy']} turns, passes {_order(report['pass_order'])}",
-        f"  total flown      {report['total_length_m']:.2f} m (turns {report['turn_length_m']:.2f} m), "
-        f"{report['speed_changes']} speed changes, about {report['flight_time_s']:.1f} s",
-        *(
-            [
-                f"  mission          {report['mission_items']} items, fence {report['fence_items']}, "
-                f"rally {report['rally_items']}"
-            ]
-            if "mission_items" in report
-            else []
-        ),
         f"  objective f      {report['objective']:.6f} ({report['search']} search, {report['evaluations']} evaluations"
         + (", optimal)" if report["optimal"] else ")"),
         f"  planned in       {1000 * report['planning_time_s']:.1f} ms",
@@ -85,6 +104,28 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
         ]
         lines += ["", table(["cluster", "pass", "obstacles", "sides", "extra m", "S m^2"], rows)]
     return "\n".join(lines)
+
+
+def coverage_table(rows: Sequence[dict[str, Any]]) -> str:
+    """True coverage per detour method and spray control."""
+    body = [
+        [
+            r["method"],
+            r["spray_control"],
+            f"{r['path_length_m']:.2f}",
+            f"{r['overlap_skip_area_m2']:.2f}",
+            f"{r['skip_area_m2']:.2f}",
+            f"{r['overlap_area_m2']:.2f}",
+            f"{r['outside_area_m2']:.2f}",
+            f"{r['coverage_pct']:.2f} %",
+        ]
+        for r in rows
+    ]
+    return table(
+        ["method", "spray", "L (m)", "S (m^2)", "skip m^2", "overlap m^2", "outside m^2", "coverage"],
+        body,
+        frozenset({0, 1}),
+    )
 
 
 def _order(order: Sequence[int]) -> str:

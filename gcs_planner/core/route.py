@@ -30,8 +30,14 @@ class RouteSegment:
 
     segment: Segment
     speed_m_s: float
-    spraying: bool
+    spraying: bool  # spray reaches the ground along this piece
     kind: str  # transit | pass | turn | return
+    pump_on: bool | None = None  # the pump's command state here (earlier than spraying by the pump's latency)
+    pass_index: int | None = None  # the pass this piece belongs to
+
+    @property
+    def pump(self) -> bool:
+        return self.spraying if self.pump_on is None else self.pump_on
 
 
 @dataclass(frozen=True, slots=True)
@@ -153,7 +159,7 @@ def _route(
         path = turn_segments((*home_xy, heading), _pose(first.pass_, start_xy), rz)
         out += [RouteSegment(s, v, False, "transit") for s in path]
     for i, pp in enumerate(p.passes):
-        out += [RouteSegment(s, v, True, "pass") for s in pp.segments]
+        out += [RouteSegment(s, v, True, "pass", pass_index=pp.pass_.index) for s in pp.segments]
         if i + 1 == len(p.passes):
             break
         nxt = p.passes[i + 1]

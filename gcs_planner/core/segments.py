@@ -19,6 +19,7 @@ __all__ = [
     "area_between_path_and_axis",
     "min_distance_to_point",
     "bounds",
+    "split_segment",
 ]
 
 
@@ -250,3 +251,18 @@ def bounds(segments: Sequence[Segment]) -> tuple[float, float, float, float]:
 def min_distance_to_point(segments: Sequence[Segment], p: tuple[float, float]) -> float:
     """Smallest distance from ``p`` to any of ``segments``."""
     return min(seg.distance_to(p) for seg in segments)
+
+
+def split_segment(seg: Segment, at_m: float) -> tuple[Segment, Segment]:
+    """``seg`` cut ``at_m`` metres from its start (0 < at_m < length)."""
+    if not 0.0 < at_m < seg.length_m:
+        raise ValueError(f"at_m must be within (0, {seg.length_m}), got {at_m!r}")
+    if isinstance(seg, Line):
+        t = at_m / seg.length_m
+        mid = (seg.start[0] + t * (seg.end[0] - seg.start[0]), seg.start[1] + t * (seg.end[1] - seg.start[1]))
+        return Line(seg.start, mid), Line(mid, seg.end)
+    a = seg.turn_sign * at_m / seg.radius_m
+    return (
+        Arc(seg.center, seg.radius_m, seg.start_angle_rad, a),
+        Arc(seg.center, seg.radius_m, seg.start_angle_rad + a, seg.sweep_rad - a),
+    )

@@ -89,9 +89,9 @@ def route_to_mission(
         if speed is None or not math.isclose(r.speed_m_s, speed, rel_tol=1e-9):
             add_do(Cmd.DO_CHANGE_SPEED, (1.0, float(r.speed_m_s), -1.0, 0.0))
             speed = r.speed_m_s
-        if r.spraying != spraying:
-            add_do(*settings.spray.command(r.spraying))
-            spraying = r.spraying
+        if r.pump != spraying:
+            add_do(*settings.spray.command(r.pump))
+            spraying = r.pump
         if isinstance(seg, Arc) and settings.arc_mode == "arc":
             e = frame.to_geo(np.array([seg.end]))[0]
             angle = -math.degrees(seg.sweep_rad)  # MAVLink: positive clockwise

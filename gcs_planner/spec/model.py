@@ -12,6 +12,7 @@ from ..core.objective import ArctanNormalization, Normalization, Objective, Rela
 from ..core.obstacles import Zone
 from ..core.planner import Problem
 from ..core.search import ExactSearch, GeneticSearch, Search
+from ..core.spray import SprayControl
 from ..core.vehicle import VehicleLimits
 from ..geo import LocalFrame
 from ..mission.convert import MissionSettings, SprayOutput
@@ -54,6 +55,8 @@ class VehicleSpec:
     tracking_margin_m: float = 0.5
     max_altitude_m: float = 30.0
     spray: SprayOutput = SprayOutput()
+    pump_latency_s: float = 0.3
+    min_spray_segment_m: float = 1.0
 
     def limits(self) -> VehicleLimits:
         """The limits every planning stage shares."""
@@ -79,6 +82,7 @@ class PlannerSpec:
     normalization: str = "arctan"
     ga: GeneticSearch = GeneticSearch()
     turning: str = "auto"
+    spray_control: str = "section"
 
     def strategy(self, name: str | None = None) -> Search:
         """The side-choice search named ``name`` (default: the file's ``search``)."""
@@ -156,6 +160,11 @@ class MissionSpec:
             arc_mode=m.arc_mode,
             end=m.end,
             spray=self.vehicle.spray,
+        )
+
+    def spray_control(self, mode: str | None = None) -> SprayControl:
+        return SprayControl(
+            mode or self.planner.spray_control, self.vehicle.pump_latency_s, self.vehicle.min_spray_segment_m
         )
 
     def hole_polygons(self) -> list[Polygon]:

@@ -63,7 +63,7 @@ KEYS = {
     },
     "vehicle.spray_output": {"servo", "on_pwm", "off_pwm", "relay"},
     "obstacles": {"name", "center", "radius"},
-    "planner": {"method", "weights", "search", "normalization", "ga", "turning"},
+    "planner": {"method", "weights", "search", "normalization", "ga", "turning", "spray_control"},
     "planner.weights": {"length", "overlap_skip"},
     "planner.ga": {"population", "generations", "crossover", "mutation", "seed", "elite"},
 }
@@ -222,6 +222,10 @@ def _vehicle(rd: Reader, t: dict[str, Any]) -> VehicleSpec:
         tracking_margin_m=rd.number(t, "tracking_margin_m", "[vehicle] tracking_margin_m", default=0.5, minimum=0.0),
         max_altitude_m=rd.number(t, "max_altitude", "[vehicle] max_altitude", default=30.0, positive=True),
         spray=_spray(rd, rd.table(t, "spray_output", "[vehicle] spray_output", required=False)),
+        pump_latency_s=rd.number(t, "pump_latency_s", "[vehicle] pump_latency_s", default=0.3, minimum=0.0),
+        min_spray_segment_m=rd.number(
+            t, "min_spray_segment_m", "[vehicle] min_spray_segment_m", default=1.0, minimum=0.0
+        ),
     )
 
 
@@ -281,6 +285,7 @@ def _planner(rd: Reader, t: dict[str, Any]) -> PlannerSpec:
         normalization=rd.choice(t, "normalization", "[planner] normalization", tuple(NORMALIZATIONS), "arctan"),
         ga=_ga(rd, rd.table(t, "ga", "[planner] ga", required=False)),
         turning=rd.choice(t, "turning", "[planner] turning", TURNING, "auto"),
+        spray_control=rd.choice(t, "spray_control", "[planner] spray_control", ("pass", "section"), "section"),
     )
 
 

@@ -161,7 +161,7 @@ def test_plan_report_has_the_whole_route(capsys):
     kinds = {s["kind"] for s in report["segments"]}
     assert {"pass", "turn"} <= kinds
     for s in report["segments"]:
-        assert s["spraying"] == (s["kind"] == "pass")
+        assert not s["spraying"] or s["kind"] == "pass", "spray only ever lands along passes"
         if s["type"] == "arc":
             assert s["radius_m"] > 0 and len(s["center"]) == 2
     assert report["flight_time_s"] > report["total_length_m"] / 4.0

@@ -62,7 +62,8 @@ def test_paper_mission_legs_keep_the_zone_clearance():
 
 
 def test_items_follow_the_route():
-    spec, planned = _planned("paper_rz3")
+    spec = load_mission(MISSIONS / "paper_rz3.toml")
+    planned = plan_mission(spec, spray_control="pass")
     items = planned.bundle.mission
     assert items[0].command == Cmd.NAV_WAYPOINT and items[0].frame == Frame.GLOBAL  # ArduPilot home
     assert items[1].command == Cmd.NAV_TAKEOFF and items[1].z == spec.vehicle.altitude_m and items[1].current == 1
@@ -75,6 +76,10 @@ def test_items_follow_the_route():
             assert (i.param1, i.param3) == (1.0, -1.0)  # ground speed, throttle unchanged
     spray = [i.param1 for i in items if i.command == Cmd.DO_SPRAYER]
     assert spray == [1.0, 0.0] * len(planned.route.pass_order), "on and off once per pass"
+    section = [
+        i.param1 for i in plan_mission(spec, spray_control="section").bundle.mission if i.command == Cmd.DO_SPRAYER
+    ]
+    assert len(section) > len(spray) and section == [1.0, 0.0] * (len(section) // 2), "more switching, balanced"
     nav = [i for i in items[1:] if i.has_position]
     assert all(i.frame == Frame.GLOBAL_RELATIVE_ALT for i in nav)
 

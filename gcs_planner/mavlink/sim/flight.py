@@ -36,6 +36,7 @@ class FlightModel:
     acceptance_m: float = 0.3
     climb_m_s: float = 2.0
     spray_on_pwm: int = 1900
+    pump_latency_s: float = 0.0  # spray reaches the ground this long after the command
     x: float = 0.0
     y: float = 0.0
     alt: float = 0.0
@@ -50,6 +51,7 @@ class FlightModel:
     track: list[TrackPoint] = field(default_factory=list)
     items: list[MissionItem] = field(default_factory=list)
     _leg_from: tuple[float, float] | None = None  # where the current leg started
+    _pump: list[tuple[float, bool]] = field(default_factory=list)  # commanded switches not yet effective
     _arc: list[float] | None = None  # centre x, y, radius, start angle, sweep, angle flown so far
 
     def load(self, items: list[MissionItem], first: int) -> None:
@@ -63,6 +65,8 @@ class FlightModel:
     def step(self, dt: float) -> None:
         """Advance the model by ``dt`` seconds of simulated time."""
         self.t += dt
+        while self._pump and self._pump[0][0] <= self.t:
+            self.spraying = self._pump.pop(0)[1]
         if self.running and self.current < len(self.items):
             self._fly(self.items[self.current], dt)
         self.track.append(
@@ -82,14 +86,13 @@ class FlightModel:
             if it.param2 > 0:
                 self.speed_m_s = it.param2
             return self._next()
-        if c == Cmd.DO_SPRAYER:
-            self.spraying = it.param1 > 0
-            return self._next()
-        if c == Cmd.DO_SET_SERVO:
-            self.spraying = int(it.param2) == self.spray_on_pwm
-            return self._next()
-        if c == Cmd.DO_SET_RELAY:
-            self.spraying = it.param2 > 0
+        if c in (Cmd.DO_SPRAYER, Cmd.DO_SET_SERVO, Cmd.DO_SET_RELAY):
+            on = (
+                it.param1 > 0
+                if c == Cmd.DO_SPRAYER
+                else (int(it.param2) == self.spray_on_pwm if c == Cmd.DO_SET_SERVO else it.param2 > 0)
+            )
+            self._pump.append((self.t + self.pump_latency_s, on))
             return self._next()
         if c == Cmd.NAV_TAKEOFF:
             self.landed = False

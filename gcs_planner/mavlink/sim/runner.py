@@ -67,6 +67,7 @@ class SimConfig:
     track_path: str | None = None
     system_id: int = 1
     spray_on_pwm: int = 1900
+    pump_latency_s: float = 0.3
 
 
 class SimVehicle:
@@ -100,7 +101,11 @@ class SimVehicle:
             retries=config.retries,
         )
         self.flight = FlightModel(
-            self.frame, config.speed_m_s, config.max_lateral_accel_m_s2, spray_on_pwm=config.spray_on_pwm
+            self.frame,
+            config.speed_m_s,
+            config.max_lateral_accel_m_s2,
+            spray_on_pwm=config.spray_on_pwm,
+            pump_latency_s=config.pump_latency_s,
         )
         self.rng = random.Random(faults.seed)
         self._out: list[tuple[float, Any]] = []  # (release time, message)

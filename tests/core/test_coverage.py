@@ -1,0 +1,127 @@
+"""True coverage on hand-checkable cases, and section spray control against pass control."""
+
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import Polygon
+
+from gcs_planner.core.coverage import footprint, measure_coverage, target_area
+from gcs_planner.core.detours import improved_detour
+from gcs_planner.core.obstacles import Zone
+from gcs_planner.core.segments import Arc, Line
+from gcs_planner.pipeline import plan_mission
+from gcs_planner.spec import load_mission
+from tests.conftest import MISSIONS
+
+FIELD = Polygon([(0, 0), (4, 0), (4, 30), (0, 30)])
+
+
+def test_one_straight_pass_covers_a_rectangle_exactly():
+    cov = measure_coverage(FIELD, FIELD, [(0, Line((2, 0), (2, 30)))], 2.0)
+    assert cov.coverage_pct == pytest.approx(100.0)
+    assert cov.overlap_area_m2 == pytest.approx(0.0, abs=1e-9)
+    assert cov.skip_area_m2 == pytest.approx(0.0, abs=1e-9) and cov.outside_area_m2 == pytest.approx(0.0, abs=1e-9)
+
+
+def test_two_passes_ten_percent_closer_overlap_by_the_strip():
+    field = Polygon([(0, 0), (7.6, 0), (7.6, 30), (0, 30)])
+    # swath 4 m, lines 3.6 m apart: a 0.4 m strip sprayed twice
+    pieces = [(0, Line((2, 0), (2, 30))), (1, Line((5.6, 30), (5.6, 0)))]
+    cov = measure_coverage(field, field, pieces, 2.0)
+    assert cov.overlap_area_m2 == pytest.approx(0.4 * 30, abs=1e-9)
+    assert cov.passes[1].overlap_m2 == pytest.approx(12.0, abs=1e-9)
+    assert cov.coverage_pct == pytest.approx(100.0) and cov.skip_area_m2 == pytest.approx(0.0, abs=1e-9)
+
+
+def test_arc_swaths_tile_without_gaps():
+    arc = Arc((0, 0), 3.0, 0.0, 1.2)
+    a1, a2 = Arc((0, 0), 3.0, 0.0, 0.5), Arc((0, 0), 3.0, 0.5, 0.7)
+    whole, parts = footprint(arc, 2.0), footprint(a1, 2.0).union(footprint(a2, 2.0))
+    assert whole.symmetric_difference(parts).area < 1e-9
+    assert whole.area == pytest.approx(0.5 * 1.2 * ((3 + 2) ** 2 - (3 - 2) ** 2), rel=1e-4)
+
+
+def _layers(points, pieces, r_p):
+    """Independent count: how many pieces' swaths (distance <= r_p, within the flat ends) cover each point."""
+    count = np.zeros(len(points), dtype=int)
+    for seg in pieces:
+        if isinstance(seg, Line):
+            a, b = np.array(seg.start), np.array(seg.end)
+            d = b - a
+            t = (points - a) @ d / (d @ d)
+            perp = np.abs((points - a) @ np.array([-d[1], d[0]])) / np.hypot(*d)
+            count += ((t >= 0) & (t <= 1) & (perp <= r_p)).astype(int)
+        else:
+            rel = points - np.array(seg.center)
+            ang = np.arctan2(rel[:, 1], rel[:, 0])
+            dist = np.hypot(rel[:, 0], rel[:, 1])
+            within = (((ang - seg.start_angle_rad) * seg.turn_sign) % (2 * math.pi)) <= abs(seg.sweep_rad)
+            count += (within & (np.abs(dist - seg.radius_m) <= r_p)).astype(int)
+    return count
+
+
+def test_one_detour_skip_and_overlap_match_a_numeric_integration():
+    # a 4 m swath pass at x = 2 in a 12 m wide field, a zone at (3, 15) r 2, detoured to the west
+    field = Polygon([(0, 0), (12, 0), (12, 30), (0, 30)])
+    zone = Zone("Z", (3.0, 15.0), 2.0)
+    d = improved_detour(15.0, -1.0, 2.0, 1, 2.0)  # pass frame heading north: t to the west
+    segs = [Line((0, 0), (d.s_from_m, 0)), *d.segments, Line((d.s_to_m, 0), (30, 0))]
+
+    # pass frame (s north, t west) -> field (x = 2 - t, y = s): mirror and rotate each piece
+    def to_field(seg):
+        if isinstance(seg, Line):
+            return Line((2 - seg.start[1], seg.start[0]), (2 - seg.end[1], seg.end[0]))
+        # (s, t) -> (x, y) = (2 - t, s) is a reflection: angles a -> pi/2 - a... via points
+        cx, cy = 2 - seg.center[1], seg.center[0]
+        a0 = math.atan2(seg.start[0] - cy, 2 - seg.start[1] - cx)
+        return Arc((cx, cy), seg.radius_m, a0, -seg.sweep_rad)
+
+    pieces = [to_field(s) for s in segs]
+    pieces += [Line((6.0, 30.0), (6.0, 0.0)), Line((10.0, 0.0), (10.0, 30.0))]
+    target = target_area(field, [zone])
+    cov = measure_coverage(field, target, list(enumerate(pieces)), 2.0)
+    h = 0.02
+    xs, ys = np.meshgrid(np.arange(h / 2, 12, h), np.arange(h / 2, 30, h))
+    pts = np.column_stack((xs.ravel(), ys.ravel()))
+    in_target = np.hypot(pts[:, 0] - 3.0, pts[:, 1] - 15.0) > 2.0
+    n = _layers(pts, pieces, 2.0)[in_target]
+    cell = h * h
+    assert cov.skip_area_m2 == pytest.approx((n == 0).sum() * cell, rel=0.03, abs=0.05)
+    assert cov.overlap_area_m2 == pytest.approx(np.clip(n - 1, 0, None).sum() * cell, rel=0.03, abs=0.05)
+    assert cov.skip_area_m2 > 1.0 and cov.overlap_area_m2 > 1.0, "the detour does leave skip and overlap"
+
+
+@pytest.mark.parametrize("name", ["paper_sec4", "paper_rz3", "pond", "farmyard"])
+def test_section_control_cuts_waste_without_growing_skip(name):
+    spec = load_mission(MISSIONS / f"{name}.toml")
+    by = {c: plan_mission(spec, spray_control=c).coverage for c in ("pass", "section")}
+    waste = {c: v.overlap_area_m2 + v.outside_area_m2 for c, v in by.items()}
+    assert waste["section"] < waste["pass"] * 0.9, waste
+    assert by["section"].skip_area_m2 <= by["pass"].skip_area_m2 * 1.01 + 1e-9
+
+
+def test_pump_commands_lead_the_spray_by_the_latency():
+    spec = load_mission(MISSIONS / "paper_sec4.toml")
+    route = plan_mission(spec, spray_control="pass").route
+    pos, on_cmd, on_spray = 0.0, None, None
+    for r in route.segments:
+        if on_cmd is None and r.pump:
+            on_cmd = pos
+        if on_spray is None and r.spraying:
+            on_spray = pos
+        pos += r.segment.length_m
+    # the first pass starts at the route start: its command cannot lead; check the second pass
+    starts = []
+    pos, prev = 0.0, None
+    for r in route.segments:
+        if prev is not None and r.spraying and not prev.spraying:
+            starts.append(pos)
+        if prev is not None and r.pump and not prev.pump:
+            starts.append(-pos)
+        pos += r.segment.length_m
+        prev = r
+    spray_starts = sorted(s for s in starts if s > 0)
+    cmd_starts = sorted(-s for s in starts if s < 0)
+    lead = spec.vehicle.speed_m_s * spec.vehicle.pump_latency_s
+    assert spray_starts and all(min(abs(c - (s - lead)) for c in cmd_starts) < 1e-6 for s in spray_starts)
