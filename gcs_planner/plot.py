@@ -96,11 +96,14 @@ def plot_plan(path: str | Path, problem: Problem, route: Route, coverage: Covera
     vmin = min(r.speed_m_s for r in route.segments)
     vmax = max(r.speed_m_s for r in route.segments)
     if dry:
-        ax.add_collection(LineCollection(list(np.concatenate(dry)), colors="#555555", lw=1.0, linestyles="--", zorder=6))
+        dry_lines = LineCollection(list(np.concatenate(dry)), colors="#555555", lw=1.0, linestyles="--", zorder=6)
+        ax.add_collection(dry_lines)
     spray_label = "spraying"
     if segs:
         if vmax - vmin > 1e-6:
-            lc = LineCollection(list(np.concatenate(segs)), array=np.concatenate(speeds), cmap="viridis", lw=2.2, zorder=7)
+            lc = LineCollection(
+                list(np.concatenate(segs)), array=np.concatenate(speeds), cmap="viridis", lw=2.2, zorder=7
+            )
             lc.set_clim(vmin, vmax)
             cb = fig.colorbar(lc, ax=ax, fraction=0.035, pad=0.02)
             cb.set_label("commanded speed (m/s)")

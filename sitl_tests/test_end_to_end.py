@@ -119,11 +119,11 @@ def test_exit_codes_bad_input_and_no_vehicle(tmp_path):
 
 
 def test_capacity_exceeded_exits_1_and_keeps_the_previous_mission(tmp_path):
-    small = SimProcess("--capacity", "100", "--speedup", "50")
+    small = SimProcess("--capacity", "150", "--speedup", "50")
     try:
         assert gcs("upload", PAPER, "--port", small.url).returncode == 0
         big = gcs("upload", str(ROOT / "missions" / "l_shaped.toml"), "--port", small.url)
-        assert big.returncode == 1 and "takes 100 mission items" in big.stderr
+        assert big.returncode == 1 and "takes 150 mission items" in big.stderr
         back = tmp_path / "back.waypoints"
         assert gcs("download", "--port", small.url, "-o", str(back)).returncode == 0
         planned = json.loads(gcs("plan", PAPER, "--json").stdout)["mission_items"]

@@ -8,6 +8,7 @@ import math
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -139,6 +140,21 @@ class _Progress:
             sys.stderr.write("\n")
 
 
+def _on_vehicle(args: argparse.Namespace, work: Callable[[Link, Vehicle], Any], hint: str = "") -> tuple[int, Any]:
+    """Connect, run ``work(link, vehicle)``; failures become the exit code (printed), else (0, result)."""
+    try:
+        link, vehicle = _connect(args)
+    except LinkError as exc:
+        return _fail(args, EXIT_LINK, str(exc)), None
+    with link:
+        try:
+            return EXIT_OK, work(link, vehicle)
+        except (MissionRejected, VerifyMismatch) as exc:
+            return _fail(args, EXIT_REJECTED, str(exc)), None
+        except LinkError as exc:
+            return _fail(args, EXIT_LINK, f"{exc}{hint}"), None
+
+
 def _fail(args: argparse.Namespace, code: int, message: str, **extra: Any) -> int:
     if getattr(args, "json", False):
         print(json.dumps({"ok": False, "error": message, **extra}))
@@ -177,17 +193,14 @@ def cmd_upload(args: argparse.Namespace) -> int:
             f"{args.file} does not validate ({len(findings)} finding(s)); not uploaded (--force to upload anyway)",
             findings=[asdict(f) for f in findings],
         )
-    try:
-        link, vehicle = _connect(args)
-    except LinkError as exc:
-        return _fail(args, EXIT_LINK, str(exc))
-    with link:
-        try:
-            reports = _upload(args, bundle, link, vehicle)
-        except (MissionRejected, VerifyMismatch) as exc:
-            return _fail(args, EXIT_REJECTED, str(exc))
-        except LinkError as exc:
-            return _fail(args, EXIT_LINK, f"{exc} (a reboot, a lost link, or a vehicle that requires MAVLink signing?)")
+    code, done = _on_vehicle(
+        args,
+        lambda link, v: (v, _upload(args, bundle, link, v)),
+        " (a reboot, a lost link, or a vehicle that requires MAVLink signing?)",
+    )
+    if code:
+        return code
+    vehicle, reports = done
     result = {
         "ok": True,
         "verified": all(r.verified for r in reports),
@@ -213,18 +226,14 @@ def cmd_download(args: argparse.Namespace) -> int:
     suffix = Path(args.output).suffix.lower()
     if suffix not in (".plan", ".waypoints"):
         raise InputError(args.output, "-o", "expected a .plan or .waypoints file name")
-    try:
-        link, vehicle = _connect(args)
-    except LinkError as exc:
-        return _fail(args, EXIT_LINK, str(exc))
-    profile = next((p for p in PROFILES.values() if p.autopilot_id == vehicle.autopilot), PROFILES["ardupilot"])
-    with link:
-        try:
-            bundle = download_bundle(link, (vehicle.system, vehicle.component), profile, timing=_timing(args))
-        except MissionRejected as exc:
-            return _fail(args, EXIT_REJECTED, str(exc))
-        except LinkError as exc:
-            return _fail(args, EXIT_LINK, str(exc))
+
+    def work(link: Link, vehicle: Vehicle) -> Any:
+        profile = next((p for p in PROFILES.values() if p.autopilot_id == vehicle.autopilot), PROFILES["ardupilot"])
+        return download_bundle(link, (vehicle.system, vehicle.component), profile, timing=_timing(args))
+
+    code, bundle = _on_vehicle(args, work)
+    if code:
+        return code
     write_text_atomic(args.output, dump_plan(bundle) if suffix == ".plan" else dump_waypoints(bundle))
     counts = {"mission": len(bundle.mission), "fence": len(bundle.fence), "rally": len(bundle.rally)}
     if args.json:
@@ -237,18 +246,13 @@ def cmd_download(args: argparse.Namespace) -> int:
 
 
 def cmd_clear(args: argparse.Namespace) -> int:
-    try:
-        link, vehicle = _connect(args)
-    except LinkError as exc:
-        return _fail(args, EXIT_LINK, str(exc))
-    with link:
-        try:
-            for t in (0, 1, 2):
-                clear_items(link, (vehicle.system, vehicle.component), t, _timing(args))
-        except MissionRejected as exc:
-            return _fail(args, EXIT_REJECTED, str(exc))
-        except LinkError as exc:
-            return _fail(args, EXIT_LINK, str(exc))
+    def work(link: Link, vehicle: Vehicle) -> None:
+        for t in (0, 1, 2):
+            clear_items(link, (vehicle.system, vehicle.component), t, _timing(args))
+
+    code, _ = _on_vehicle(args, work)
+    if code:
+        return code
     print(
         json.dumps({"ok": True, "cleared": list(TYPE_NAMES.values())}) if args.json else "cleared mission, fence, rally"
     )

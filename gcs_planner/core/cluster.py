@@ -19,12 +19,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from .obstacles import hugged_circle
-from .segments import Arc, Line, Segment
-from .traditional import DirectedCircle, tangent_points, taut_path
+from .segments import Line, Segment
+from .traditional import DirectedCircle, arc_between, tangent_points, taut_path
 
 __all__ = ["Blocker", "cluster_path", "interaction_interval"]
-
-_TAU = 2.0 * math.pi
 
 
 @dataclass(frozen=True, slots=True)
@@ -110,17 +108,6 @@ def _buried(hugs: Sequence[DirectedCircle], sides: Sequence[int]) -> set[int]:
                     out.add(j)
                     break
     return out
-
-
-def _arc(c: DirectedCircle, p: tuple[float, float], q: tuple[float, float]) -> Arc | None:
-    a0 = math.atan2(p[1] - c.center[1], p[0] - c.center[0])
-    a1 = math.atan2(q[1] - c.center[1], q[0] - c.center[0])
-    sweep = math.fmod(c.turn * (a1 - a0), _TAU)
-    if sweep < 0.0:
-        sweep += _TAU
-    if sweep < 1e-12 or sweep > _TAU - 1e-9:
-        return None
-    return Arc(c.center, c.radius_m, a0, c.turn * sweep)
 
 
 @dataclass(frozen=True, slots=True)
@@ -236,7 +223,7 @@ def _realise(items: list[_Item]) -> list[Segment] | None:
     turning = 0.0
     for k, item in enumerate(items):
         if isinstance(item, _Round):
-            arc = _arc(item.circle, entry[k], leave[k])
+            arc = arc_between(item.circle, entry[k], leave[k])
             if arc is not None:
                 if item.turn and abs(arc.sweep_rad) > math.pi + 1e-9:
                     return None  # an r_z turn of more than half a circle: the chain folds back

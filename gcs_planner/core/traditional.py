@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from .obstacles import hugged_circle
 from .segments import Arc, Line, Segment
 
-__all__ = ["DirectedCircle", "tangent_points", "taut_path", "shortest_taut_path"]
+__all__ = ["DirectedCircle", "tangent_points", "arc_between", "taut_path", "shortest_taut_path"]
 
 _TAU = 2.0 * math.pi
 
@@ -44,7 +44,8 @@ def tangent_points(a: DirectedCircle, b: DirectedCircle) -> tuple[tuple[float, f
     return p, r
 
 
-def _arc_between(c: DirectedCircle, p: tuple[float, float], q: tuple[float, float]) -> Arc | None:
+def arc_between(c: DirectedCircle, p: tuple[float, float], q: tuple[float, float]) -> Arc | None:
+    """The arc of ``c`` from ``p`` to ``q`` in its direction of travel; None when they coincide."""
     a0 = math.atan2(p[1] - c.center[1], p[0] - c.center[0])
     a1 = math.atan2(q[1] - c.center[1], q[0] - c.center[0])
     sweep = math.fmod(c.turn * (a1 - a0), _TAU)
@@ -76,7 +77,7 @@ def taut_path(
         for t in tangents:
             points += [t[0], t[1]]  # type: ignore[index]
         points.append((length_m, 0.0))
-        arcs = [_arc_between(c, points[2 * i], points[2 * i + 1]) for i, c in enumerate(chain)]
+        arcs = [arc_between(c, points[2 * i], points[2 * i + 1]) for i, c in enumerate(chain)]
         wrong = [i for i in range(1, len(chain) - 1) if arcs[i] is not None and abs(arcs[i].sweep_rad) > math.pi + 1e-9]  # type: ignore[union-attr]
         if wrong:
             del inner[wrong[0] - 1]

@@ -181,7 +181,13 @@ def test_plan_out_writes_every_mission_file(tmp_path):
     out = tmp_path / "out"
     r = run("plan", PAPER, "--out", str(out))
     assert r.returncode == 0, r.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["mission.plan", "mission.waypoints", "plan.geojson", "report.json"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "mission.plan",
+        "mission.waypoints",
+        "plan.geojson",
+        "plan.png",
+        "report.json",
+    ]
     report = json.loads((out / "report.json").read_text())
     assert report["mission_items"] > 50 and report["fence_items"] > 4 and report["rally_items"] == 1
     assert report["validation"] == [] and report["fence_left_out"] == []
