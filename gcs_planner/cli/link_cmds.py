@@ -349,6 +349,8 @@ def cmd_fly(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary))
     else:
+        where = "the built-in simulated autopilot" if sim is not None else args.port
+        print(f"{args.mission}: {bundle.profile.name} mission flown on {where}")
         print(f"uploaded and verified: {', '.join(f'{k} {v}' for k, v in summary['items'].items())} items")
         if "flown_length_m" in summary:
             print(
