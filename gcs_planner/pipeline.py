@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
 
 from .core.coverage import Coverage, footprint, measure_coverage, target_area
 from .core.route import Route, plan_route
@@ -36,10 +37,11 @@ class Planned:
     fence: FencePlan | None
 
 
-def coverage_of(spec: MissionSpec, route: Route) -> Coverage:
+def coverage_of(spec: MissionSpec, route: Route, target: BaseGeometry | None = None) -> Coverage:
     """The swath coverage of ``route``'s spraying pieces over the field less zones and holes."""
     problem = spec.problem()
-    target = target_area(problem.field, problem.zones, spec.hole_polygons())
+    if target is None:
+        target = target_area(problem.field, problem.zones, spec.hole_polygons())
     pieces = [(r.pass_index or 0, r.segment) for r in route.segments if r.spraying]
     strips = {
         pp.pass_.index: footprint(Line(pp.pass_.start, pp.pass_.end), problem.spray_radius_m)
@@ -73,7 +75,7 @@ def plan_mission(
     problem = spec.problem()
     target = target_area(problem.field, problem.zones, spec.hole_polygons())
     route = apply_spray_control(route, problem.field, target, problem.spray_radius_m, spec.spray_control(spray_control))
-    coverage = coverage_of(spec, route)
+    coverage = coverage_of(spec, route, target)
     frame = spec.frame()
     if frame is None:
         return Planned(spec, route, coverage, None, None)
