@@ -59,24 +59,7 @@ def theirs(port: int, n: int, cap_s: float) -> dict:
         if system is None:
             return {"ok": False, "error": "MAVSDK found no autopilot", "seconds": 0.0}
         raw = MissionRaw(system)
-        items = [
-            MissionItem(
-                i.seq,
-                i.frame,
-                i.command,
-                i.current,
-                i.autocontinue,
-                i.param1,
-                i.param2,
-                i.param3,
-                i.param4,
-                i.x,
-                i.y,
-                i.z,
-                i.mission_type,
-            )
-            for i in _items(n)
-        ]
+        items = [MissionItem(*i.wire()) for i in _items(n)]
         result: dict = {}
 
         def run() -> None:

@@ -1,4 +1,6 @@
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -21,3 +23,10 @@ def mission_files():
 
 def deg(a: float) -> float:
     return math.radians(a)
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
+    """``gcs-plan ARGS`` as a separate process, as a user runs it."""
+    return subprocess.run(
+        [sys.executable, "-m", "gcs_planner", *args], capture_output=True, text=True, timeout=120, cwd=ROOT
+    )

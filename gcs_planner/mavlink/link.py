@@ -95,23 +95,7 @@ def encode_message(mavconn: Any, msg: Message, target: tuple[int, int]) -> Any:
         )
     if isinstance(msg, ItemInt):
         i = msg.item
-        return m.mission_item_int_encode(
-            ts,
-            tc,
-            i.seq,
-            i.frame,
-            i.command,
-            i.current,
-            i.autocontinue,
-            i.param1,
-            i.param2,
-            i.param3,
-            i.param4,
-            i.x,
-            i.y,
-            i.z,
-            i.mission_type,
-        )
+        return m.mission_item_int_encode(ts, tc, *i.wire())
     if isinstance(msg, Ack):
         return m.mission_ack_encode(ts, tc, msg.result, msg.mission_type)
     if isinstance(msg, RequestList):

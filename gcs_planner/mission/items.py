@@ -82,6 +82,24 @@ class MissionItem:
     def has_position(self) -> bool:
         return self.command in POSITION_COMMANDS
 
+    def wire(self) -> tuple[int, int, int, int, int, float, float, float, float, int, int, float, int]:
+        """The fields after the target ids, in MAVLink's MISSION_ITEM_INT order (seq ... mission_type)."""
+        return (
+            self.seq,
+            self.frame,
+            self.command,
+            self.current,
+            self.autocontinue,
+            self.param1,
+            self.param2,
+            self.param3,
+            self.param4,
+            self.x,
+            self.y,
+            self.z,
+            self.mission_type,
+        )
+
     def renumbered(self, seq: int) -> MissionItem:
         return replace(self, seq=seq)
 

@@ -1,14 +1,12 @@
 """The command line as a user runs it: outputs, files, exit codes and one-line errors."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from gcs_planner.cli import main
-from tests.conftest import MISSIONS
+from tests.conftest import MISSIONS, run_cli
 
 PAPER = str(MISSIONS / "paper_sec4.toml")
 
@@ -22,8 +20,7 @@ min_turn_radius = 2.0
 """
 
 
-def run(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "gcs_planner", *args], capture_output=True, text=True, timeout=120)
+run = run_cli
 
 
 def test_plan_prints_a_summary_and_writes_the_report(tmp_path):

@@ -1,10 +1,8 @@
 """Pictures are written (PNG and SVG), atomically, for the paper's scenario."""
 
 import json
-import subprocess
-import sys
 
-from tests.conftest import MISSIONS, ROOT
+from tests.conftest import MISSIONS, run_cli
 
 PAPER = str(MISSIONS / "paper_sec4.toml")
 
@@ -12,13 +10,7 @@ PAPER = str(MISSIONS / "paper_sec4.toml")
 def test_plot_png_and_svg(tmp_path):
     for name in ("plan.png", "plan.svg"):
         target = tmp_path / name
-        r = subprocess.run(
-            [sys.executable, "-m", "gcs_planner", "plan", PAPER, "--plot", str(target)],
-            capture_output=True,
-            text=True,
-            timeout=120,
-            cwd=ROOT,
-        )
+        r = run_cli("plan", PAPER, "--plot", str(target))
         assert r.returncode == 0, r.stderr
         data = target.read_bytes()
         assert data.startswith(b"\x89PNG") if name.endswith(".png") else b"<svg" in data[:500]
@@ -27,13 +19,7 @@ def test_plot_png_and_svg(tmp_path):
 
 
 def test_out_writes_the_picture_and_the_coverage_report(tmp_path):
-    r = subprocess.run(
-        [sys.executable, "-m", "gcs_planner", "plan", PAPER, "--out", str(tmp_path / "o")],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=ROOT,
-    )
+    r = run_cli("plan", PAPER, "--out", str(tmp_path / "o"))
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "o" / "plan.png").read_bytes().startswith(b"\x89PNG")
     report = json.loads((tmp_path / "o" / "report.json").read_text())
@@ -51,11 +37,5 @@ def test_out_writes_the_picture_and_the_coverage_report(tmp_path):
 
 
 def test_bad_plot_name_is_refused(tmp_path):
-    r = subprocess.run(
-        [sys.executable, "-m", "gcs_planner", "plan", PAPER, "--plot", str(tmp_path / "x.jpg")],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=ROOT,
-    )
+    r = run_cli("plan", PAPER, "--plot", str(tmp_path / "x.jpg"))
     assert r.returncode == 2 and "--plot" in r.stderr
