@@ -27,7 +27,8 @@ from ..mavlink.sim.runner import Faults, SimConfig, SimVehicle, free_udp_port
 from ..mavlink.upload import clear_items, download_bundle, upload_bundle
 from ..mission.profiles import PROFILES
 from ..mission.validate import validate_bundle
-from ..pipeline import load_bundle
+from ..pipeline import checks_for, load_bundle, plan_mission
+from ..spec import load_mission
 from ..track import read_track, track_summary
 
 __all__ = ["add_link_commands"]
@@ -292,7 +293,11 @@ def cmd_sim(args: argparse.Namespace) -> int:
 
 
 def cmd_fly(args: argparse.Namespace) -> int:
-    bundle, checks, spec = load_bundle(args.mission)
+    spec = load_mission(args.mission)
+    planned = plan_mission(spec)
+    if planned.bundle is None:
+        raise InputError(spec.source, "[mission] origin", "missing (needed to build the mission items)")
+    bundle, checks = planned.bundle, checks_for(spec)
     findings = validate_bundle(bundle, checks)
     if findings and not args.force:
         return _fail(
@@ -302,17 +307,17 @@ def cmd_fly(args: argparse.Namespace) -> int:
     track = args.track or str(Path(tempfile.mkdtemp(prefix="gcs-plan-")) / "track.csv")
     if args.port == "sim":
         port = free_udp_port()
-        limits = spec.vehicle.limits() if spec is not None else None
+        limits = spec.vehicle.limits()
         cfg = SimConfig(
             autopilot=bundle.profile.name,
             home=(bundle.home_lat_deg, bundle.home_lon_deg, bundle.home_alt_m),
-            speed_m_s=limits.speed_m_s if limits else 5.0,
-            max_lateral_accel_m_s2=limits.max_lateral_accel_m_s2 if limits else 12.5,
+            speed_m_s=limits.speed_m_s,
+            max_lateral_accel_m_s2=limits.max_lateral_accel_m_s2,
             speedup=args.speedup,
             track_path=track,
             boot_s=0.0,
-            spray_on_pwm=spec.vehicle.spray.on_pwm if spec is not None else 1900,
-            pump_latency_s=spec.vehicle.pump_latency_s if spec is not None else 0.3,
+            spray_on_pwm=spec.vehicle.spray.on_pwm,
+            pump_latency_s=spec.vehicle.pump_latency_s,
         )
         sim = SimVehicle(f"udpin:127.0.0.1:{port}", cfg).start()
         args = replace_ns(args, port=f"udpout:127.0.0.1:{port}", attempts=3)
@@ -329,8 +334,10 @@ def cmd_fly(args: argparse.Namespace) -> int:
                 _check_at_home(link, target, bundle)
                 reports = _upload(args, bundle, link, vehicle)
                 start_mission(link, target, vehicle.autopilot)
-                expected = 56.0 if spec is None else 3 * 60.0
-                wait_mission_end(link, target, timeout_s=max(60.0, expected))
+                # wall time to wait: the planned flight (faster in the simulator), with room for climb,
+                # landing and a tracking slower than planned
+                pace = args.speedup if sim is not None else 1.0
+                wait_mission_end(link, target, timeout_s=60.0 + 3.0 * planned.route.flight_time_s / pace)
             except (MissionRejected, VerifyMismatch) as exc:
                 return _fail(args, EXIT_REJECTED, str(exc))
             except LinkError as exc:
@@ -350,7 +357,10 @@ def cmd_fly(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         where = "the built-in simulated autopilot" if sim is not None else args.port
+        route = planned.route
         print(f"{args.mission}: {bundle.profile.name} mission flown on {where}")
+        print(f"planned          {route.total_length_m:.1f} m, about {route.flight_time_s:.1f} s, "
+              f"coverage {planned.coverage.coverage_pct:.1f} %")
         print(f"uploaded and verified: {', '.join(f'{k} {v}' for k, v in summary['items'].items())} items")
         if "flown_length_m" in summary:
             print(
