@@ -8,14 +8,11 @@ from collections.abc import Sequence
 from typing import Any
 
 from ..core.route import TURNING
-from ..errors import InputError
+from ..errors import EXIT_FAIL, GcsPlannerError
 from . import plan_cmds
 from .link_cmds import add_link_commands
 
 __all__ = ["main"]
-
-EXIT_FAIL, EXIT_BAD_INPUT = 1, 2
-
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
@@ -64,9 +61,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     run: Any = args.run
     try:
         return int(run(args))
-    except InputError as exc:
+    except GcsPlannerError as exc:
         print(f"gcs-plan: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return exc.exit_code
     except OSError as exc:
         print(f"gcs-plan: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_FAIL
