@@ -182,6 +182,7 @@ def plan(
     small = tuple(zones[i].name for i in hit if is_small(zones[i].radius_m, problem.turn_radius_m))
     if method == "traditional":
         trad_paths, trad_detours = _plan_traditional(passes, by_pass, zones, checker, problem.turn_radius_m)
+        _assert_clear(trad_paths, checker, zones)
         total_l, total_s = sum(p.length_m for p in trad_paths), sum(p.area_m2 for p in trad_paths)
         value = float(problem.objective(total_l, total_s, scale))
         return Plan(
@@ -193,6 +194,7 @@ def plan(
     result = strategy(choices, lambda dl, ds: problem.objective(baseline + dl, ds, scale))
     picked = [g.candidates[k] for g, k in zip(groups, result.choice)]
     pass_paths, detours, clusters = _assemble(passes, groups, picked, zones, problem.turn_radius_m)
+    _assert_clear(pass_paths, checker, zones)
     return Plan(
         method,
         pass_paths,
@@ -326,7 +328,9 @@ def _candidate(
             if built is None:
                 return None, "no curvature-feasible path (the zones overlap or leave no room to weave)"
             local = built
-        segs = _global(local, p)
+        # The candidate replaces the pass between its ends: the straight pass either side of it,
+        # as far as its zones reach, must clear them too (a zone the chain left out lies there).
+        segs = _global(_with_pass_reach(local, blockers), p)
         hit = checker.zone_violation(segs)
         if hit is not None and hit.zone_index is not None:
             z = zones[hit.zone_index]
@@ -347,6 +351,15 @@ def _candidate(
 
 
 _MAX_NEIGHBOURS = 4
+
+
+def _with_pass_reach(local: list[Segment], blockers: Sequence[Blocker]) -> list[Segment]:
+    """``local`` with the straight pass before and after it over the stretch its blockers occupy."""
+    lo = min(b.s_m - b.radius_m for b in blockers)
+    hi = max(b.s_m + b.radius_m for b in blockers)
+    s0, s1 = local[0].start[0], local[-1].end[0]
+    out = [Line((lo, 0.0), (s0, 0.0))] if lo < s0 else []
+    return out + local + ([Line((s1, 0.0), (hi, 0.0))] if hi > s1 else [])
 
 
 def _assemble(
@@ -396,6 +409,19 @@ def _assemble(
         area = sum(c.closed_form[1] if c.closed_form else c.area_m2 for c in here)
         pass_paths.append(PassPath(p, tuple(_global(local, p)), extra, area))
     return tuple(pass_paths), tuple(detours), tuple(clusters)
+
+
+def _assert_clear(pass_paths: Sequence[PassPath], checker: ClearanceChecker, zones: Sequence[Zone]) -> None:
+    """Every assembled pass, straight pieces included, clears every zone: never hand out less."""
+    for pp in pass_paths:
+        hit = checker.zone_violation(pp.segments)
+        if hit is not None and hit.zone_index is not None:
+            z = zones[hit.zone_index]
+            raise PlanningError(
+                f"pass {pp.pass_.index} comes {-hit.clearance_m:.3f} m inside zone {z.name!r}: "
+                "no safe detour was found for it",
+                (z.name,),
+            )
 
 
 def _plan_traditional(

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from shapely.geometry import LineString, Point
@@ -15,7 +15,7 @@ from .dubins import dubins_shortest
 from .passes import Pass, fly_lines, generate_passes, lines_of, pass_axes
 from .planner import Plan, Problem, plan
 from .search import Search
-from .segments import Segment, sample_path
+from .segments import Segment, sample_path, split_segment
 from .turns import STRATEGIES, line_order, turn_segments, turn_speed_radius
 from .vehicle import VehicleLimits
 
@@ -173,9 +173,40 @@ def _route(
     last = p.passes[-1]
     back = _return(last.segments[-1].end, last.pass_, home_xy, problem, rz)
     out += [RouteSegment(s, v, False, "return") for s in back]
+    out = _brake_before_slow_pieces(out, limits)
     route = Route(strategy, p, tuple(out), tuple(pp.pass_.index for pp in p.passes), home_xy, limits)
     _check_fits(route, problem)
     return route
+
+
+def _brake_before_slow_pieces(out: list[RouteSegment], limits: VehicleLimits) -> list[RouteSegment]:
+    """Command each slow-down early enough to be at the slower speed where the slow piece starts.
+
+    An autopilot changes speed when it reaches the waypoint carrying DO_CHANGE_SPEED and then
+    brakes at its acceleration limit, so a slow turn commanded at its own start would be entered
+    at cruise speed. The pieces within (v1^2 - v2^2) / 2a before it get the slower speed (the
+    piece where braking must begin is split there); nothing moves, only the speeds.
+    """
+    res = list(out)
+    i = 1
+    while i < len(res):
+        v_prev, v_new = res[i - 1].speed_m_s, res[i].speed_m_s
+        if v_new < v_prev - 1e-9:
+            need = (v_prev**2 - v_new**2) / (2.0 * limits.max_accel_m_s2)
+            j = i - 1
+            while j >= 0 and need > 1e-9 and res[j].speed_m_s > v_new + 1e-9:
+                r = res[j]
+                length = r.segment.length_m
+                if length > need + 1e-6:
+                    head, tail = split_segment(r.segment, length - need)
+                    res[j : j + 1] = [replace(r, segment=head), replace(r, segment=tail, speed_m_s=v_new)]
+                    i += 1
+                    break
+                res[j] = replace(r, speed_m_s=v_new)
+                need -= length
+                j -= 1
+        i += 1
+    return res
 
 
 def _lateral(xy: tuple[float, float], normal: tuple[float, float]) -> float:

@@ -10,7 +10,7 @@ import numpy as np
 from ..core.route import Route
 from ..core.segments import Arc
 from ..geo import LocalFrame
-from .densify import arc_waypoints
+from .densify import arc_waypoints, touch_angles
 from .items import Cmd, Frame, MissionItem, MissionType, item
 from .profiles import AutopilotProfile
 
@@ -69,6 +69,7 @@ def route_to_mission(
     home_ll = frame.to_geo(np.array([route.home]))[0]
     hx, hy = _deg_e7(home_ll[0]), _deg_e7(home_ll[1])
     out: list[MissionItem] = []
+    zones = [(z.center, z.radius_m) for z in route.plan.zones]
 
     def add(command: int, **kw: object) -> None:
         out.append(item(len(out), command, **kw))  # type: ignore[arg-type]
@@ -97,11 +98,7 @@ def route_to_mission(
             angle = -math.degrees(seg.sweep_rad)  # MAVLink: positive clockwise
             add(Cmd.NAV_ARC_WAYPOINT, params=(angle, 0.0, 0.0, 0.0), x=_deg_e7(e[0]), y=_deg_e7(e[1]), z=alt)
             continue
-        pts = (
-            arc_waypoints(seg, settings.chord_tolerance_m, settings.min_waypoint_spacing_m)
-            if isinstance(seg, Arc)
-            else [seg.end]
-        )
+        pts = _arc_points(seg, zones, settings) if isinstance(seg, Arc) else [seg.end]
         for lat, lon in frame.to_geo(np.array(pts)):
             add(Cmd.NAV_WAYPOINT, params=(0.0, 0.0, 0.0, yaw), x=_deg_e7(lat), y=_deg_e7(lon), z=alt)
     if spraying:
@@ -112,6 +109,15 @@ def route_to_mission(
         add(Cmd.NAV_RETURN_TO_LAUNCH, frame=Frame.MISSION)
     out[first] = replace(out[first], current=1)  # as QGC and MAVSDK mark the first item
     return out
+
+
+def _arc_points(
+    arc: Arc, zones: list[tuple[tuple[float, float], float]], settings: MissionSettings
+) -> list[tuple[float, float]]:
+    """An arc's waypoints, touching it where a zone outside it comes close (see ``densify``)."""
+    tol = settings.chord_tolerance_m
+    touch = touch_angles(arc, zones, 2.0 * tol)
+    return arc_waypoints(arc, tol, settings.min_waypoint_spacing_m, touch)
 
 
 def waypoint_xy(items: list[MissionItem], frame: LocalFrame) -> np.ndarray:

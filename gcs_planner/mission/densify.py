@@ -3,9 +3,16 @@
 An autopilot flies straight legs between waypoints. Legs of a polygon *inscribed* in an arc (its
 chords) cut inside the arc, and so into a zone the arc hugs. The legs of the *circumscribed*
 polygon are tangent to the arc's circle, so they never come closer to its centre than the arc,
-and at the arc's ends they lie on the arc's own tangent: a zone the arc touches from outside
-stays on the far side of that tangent. The price is a deviation outwards, R / cos(d / 2) - R at
-the polygon's corners for an angular step d.
+and at the arc's ends they lie on the arc's own tangent. The price is a deviation outwards,
+R / cos(d / 2) - R at the polygon's corners for an angular step d, towards whatever lies outside
+the arc (a zone an entry, exit or valley turn passes close by). So the polygon also touches the
+arc where such a zone comes closest (``touch_angles_rad``): there its leg lies on the arc's
+tangent, beyond which the zone is, and the zone curves away from the arc faster than the
+polygon's corners stray from it.
+
+An autopilot also rounds every waypoint corner towards its inside (ArduCopter starts the rounding
+before the leg's tangent point and flies a few centimetres inside a circumscribed arc): the
+mission file's corner allowance grows every zone by that much, so the planner keeps room for it.
 """
 
 from __future__ import annotations
@@ -27,24 +34,49 @@ def _step(radius_m: float, chord_tol_m: float, min_spacing_m: float) -> float:
     return max(by_tol, by_spacing)
 
 
-def arc_waypoints(arc: Arc, chord_tol_m: float, min_spacing_m: float = 0.0) -> list[tuple[float, float]]:
+def arc_waypoints(
+    arc: Arc, chord_tol_m: float, min_spacing_m: float = 0.0, touch_angles_rad: Sequence[float] = ()
+) -> list[tuple[float, float]]:
     """The waypoints after the arc's start: the circumscribed polygon's corners, then the arc's end.
 
-    Within ``chord_tol_m`` of the arc unless ``min_spacing_m`` forces fewer, longer legs.
+    Within ``chord_tol_m`` of the arc unless ``min_spacing_m`` forces fewer, longer legs. The
+    polygon also touches the arc at each of ``touch_angles_rad`` (angles on the arc's circle)
+    inside the arc, which are waypoints too.
     """
     if chord_tol_m <= 0:
         raise ValueError(f"chord_tol_m must be > 0, got {chord_tol_m!r}")
     if arc.length_m < min_spacing_m:
         return [arc.end]  # too short for a corner: its chord strays at most L^2 / 8R inside
     sweep = abs(arc.sweep_rad)
-    n = max(1, math.ceil(sweep / _step(arc.radius_m, chord_tol_m, min_spacing_m) - 1e-9))
-    d = sweep / n
-    corner_r = arc.radius_m / math.cos(d / 2.0)
+    # the touch points as distances along the arc (as angles from its start, in its direction)
+    cuts = sorted(
+        a
+        for a in (((t - arc.start_angle_rad) * arc.turn_sign) % (2.0 * math.pi) for t in touch_angles_rad)
+        if 1e-6 < a * arc.radius_m and (sweep - a) * arc.radius_m > 1e-6
+    )
+    step = _step(arc.radius_m, chord_tol_m, min_spacing_m)
+    out: list[tuple[float, float]] = []
+    for lo, hi in zip([0.0, *cuts], [*cuts, sweep]):
+        n = max(1, math.ceil((hi - lo) / step - 1e-9))
+        d = (hi - lo) / n
+        corner_r = arc.radius_m / math.cos(d / 2.0)
+        for k in range(n):
+            a = arc.start_angle_rad + arc.turn_sign * (lo + d * (k + 0.5))
+            out.append((arc.center[0] + corner_r * math.cos(a), arc.center[1] + corner_r * math.sin(a)))
+        out.append(arc.point_at_angle(arc.start_angle_rad + arc.turn_sign * hi))
+    out[-1] = arc.end
+    return out
+
+
+def touch_angles(arc: Arc, zones: Sequence[tuple[tuple[float, float], float]], reach_m: float) -> list[float]:
+    """Angles (on the arc's circle) where zones outside it, within ``reach_m`` of the arc, come closest."""
     out = []
-    for k in range(n):
-        a = arc.start_angle_rad + arc.turn_sign * d * (k + 0.5)
-        out.append((arc.center[0] + corner_r * math.cos(a), arc.center[1] + corner_r * math.sin(a)))
-    out.append(arc.end)
+    for c, radius in zones:
+        if arc.distance_to(c) - radius > reach_m:
+            continue
+        dx, dy = c[0] - arc.center[0], c[1] - arc.center[1]
+        if math.hypot(dx, dy) + radius > arc.radius_m + 1e-9:  # some of the zone is outside the circle
+            out.append(math.atan2(dy, dx))
     return out
 
 

@@ -57,8 +57,13 @@ def test_skip_row_order_has_one_slow_down_resume_pair(name, order, adjacent_turn
     assert route.pass_order == order
     assert route.speed_changes == 2
     slow = [r for r in route.segments if r.speed_m_s < v - 1e-9]
-    assert slow and all(r.kind == "turn" for r in slow)
+    assert slow and any(r.kind == "turn" for r in slow)
     assert slow[0].speed_m_s == pytest.approx(v * math.sqrt(2.0 / 3.0))  # v' = v sqrt(r / r_z), r = r_p
+    # the slow turn is commanded early enough to brake to v' at max_accel before it starts
+    brake = [r for r in slow if r.kind != "turn"]
+    need = (v**2 - slow[0].speed_m_s ** 2) / (2 * spec.vehicle.limits().max_accel_m_s2)
+    assert all(r.kind == "pass" for r in brake)
+    assert sum(r.segment.length_m for r in brake) == pytest.approx(need)
     # the slow turn is the one between the two classes of lines
     assert len(_turns(route)) == len(order) - 1
     baseline, _ = _route(name, "slow-down")
