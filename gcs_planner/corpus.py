@@ -7,10 +7,9 @@ a complete mission (origin, vehicle, obstacles) as a user would write it.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
-
-import json
 
 import numpy as np
 from shapely.geometry import Point, Polygon

@@ -12,6 +12,7 @@ import numpy as np
 from shapely.geometry import Polygon
 
 from ..errors import PlanningError
+from .chain import ChainZone, pareto_front
 from .clearance import ClearanceChecker
 from .cluster import Blocker, cluster_path, interaction_interval
 from .detours import improved_detour
@@ -22,11 +23,11 @@ from .search import ClusterChoices, Evaluate, ExactSearch, Option, Search
 from .segments import Line, Segment, area_between_path_and_axis, path_length, sample_path
 from .traditional import shortest_taut_path
 
-__all__ = ["Problem", "DetourChoice", "Cluster", "PassPath", "Plan", "plan", "side_choices", "METHODS", "MAX_CLUSTER"]
+__all__ = ["Problem", "DetourChoice", "Cluster", "PassPath", "Plan", "plan", "side_choices", "METHODS"]
 
 METHODS = ("improved", "traditional")
 SIDE_NAMES = {1: "left", -1: "right"}
-MAX_CLUSTER = 12  # side choices in one cluster are enumerated: 2^12 paths at most
+MAX_ENUMERATED = 10  # clusters this small also try every side choice of the older constructions
 
 
 @dataclass(frozen=True, slots=True)
@@ -283,19 +284,21 @@ def _cluster(
 ) -> _PassCluster:
     rz = problem.turn_radius_m
     names = tuple(zones[b.zone_index].name for b in group)
-    if len(group) > MAX_CLUSTER:
-        raise PlanningError(
-            f"pass {p.index}: {len(group)} obstacles interact along the pass ({', '.join(names)}); "
-            f"at most {MAX_CLUSTER} can be passed as one cluster (merge them into fewer, larger zones)",
-            names,
-        )
-    candidates, reasons = [], []
-    for sides in itertools.product((1, -1), repeat=len(group)):
-        cand, why = _candidate(p, group, sides, zones, checker, rz)
-        if cand is None:
-            reasons.append(f"{'/'.join(SIDE_NAMES[s] for s in sides)}: {why}")
-        else:
-            candidates.append(cand)
+    candidates: list[_Candidate] = []
+    reasons: list[str] = []
+    if len(group) > 1:
+        candidates = _chain_candidates(p, group, zones, checker, rz)
+        if not candidates and len(group) <= MAX_ENUMERATED:
+            reasons.append("no chain round them clears every zone")
+    if len(group) == 1 or (not candidates and len(group) <= MAX_ENUMERATED):
+        for sides in itertools.product((1, -1), repeat=len(group)):
+            cand, why = _candidate(p, group, sides, zones, checker, rz)
+            if cand is None:
+                reasons.append(f"{'/'.join(SIDE_NAMES[s] for s in sides)}: {why}")
+            else:
+                candidates.append(cand)
+    if not candidates and not reasons:
+        reasons.append(f"no chain round these {len(group)} zones clears every zone")
     if not candidates:
         what = f"obstacle {names[0]!r}" if len(names) == 1 else f"obstacles {', '.join(map(repr, names))}"
         raise PlanningError(f"{what} on pass {p.index} cannot be passed safely: " + "; ".join(reasons), names)
@@ -351,6 +354,56 @@ def _candidate(
 
 
 _MAX_NEIGHBOURS = 4
+
+
+def _chain_candidates(
+    p: Pass, group: list[Blockage], zones: Sequence[Zone], checker: ClearanceChecker, rz: float
+) -> list[_Candidate]:
+    """The Pareto front of a cluster's side choices, by dynamic programming along the chain.
+
+    Zones near the cluster that do not touch the pass join the chain on their own side (they
+    may be in a detour's way, like the paper's D2); any zone may be left out of it where the path
+    clears it anyway.
+    """
+    inside = {b.zone_index for b in group}
+    lo = min(b.s_m - b.radius_m for b in group) - 2.0 * rz
+    hi = max(b.s_m + b.radius_m for b in group) + 2.0 * rz
+    reach = max(abs(b.t_m) + b.radius_m for b in group) + 2.0 * rz
+    chain: list[tuple[float, ChainZone, int | None]] = [
+        (b.s_m, ChainZone(Blocker(b.s_m, b.t_m, b.radius_m)), k) for k, b in enumerate(group)
+    ]
+    others = [i for i in range(len(zones)) if i not in inside]
+    if others:
+        st = p.to_local(np.array([zones[i].center for i in others]))
+        for i, (s_z, t_z) in zip(others, st):
+            r = zones[i].radius_m
+            if lo - r < s_z < hi + r and abs(t_z) - r < reach:
+                side = 1 if t_z >= 0 else -1
+                chain.append((float(s_z), ChainZone(Blocker(float(s_z), float(t_z), r), (side,)), None))
+    chain.sort(key=lambda c: c[0])
+
+    def accept(pieces: Sequence[Segment]) -> bool:
+        segs = _global(pieces, p)
+        return checker.zone_violation(segs) is None and not checker.leaves_area(segs)
+
+    out = []
+    for path in pareto_front([c[1] for c in chain], rz, accept):
+        sides = [0] * len(group)
+        for (_, z, k), side in zip(chain, path.sides):
+            if k is not None:
+                sides[k] = side if side != 0 else _side_passed(path.segments, z.blocker)
+        out.append(_Candidate(tuple(sides), path.segments, path.extra_length_m, path.area_m2, None, "clustered"))
+    return out
+
+
+def _side_passed(segments: Sequence[Segment], b: Blocker) -> int:
+    """Which side of zone ``b`` a path left out of its chain passes: +1 to the left of its centre."""
+    near = min(segments, key=lambda seg: seg.distance_to((b.s_m, b.t_m)))
+    if isinstance(near, Line):
+        t_mid = 0.5 * (near.start[1] + near.end[1])
+    else:
+        t_mid = near.point_at_angle(near.start_angle_rad + 0.5 * near.sweep_rad)[1]
+    return 1 if t_mid >= b.t_m else -1
 
 
 def _with_pass_reach(local: list[Segment], blockers: Sequence[Blocker]) -> list[Segment]:

@@ -19,19 +19,10 @@ def _total(clusters, evaluate, combo):
 
 
 def _brute_force_sides(clusters, evaluate):
-    """Every one of the 2^n side choices; a choice is feasible when each cluster offers it."""
-    n = sum(c.size for c in clusters)
-    lookup = [{o.sides: o for o in c.options} for c in clusters]
+    """Every combination of the clusters' options (each cluster's exact front of side choices)."""
     best = math.inf
-    for bits in itertools.product((1, -1), repeat=n):
-        pos, opts = 0, []
-        for c, table in zip(clusters, lookup):
-            opts.append(table.get(bits[pos : pos + c.size]))
-            pos += c.size
-        if any(o is None for o in opts):
-            continue
-        dl, ds = sum(o.extra_length_m for o in opts), sum(o.area_m2 for o in opts)
-        best = min(best, float(evaluate(np.array([dl]), np.array([ds]))[0]))
+    for combo in itertools.product(*[range(len(c.options)) for c in clusters]):
+        best = min(best, _total(clusters, evaluate, combo))
     return best
 
 
