@@ -38,8 +38,8 @@ def _outline(rng: np.random.Generator, kind: str) -> tuple[list[tuple[float, flo
     w, h = float(rng.uniform(30, 140)), float(rng.uniform(30, 140))
     holes: list[list[tuple[float, float]]] = []
     if kind == "skewed":
-        j = lambda: float(rng.uniform(-0.2, 0.2))  # noqa: E731
-        pts = [(0.0, 0.0), (w, h * j()), (w * (1 + j()), h), (w * j(), h * (1 + j()))]
+        j = [float(v) for v in rng.uniform(-0.2, 0.2, 5)]
+        pts = [(0.0, 0.0), (w, h * j[0]), (w * (1 + j[1]), h), (w * j[2], h * (1 + j[3]))]
     elif kind == "l_shape":
         bw, bh = w * float(rng.uniform(0.3, 0.6)), h * float(rng.uniform(0.3, 0.6))
         pts = [(0.0, 0.0), (w, 0.0), (w, h - bh), (w - bw, h - bh), (w - bw, h), (0.0, h)]

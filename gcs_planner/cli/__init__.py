@@ -31,6 +31,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--check-optimal", action="store_true", help="also run the exact solver and report whether the plan is optimal"
     )
+    p.add_argument(
+        "--force", action="store_true", help="write the mission files even when the planned mission fails validation"
+    )
     p.set_defaults(run=plan_cmds.cmd_plan)
     c = sub.add_parser("compare", help="compare detour methods and turning strategies (the paper's tables)")
     c.add_argument("mission", help="mission file (TOML)")
@@ -40,6 +43,7 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("mission", help="mission file (TOML)")
     e.add_argument("--format", required=True, choices=plan_cmds.EXPORTS, help="file format")
     e.add_argument("-o", "--output", required=True, metavar="FILE", help="file to write")
+    e.add_argument("--force", action="store_true", help="write the file even when the mission fails validation")
     e.set_defaults(run=plan_cmds.cmd_export)
     v = sub.add_parser("validate", help="dry-run checks of a mission (exit 0 valid, 1 findings, 2 unreadable)")
     v.add_argument("file", help="FILE.plan, FILE.waypoints or MISSION.toml")

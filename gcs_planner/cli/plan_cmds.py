@@ -9,12 +9,12 @@ from dataclasses import asdict
 from pathlib import Path
 
 from ..core.route import STRATEGIES
-from ..errors import InputError
+from ..errors import InputError, ValidationFailed
 from ..fileio import write_text_atomic
 from ..formats.geojson import dump_geojson
 from ..formats.qgc_plan import dump_plan
 from ..formats.waypoints import dump_waypoints
-from ..mission.validate import validate_bundle
+from ..mission.validate import Finding, validate_bundle
 from ..pipeline import Planned, checks_for, load_bundle, plan_mission
 from ..report import comparison_rows, coverage_report, route_report, turning_rows
 from ..spec import load_mission
@@ -83,6 +83,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
         )
     if args.plot:
         _picture(args.plot, planned, report)
+    refused = bool(findings) and not args.force
+    if refused:
+        files = {}  # a mission its own checks reject is not handed out (report.json says why)
     if args.out:
         names = {"plan": "mission.plan", "waypoints": "mission.waypoints", "geojson": "plan.geojson"}
         out = {names[k]: v for k, v in files.items()}
@@ -91,16 +94,27 @@ def cmd_plan(args: argparse.Namespace) -> int:
         _picture(str(Path(args.out) / "plan.png"), planned, report)
     if args.json:
         print(json.dumps(report))
-        return 0
-    print(plan_summary(report, [o.name for o in spec.obstacles]))
-    if not files:
-        print("  mission files    none: the mission file has no [mission] origin")
-    for f in findings:
-        print(f"  warning          {f}")
-    if args.out:
-        written = ["report.json", "plan.png"] + (["mission.plan", "mission.waypoints", "plan.geojson"] if files else [])
-        print(f"  wrote            {args.out}/ ({', '.join(written)})")
+    else:
+        print(plan_summary(report, [o.name for o in spec.obstacles]))
+        if planned.bundle is None:
+            print("  mission files    none: the mission file has no [mission] origin")
+        for f in findings:
+            print(f"  {'finding' if refused else 'warning'}          {f}")
+        if args.out:
+            written = ["report.json", "plan.png"] + [n for n in ("mission.plan", "mission.waypoints", "plan.geojson") if files]
+            print(f"  wrote            {args.out}/ ({', '.join(written)})")
+    if refused:
+        raise _rejected(spec.source, findings)
     return 0
+
+
+def _rejected(source: str, findings: list[Finding]) -> ValidationFailed:
+    """The error for a mission that fails its own validation: no mission file is handed out."""
+    return ValidationFailed(
+        f"{source}: the planned mission fails validation ({len(findings)} finding(s), first: {findings[0]}); "
+        "no mission file written (--force writes it anyway)",
+        tuple(str(f) for f in findings),
+    )
 
 
 def _picture(path: str, planned: Planned, report: dict[str, object]) -> None:
@@ -162,9 +176,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_export(args: argparse.Namespace) -> int:
     spec = load_mission(args.mission)
-    files = _mission_files(plan_mission(spec))
-    if not files:
+    planned = plan_mission(spec)
+    files = _mission_files(planned)
+    if not files or planned.bundle is None:
         raise InputError(spec.source, "[mission] origin", "missing (needed to export a mission in lat/lon)")
+    findings = validate_bundle(planned.bundle, checks_for(spec))
+    if findings and not args.force:
+        raise _rejected(spec.source, findings)
     write_text_atomic(args.output, files[args.format])
     print(f"wrote {args.output}")
     return 0

@@ -16,6 +16,7 @@ Frame: the pass's local (s along travel, t to the left), the pass on t = 0.
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import math
 from collections.abc import Callable, Sequence
@@ -220,15 +221,26 @@ class _Label:
     sides: tuple[tuple[int, int], ...]  # (zone, side) of this step's kept zone
 
 
-def _dominates(a: _Label, b: _Label) -> bool:
-    return a.length <= b.length + 1e-9 and a.area <= b.area + 1e-9
+class _Front:
+    """Labels no other label dominates, kept sorted by length with strictly falling area."""
 
+    def __init__(self) -> None:
+        self.lengths: list[float] = []
+        self.labels: list[_Label] = []
 
-def _insert(front: list[_Label], lab: _Label) -> None:
-    if any(_dominates(f, lab) for f in front):
-        return
-    front[:] = [f for f in front if not _dominates(lab, f)]
-    front.append(lab)
+    def insert(self, lab: _Label) -> None:
+        k = bisect.bisect_right(self.lengths, lab.length + 1e-9)
+        if k > 0 and self.labels[k - 1].area <= lab.area + 1e-9:
+            return  # a label no longer and no larger exists
+        end = k
+        while end < len(self.labels) and self.labels[end].area >= lab.area - 1e-9:
+            end += 1
+        # labels of (about) the same length but larger area go too
+        start = k
+        while start > 0 and self.lengths[start - 1] >= lab.length - 1e-9:
+            start -= 1
+        self.lengths[start:end] = [lab.length]
+        self.labels[start:end] = [lab]
 
 
 def pareto_front(zones: Sequence[ChainZone], turn_radius_m: float, accept: Accept) -> list[ChainPath]:
@@ -236,7 +248,7 @@ def pareto_front(zones: Sequence[ChainZone], turn_radius_m: float, accept: Accep
     m = _Model(zones, turn_radius_m, accept)
     n = len(zones)
     # at[k]: states (j, sj, sk) -> labels, for chains whose last kept zone is k (j = -1: the pass)
-    at: list[dict[tuple[int, int, int], list[_Label]]] = [{} for _ in range(n)]
+    at: list[dict[tuple[int, int, int], _Front]] = [{} for _ in range(n)]
     for k in range(min(n, MAX_SKIP + 1)):
         for sk in zones[k].sides:
             link = m.link(-1, 0, k, sk)
@@ -250,8 +262,8 @@ def pareto_front(zones: Sequence[ChainZone], turn_radius_m: float, accept: Accep
                     None,
                     ((k, sk),),
                 )
-                _insert(at[k].setdefault((-1, 0, sk), []), lab)
-    ends: list[_Label] = []
+                at[k].setdefault((-1, 0, sk), _Front()).insert(lab)
+    ends = _Front()
     for k in range(n):
         for (j, sj, sk), labels in at[k].items():
             join = m.link(j, sj, k, sk).join  # type: ignore[union-attr]
@@ -266,7 +278,7 @@ def pareto_front(zones: Sequence[ChainZone], turn_radius_m: float, accept: Accep
                     pieces = ((arc,) if isinstance(arc, Arc) else ()) + link.pieces
                     step_len, step_area = _length(pieces), _area(pieces)
                     extra = -link.s_pass if nxt >= n else 0.0  # type: ignore[operator]
-                    for lab in labels:
+                    for lab in labels.labels:
                         turning = _turn(lab.turning, pieces)
                         if turning is None or (nxt >= n and abs(turning) > 1e-6):
                             continue
@@ -278,8 +290,8 @@ def pareto_front(zones: Sequence[ChainZone], turn_radius_m: float, accept: Accep
                             lab,
                             ((nxt, sn),) if nxt < n else (),
                         )
-                        _insert(ends if nxt >= n else at[nxt].setdefault((k, sk, sn), []), new)
-    return [_realise(lab, n) for lab in ends]
+                        (ends if nxt >= n else at[nxt].setdefault((k, sk, sn), _Front())).insert(new)
+    return [_realise(lab, n) for lab in ends.labels]
 
 
 def _realise(end: _Label, n: int) -> ChainPath:
@@ -298,7 +310,7 @@ def brute_force_front(zones: Sequence[ChainZone], turn_radius_m: float, accept: 
     """The same front by enumerating every assignment (side or left out) of every zone: 3^n."""
     m = _Model(zones, turn_radius_m, accept)
     n = len(zones)
-    front: list[_Label] = []
+    front = _Front()
     for assign in itertools.product(*[(0, *z.sides) for z in zones]):
         kept = [(k, s) for k, s in enumerate(assign) if s != 0]
         if not kept:
@@ -325,5 +337,5 @@ def brute_force_front(zones: Sequence[ChainZone], turn_radius_m: float, accept: 
         if turning is None or abs(turning) > 1e-6:
             continue
         length = _length(pieces) + links[0].s_pass - links[-1].s_pass  # type: ignore[operator]
-        _insert(front, _Label(length, _area(pieces), 0.0, tuple(pieces), None, tuple(kept)))
-    return [_realise(lab, n) for lab in front]
+        front.insert(_Label(length, _area(pieces), 0.0, tuple(pieces), None, tuple(kept)))
+    return [_realise(lab, n) for lab in front.labels]

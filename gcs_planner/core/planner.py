@@ -23,7 +23,7 @@ from .search import ClusterChoices, Evaluate, ExactSearch, Option, Search
 from .segments import Line, Segment, area_between_path_and_axis, path_length, sample_path
 from .traditional import shortest_taut_path
 
-__all__ = ["Problem", "DetourChoice", "Cluster", "PassPath", "Plan", "plan", "side_choices", "METHODS"]
+__all__ = ["Problem", "DetourChoice", "Cluster", "PassPath", "Plan", "plan", "side_choices", "ClusterCache", "METHODS"]
 
 METHODS = ("improved", "traditional")
 SIDE_NAMES = {1: "left", -1: "right"}
@@ -155,13 +155,22 @@ class _PassCluster:
     candidates: tuple[_Candidate, ...]
 
 
+ClusterCache = dict[tuple[int, tuple[float, float]], list["_PassCluster"]]
+
+
 def plan(
-    problem: Problem, method: str = "improved", search: Search | None = None, passes: list[Pass] | None = None
+    problem: Problem,
+    method: str = "improved",
+    search: Search | None = None,
+    passes: list[Pass] | None = None,
+    cache: ClusterCache | None = None,
 ) -> Plan:
     """Plan every pass of ``problem`` with the ``improved`` or ``traditional`` detour.
 
     ``search`` chooses the sides of the improved detours (default: the exact solver).
     ``passes``: the directed passes in flight order (default: the adjacent boustrophedon order).
+    ``cache``: the detour candidates of each directed pass, shared by plans of the same problem
+    (turning strategies fly the same passes in other orders).
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
@@ -190,7 +199,13 @@ def plan(
             method, tuple(trad_paths), tuple(trad_detours), (), zones, avoided, small, baseline, value, "shortest", 0
         )
     strategy = search or ExactSearch()
-    groups = [g for p in passes for g in _pass_clusters(p, by_pass.get(p.index, []), zones, checker, problem)]
+    cache = {} if cache is None else cache
+    groups = []
+    for p in passes:
+        key = (p.index, p.start)
+        if key not in cache:
+            cache[key] = _pass_clusters(p, by_pass.get(p.index, []), zones, checker, problem)
+        groups += cache[key]
     choices = _choices(groups)
     result = strategy(choices, lambda dl, ds: problem.objective(baseline + dl, ds, scale))
     picked = [g.candidates[k] for g, k in zip(groups, result.choice)]

@@ -13,7 +13,7 @@ from ..errors import PlanningError
 from .clearance import ClearanceChecker
 from .dubins import dubins_shortest
 from .passes import Pass, fly_lines, generate_passes, lines_of, pass_axes
-from .planner import Plan, Problem, plan
+from .planner import ClusterCache, Plan, Problem, plan
 from .search import Search
 from .segments import Segment, sample_path, split_segment
 from .turns import STRATEGIES, line_order, turn_segments, turn_speed_radius
@@ -111,9 +111,10 @@ def plan_route(
         )
     names = STRATEGIES if turning == "auto" else (turning,)
     fitted, reasons = [], []
+    cache: ClusterCache = {}  # the detours of each directed pass, planned once for every strategy
     for name in names:
         try:
-            fitted.append(_route(problem, limits, name, method, search, home))
+            fitted.append(_route(problem, limits, name, method, search, home, cache))
         except _DoesNotFit as exc:
             reasons.append(str(exc) if len(names) == 1 else f"{name}: {exc}")
     if not fitted:
@@ -139,6 +140,7 @@ def _route(
     method: str,
     search: Search | None,
     home: tuple[float, float] | None,
+    cache: ClusterCache | None = None,
 ) -> Route:
     swath = 2.0 * problem.spray_radius_m
     lines = lines_of(generate_passes(problem.field, problem.pass_angle_rad, swath))
@@ -146,7 +148,7 @@ def _route(
         raise PlanningError("the field yields no pass: is it narrower than the swath?")
     order = line_order(strategy, len(lines), problem.spray_radius_m, limits.turn_radius_m)
     passes = fly_lines(lines, list(order.order))
-    p = plan(problem, method, search, passes)
+    p = plan(problem, method, search, passes, cache)
     _, normal = pass_axes(problem.pass_angle_rad)
     v, rz = limits.speed_m_s, limits.turn_radius_m
     line_pos = {line[0].line_index: k for k, line in enumerate(lines)}
