@@ -101,7 +101,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         for f in findings:
             print(f"  {'finding' if refused else 'warning'}          {f}")
         if args.out:
-            written = ["report.json", "plan.png"] + [n for n in ("mission.plan", "mission.waypoints", "plan.geojson") if files]
+            mission_files = ["mission.plan", "mission.waypoints", "plan.geojson"] if files else []
+            written = ["report.json", "plan.png", *mission_files]
             print(f"  wrote            {args.out}/ ({', '.join(written)})")
     if refused:
         raise _rejected(spec.source, findings)
