@@ -17,6 +17,7 @@ __all__ = [
     "CommandRefused",
     "VehicleStateError",
     "VerifyMismatch",
+    "InputWarning",
 ]
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_LINK = 0, 1, 2, 3
@@ -104,3 +105,7 @@ class VerifyMismatch(GcsPlannerError):
     """What the vehicle holds differs from what was uploaded (exit 1)."""
 
     exit_code = EXIT_FAIL
+
+
+class InputWarning(UserWarning):
+    """An implausible but possible input: the work goes ahead, the CLI prints one warning line."""

@@ -3,30 +3,46 @@
 from __future__ import annotations
 
 import argparse
+import json
+import re
 import sys
-from collections.abc import Sequence
+import warnings
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any
 
-from ..core.route import TURNING
-from ..errors import EXIT_FAIL, GcsPlannerError
+from ..core.modes import Autopilot, Method, SearchName, SprayMode, Turning
+from ..errors import EXIT_FAIL, GcsPlannerError, InputError, InputWarning
 from . import plan_cmds
 from .link_cmds import add_link_commands
 
-__all__ = ["main"]
+__all__ = ["main", "Parser"]
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with negative coordinates as values: ``--home -34.6,-60.5,0`` is a value, not an option.
+
+    argparse (before 3.13) takes a word for an option unless it is a plain negative number; here
+    any word starting with ``-`` and a digit (or ``-.`` and a digit) is a value, as no option of
+    ours starts so. Subparsers inherit the class.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
+
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
-        prog="gcs-plan", description="Obstacle-avoiding spray-route planner for crop-protection drones."
-    )
+    ap = Parser(prog="gcs-plan", description="Obstacle-avoiding spray-route planner for crop-protection drones.")
     sub = ap.add_subparsers(dest="command", required=True)
     p = sub.add_parser("plan", help="plan a mission file and print a summary")
     p.add_argument("mission", help="mission file (TOML)")
     p.add_argument("--out", metavar="DIR", help="write report.json, mission.plan, mission.waypoints, plan.geojson")
     p.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
-    p.add_argument("--method", choices=("improved", "traditional"), help="override [planner] method")
-    p.add_argument("--search", choices=("exact", "ga"), help="override [planner] search")
-    p.add_argument("--turning", choices=TURNING, help="override [planner] turning")
-    p.add_argument("--spray-control", choices=("pass", "section"), help="override [planner] spray_control")
+    p.add_argument("--method", choices=tuple(Method), help="override [planner] method")
+    p.add_argument("--search", choices=tuple(SearchName), help="override [planner] search")
+    p.add_argument("--turning", choices=tuple(Turning), help="override [planner] turning")
+    p.add_argument("--spray-control", choices=tuple(SprayMode), help="override [planner] spray_control")
     p.add_argument("--plot", metavar="FILE.png|FILE.svg", help="draw the plan")
     p.add_argument(
         "--check-optimal", action="store_true", help="also run the exact solver and report whether the plan is optimal"
@@ -46,7 +62,7 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--mission", metavar="MISSION.toml", help="check against this mission's zones, area and limits")
     v.add_argument(
         "--autopilot",
-        choices=("ardupilot", "px4"),
+        choices=tuple(Autopilot),
         help="profile for a .waypoints file (default ardupilot) or to override a .plan's firmwareType",
     )
     v.add_argument("--json", action="store_true", help="print the findings as JSON")
@@ -55,18 +71,50 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
+@contextmanager
+def _warnings_on_stderr() -> Iterator[None]:
+    """Input warnings raised anywhere below become one ``gcs-plan: warning:`` line each, once."""
+    shown: set[str] = set()
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", InputWarning)
+        other = warnings.showwarning
+
+        def show(message: Any, category: type[Warning], *rest: Any, **kw: Any) -> None:
+            if not issubclass(category, InputWarning):
+                other(message, category, *rest, **kw)
+            elif str(message) not in shown:
+                shown.add(str(message))
+                print(f"gcs-plan: warning: {message}", file=sys.stderr)
+
+        warnings.showwarning = show
+        yield
+
+
+def _report_error(args: argparse.Namespace, message: str, code: int, exc: Exception) -> int:
+    """The one place errors are printed: a line on stderr, and with ``--json`` an object on stdout."""
+    print(f"gcs-plan: error: {message}", file=sys.stderr)
+    if getattr(args, "json", False):
+        body: dict[str, Any] = {"ok": False, "error": message, "exit_code": code, "kind": type(exc).__name__}
+        if isinstance(exc, InputError):
+            body.update(source=exc.source, key=exc.key, problem=exc.problem)
+        print(json.dumps(body))
+    return code
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``gcs-plan`` console script; returns the exit code."""
-    args = _parser().parse_args(argv)
-    run: Any = args.run
     try:
-        return int(run(args))
-    except GcsPlannerError as exc:
-        print(f"gcs-plan: error: {exc}", file=sys.stderr)
-        return exc.exit_code
-    except OSError as exc:
-        print(f"gcs-plan: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
-        return EXIT_FAIL
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:  # argparse has printed its usage line and error (or the help)
+        return exc.code if isinstance(exc.code, int) else EXIT_FAIL
+    run: Any = args.run
+    with _warnings_on_stderr():
+        try:
+            return int(run(args))
+        except GcsPlannerError as exc:
+            return _report_error(args, str(exc), exc.exit_code, exc)
+        except OSError as exc:
+            return _report_error(args, f"{exc.filename or ''}: {exc.strerror or exc}", EXIT_FAIL, exc)
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ from ..errors import PlanningError
 from .clearance import ClearanceChecker
 from .cluster import Blocker, cluster_path, interaction_interval
 from .detours import improved_detour
+from .modes import Method
 from .objective import Objective, Scale
 from .obstacles import Blockage, Zone, find_blockages, is_small
 from .passes import Pass, boustrophedon, generate_passes
@@ -24,7 +25,7 @@ from .traditional import shortest_taut_path
 
 __all__ = ["Problem", "DetourChoice", "Cluster", "PassPath", "Plan", "plan", "side_choices", "METHODS", "MAX_CLUSTER"]
 
-METHODS = ("improved", "traditional")
+METHODS = tuple(Method)
 SIDE_NAMES = {1: "left", -1: "right"}
 MAX_CLUSTER = 12  # side choices in one cluster are enumerated: 2^12 paths at most
 

@@ -12,6 +12,7 @@ from shapely.prepared import prep
 from ..errors import PlanningError
 from .clearance import ClearanceChecker
 from .dubins import dubins_shortest
+from .modes import Turning
 from .passes import Pass, fly_lines, generate_passes, lines_of, pass_axes
 from .planner import Plan, Problem, plan
 from .search import Search
@@ -21,7 +22,7 @@ from .vehicle import VehicleLimits
 
 __all__ = ["RouteSegment", "Route", "plan_route", "TURNING", "STRATEGIES"]
 
-TURNING = ("auto", *STRATEGIES)
+TURNING = tuple(Turning)
 
 
 @dataclass(frozen=True, slots=True)

@@ -21,6 +21,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from .coverage import footprint
+from .modes import SprayMode
 from .route import Route, RouteSegment
 from .segments import Arc, Segment, split_segment
 
@@ -38,7 +39,7 @@ class SprayControl:
     partial_fraction: float = 0.5  # stretches with less new target than this share are candidates
 
     def __post_init__(self) -> None:
-        if self.mode not in ("pass", "section"):
+        if self.mode not in tuple(SprayMode):
             raise ValueError(f"mode must be pass or section, got {self.mode!r}")
         if self.pump_latency_s < 0 or self.min_spray_segment_m < 0:
             raise ValueError("pump_latency_s and min_spray_segment_m must be >= 0")

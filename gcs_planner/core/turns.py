@@ -12,12 +12,13 @@ import math
 from dataclasses import dataclass
 
 from .dubins import dubins_shortest
+from .modes import Turning
 from .segments import Segment
 from .vehicle import VehicleLimits
 
 __all__ = ["STRATEGIES", "TurnPlan", "line_order", "turn_speed_radius", "turn_segments", "skip_step"]
 
-STRATEGIES = ("paper", "slow-down", "bulb")
+STRATEGIES = (Turning.PAPER, Turning.SLOW_DOWN, Turning.BULB)
 
 
 @dataclass(frozen=True, slots=True)

@@ -11,6 +11,7 @@ Conventions (documented in the README):
 from __future__ import annotations
 
 import json
+import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from typing import Any
@@ -20,6 +21,7 @@ from ..errors import InputError
 __all__ = ["GeoRing", "GeoPolygon", "GeoObstacle", "GeoField", "load_geojson_field", "load_kml_field"]
 
 GeoRing = tuple[tuple[float, float], ...]  # (lat, lon) pairs
+MAX_RADIUS_M = 10000.0  # an obstacle's radius, as for [[obstacles]] radius
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,25 +44,29 @@ class GeoField:
     obstacles: tuple[GeoObstacle, ...]
 
 
+def _position(c: Any, source: str, key: str) -> tuple[float, float]:
+    """One [lon, lat(, alt)] position -> (lat, lon), range-checked."""
+    ok = isinstance(c, list) and len(c) >= 2
+    if not ok or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in c[:2]):
+        raise InputError(source, key, f"expected [lon, lat] positions of finite numbers, got {c!r}")
+    lon, lat = float(c[0]), float(c[1])
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+        swapped = " (looks like [lat, lon]: positions are [lon, lat])" if abs(lon) <= 90 < abs(lat) <= 180 else ""
+        raise InputError(source, key, f"position out of range: lon {lon}, lat {lat}{swapped}")
+    return lat, lon
+
+
 def _ring(coords: Any, source: str, key: str) -> GeoRing:
     if not isinstance(coords, list) or len(coords) < 4:
         raise InputError(source, key, "expected a closed ring of at least 4 [lon, lat] positions")
-    out = []
-    for c in coords:
-        if not (isinstance(c, list) and len(c) >= 2 and all(isinstance(v, (int, float)) for v in c[:2])):
-            raise InputError(source, key, f"expected [lon, lat] positions, got {c!r}")
-        lon, lat = float(c[0]), float(c[1])
-        if not (-90 <= lat <= 90 and -180 <= lon <= 180):
-            raise InputError(source, key, f"position out of range: lon {lon}, lat {lat}")
-        out.append((lat, lon))
-    return tuple(out)
+    return tuple(_position(c, source, key) for c in coords)
 
 
 def _polygons(geom: dict[str, Any], source: str, key: str) -> list[GeoPolygon]:
     kind, coords = geom.get("type"), geom.get("coordinates")
     polys = [coords] if kind == "Polygon" else coords if kind == "MultiPolygon" else None
-    if not isinstance(polys, list):
-        raise InputError(source, key, f"expected a Polygon or MultiPolygon, got {kind!r}")
+    if not isinstance(polys, list) or not polys:
+        raise InputError(source, key, f"expected a Polygon or MultiPolygon with coordinates, got {kind!r}")
     out = []
     for k, rings in enumerate(polys):
         if not isinstance(rings, list) or not rings:
@@ -85,6 +91,8 @@ def load_geojson_field(text: str, source: str) -> GeoField:
         if not isinstance(f, dict) or not isinstance(f.get("geometry"), dict):
             raise InputError(source, key, "expected a Feature with a geometry")
         props = f.get("properties") or {}
+        if not isinstance(props, dict):
+            raise InputError(source, f"{key}.properties", f"expected an object, got {props!r}")
         role, geom = props.get("role"), f["geometry"]
         name = str(props.get("name", f"O{len(obstacles) + 1}"))
         if geom.get("type") == "Point":
@@ -100,11 +108,14 @@ def load_geojson_field(text: str, source: str) -> GeoField:
 
 
 def _point_obstacle(name: str, coords: Any, radius: Any, source: str, key: str) -> GeoObstacle:
-    if not (isinstance(coords, list) and len(coords) >= 2 and all(isinstance(v, (int, float)) for v in coords[:2])):
-        raise InputError(source, f"{key}.geometry", f"expected [lon, lat], got {coords!r}")
-    if isinstance(radius, bool) or not isinstance(radius, (int, float)) or not radius > 0:
-        raise InputError(source, f"{key}.properties.radius", f"expected a radius in metres > 0, got {radius!r}")
-    return GeoObstacle(name, (float(coords[1]), float(coords[0])), float(radius), None)
+    point = _position(coords, source, f"{key}.geometry")
+    if isinstance(radius, bool) or not isinstance(radius, (int, float)) or not 0 < radius <= MAX_RADIUS_M:
+        raise InputError(
+            source,
+            f"{key}.properties.radius",
+            f"expected a radius in metres > 0 and <= {MAX_RADIUS_M:g}, got {radius!r}",
+        )
+    return GeoObstacle(name, point, float(radius), None)
 
 
 _KML = "{http://www.opengis.net/kml/2.2}"
@@ -139,7 +150,10 @@ def load_kml_field(text: str, source: str) -> GeoField:
         role = data.get("role")
         point = pm.find(f".//{_KML}Point/{_KML}coordinates")
         if point is not None and point.text:
-            lonlat = [float(v) for v in point.text.strip().split(",")[:2]]
+            try:
+                lonlat: Any = [float(v) for v in point.text.strip().split(",")[:2]]
+            except ValueError:
+                lonlat = point.text.strip()
             try:
                 radius: Any = float(data.get("radius", ""))
             except ValueError:

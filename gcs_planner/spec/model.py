@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 import shapely
 from shapely.geometry import Polygon
 
+from ..core.modes import Normalization as NormalizationName
+from ..core.modes import SearchName
 from ..core.objective import ArctanNormalization, Normalization, Objective, RelativeNormalization
 from ..core.obstacles import Zone
 from ..core.planner import Problem
@@ -17,6 +19,8 @@ from ..core.vehicle import VehicleLimits
 from ..geo import LocalFrame
 from ..mission.convert import MissionSettings, SprayOutput
 from ..mission.profiles import PROFILES, AutopilotProfile
+from .reader import SpecWarning
+from .schema import default
 
 __all__ = [
     "FieldSpec",
@@ -27,18 +31,22 @@ __all__ = [
     "MissionSpec",
     "NORMALIZATIONS",
     "SEARCHES",
+    "SpecWarning",
     "enclosing_circle",
 ]
 
-SEARCHES = ("exact", "ga")
-NORMALIZATIONS: dict[str, Normalization] = {"arctan": ArctanNormalization(), "relative": RelativeNormalization()}
+SEARCHES = tuple(SearchName)
+NORMALIZATIONS: dict[str, Normalization] = {
+    NormalizationName.ARCTAN: ArctanNormalization(),
+    NormalizationName.RELATIVE: RelativeNormalization(),
+}
 
 
 @dataclass(frozen=True, slots=True)
 class FieldSpec:
     polygon: tuple[tuple[float, float], ...]  # local metres
-    pass_angle_deg: float
-    margin_m: float | None  # None: the default, 2 r_z
+    pass_angle_deg: float = default("field", "pass_angle_deg")
+    margin_m: float | None = default("field", "margin")  # None: 2 x the turn radius
     holes: tuple[tuple[tuple[float, float], ...], ...] = ()  # no-fly / no-spray areas, local metres
     parts: int = 1  # polygons in a MultiPolygon field (only single-part fields are planned)
 
@@ -48,15 +56,15 @@ class VehicleSpec:
     spray_radius_m: float
     speed_m_s: float
     min_turn_radius_m: float
-    safety_distance_m: float
-    altitude_m: float
-    max_lateral_accel_m_s2: float | None = None  # None: speed^2 / min_turn_radius
-    max_accel_m_s2: float = 2.0
-    tracking_margin_m: float = 0.5
-    max_altitude_m: float = 30.0
+    safety_distance_m: float = default("vehicle", "safety_distance")
+    altitude_m: float = default("vehicle", "altitude")
+    max_lateral_accel_m_s2: float | None = default("vehicle", "max_lateral_accel")  # None: speed^2 / r_z
+    max_accel_m_s2: float = default("vehicle", "max_accel")
+    tracking_margin_m: float = default("vehicle", "tracking_margin_m")
+    max_altitude_m: float = default("vehicle", "max_altitude")
     spray: SprayOutput = SprayOutput()
-    pump_latency_s: float = 0.3
-    min_spray_segment_m: float = 1.0
+    pump_latency_s: float = default("vehicle", "pump_latency_s")
+    min_spray_segment_m: float = default("vehicle", "min_spray_segment_m")
 
     def limits(self) -> VehicleLimits:
         """The limits every planning stage shares."""
@@ -75,14 +83,14 @@ class ObstacleSpec:
 
 @dataclass(frozen=True, slots=True)
 class PlannerSpec:
-    method: str = "improved"
-    w_length: float = 0.5
-    w_overlap_skip: float = 0.5
-    search: str = "exact"
-    normalization: str = "arctan"
+    method: str = default("planner", "method")
+    w_length: float = default("planner.weights", "length")
+    w_overlap_skip: float = default("planner.weights", "overlap_skip")
+    search: str = default("planner", "search")
+    normalization: str = default("planner", "normalization")
     ga: GeneticSearch = GeneticSearch()
-    turning: str = "auto"
-    spray_control: str = "section"
+    turning: str = default("planner", "turning")
+    spray_control: str = default("planner", "spray_control")
 
     def strategy(self, name: str | None = None) -> Search:
         """The side-choice search named ``name`` (default: the file's ``search``)."""
@@ -91,13 +99,13 @@ class PlannerSpec:
 
 @dataclass(frozen=True, slots=True)
 class MissionSection:
-    home: tuple[float, float] | None = None  # None: the first pass's start
+    home: tuple[float, float] | None = default("mission", "home")  # None: the first pass's start
     origin: tuple[float, float, float] | None = None  # lat, lon, alt AMSL
-    autopilot: str = "ardupilot"
-    chord_tolerance_m: float = 0.1
-    min_waypoint_spacing_m: float = 0.3
-    arc_mode: str = "waypoints"
-    end: str = "rtl"
+    autopilot: str = default("mission", "autopilot")
+    chord_tolerance_m: float = default("mission", "chord_tolerance_m")
+    min_waypoint_spacing_m: float = default("mission", "min_waypoint_spacing_m")
+    arc_mode: str = default("mission", "arc_mode")
+    end: str = default("mission", "end")
     limits: dict[str, int] = field(default_factory=dict)  # overrides of the profile's capacities
 
 
@@ -111,6 +119,7 @@ class MissionSpec:
     obstacles: tuple[ObstacleSpec, ...]
     planner: PlannerSpec
     mission: MissionSection = MissionSection()
+    warnings: tuple[SpecWarning, ...] = ()  # implausible settings the plan went ahead with
 
     @property
     def margin_m(self) -> float:

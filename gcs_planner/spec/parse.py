@@ -1,8 +1,10 @@
-"""Mission files (TOML, schema 1) -> a validated MissionSpec; every key is documented in the README."""
+"""Mission files (TOML, schema 1) -> a validated MissionSpec; every key is a row of ``schema.KEYS``."""
 
 from __future__ import annotations
 
 import tomllib
+import warnings
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -10,63 +12,21 @@ import numpy as np
 from shapely.geometry import Polygon
 from shapely.validation import explain_validity
 
-from ..core.planner import METHODS
-from ..core.route import TURNING
+from ..core.modes import Autopilot
 from ..core.search import GeneticSearch
-from ..errors import InputError
+from ..errors import InputError, InputWarning
 from ..formats.field_files import GeoField, load_geojson_field, load_kml_field
 from ..geo import LocalFrame
 from ..mission.convert import SprayOutput
-from ..mission.profiles import PROFILES
-from .model import (
-    NORMALIZATIONS,
-    SEARCHES,
-    FieldSpec,
-    MissionSection,
-    MissionSpec,
-    ObstacleSpec,
-    PlannerSpec,
-    VehicleSpec,
-    enclosing_circle,
-)
-from .reader import Reader, kind_of
+from .model import FieldSpec, MissionSection, MissionSpec, ObstacleSpec, PlannerSpec, VehicleSpec, enclosing_circle
+from .plausible import check_origin_near, check_plausible
+from .reader import Reader
+from .schema import key, keys_of
 
 __all__ = ["load_mission", "parse_mission"]
 
 _LIMITS = ("mission_capacity", "fence_capacity", "max_fence_circles", "max_fence_vertices", "rally_capacity")
-
-KEYS = {
-    "": {"field", "vehicle", "obstacles", "planner", "mission", "schema"},
-    "mission": {
-        "home",
-        "origin",
-        "autopilot",
-        "chord_tolerance_m",
-        "min_waypoint_spacing_m",
-        "arc_mode",
-        "end",
-        *_LIMITS,
-    },
-    "mission.origin": {"lat", "lon", "alt"},
-    "field": {"polygon", "geojson", "kml", "pass_angle_deg", "margin"},
-    "vehicle": {
-        "spray_radius",
-        "speed",
-        "min_turn_radius",
-        "safety_distance",
-        "altitude",
-        "max_lateral_accel",
-        "max_accel",
-        "tracking_margin_m",
-        "max_altitude",
-        "spray_output",
-    },
-    "vehicle.spray_output": {"servo", "on_pwm", "off_pwm", "relay"},
-    "obstacles": {"name", "center", "radius"},
-    "planner": {"method", "weights", "search", "normalization", "ga", "turning", "spray_control"},
-    "planner.weights": {"length", "overlap_skip"},
-    "planner.ga": {"population", "generations", "crossover", "mutation", "seed", "elite"},
-}
+_FIELD_KINDS = ("polygon", "geojson", "kml")
 
 
 def load_mission(path: str | Path) -> MissionSpec:
@@ -82,232 +42,164 @@ def load_mission(path: str | Path) -> MissionSpec:
         raise InputError(source, "file", "not UTF-8 text (expected a TOML mission file)") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(source, "file", f"not valid TOML ({exc})") from None
-    return parse_mission(data, source, Path(path).parent)
+    spec = parse_mission(data, source, Path(path).parent)
+    for w in spec.warnings:
+        warnings.warn(f"{source}: {w}", InputWarning, stacklevel=2)
+    return spec
 
 
 def parse_mission(data: dict[str, Any], source: str = "<mission>", folder: Path | None = None) -> MissionSpec:
-    """Validate already-parsed TOML data; field files are looked up relative to ``folder``."""
-    rd = Reader(source, KEYS)
-    rd.known(data, "", "")
-    schema = data.get("schema", 1)
-    if schema != 1:
-        raise rd.fail("schema", f"unsupported schema version {schema!r} (expected 1)")
-    mission = _mission(rd, rd.table(data, "mission", "[mission]", required=False))
-    vehicle = _vehicle(rd, rd.table(data, "vehicle", "[vehicle]"))
-    field, geo_obstacles, mission = _field(rd, rd.table(data, "field", "[field]"), mission, folder or Path("."))
-    obstacles = _obstacles(rd, data.get("obstacles", []), geo_obstacles)
-    planner = _planner(rd, rd.table(data, "planner", "[planner]", required=False))
-    if mission.autopilot == "px4" and vehicle.spray.kind == "sprayer":
+    """Validate already-parsed TOML data; field files are looked up relative to ``folder``.
+
+    Impossible values raise InputError; implausible ones plan, listed in ``spec.warnings``.
+    """
+    rd = Reader(source)
+    top = _values(rd, data, "")
+    mission = _mission(rd, top["mission"])
+    vehicle = _vehicle(rd, top["vehicle"])
+    field, field_key, geo_obstacles, mission = _field(rd, top["field"], mission, folder or Path("."))
+    obstacles = _obstacles(rd, top["obstacles"], geo_obstacles)
+    planner = _planner(rd, top["planner"])
+    if mission.autopilot == Autopilot.PX4 and vehicle.spray.kind == "sprayer":
         raise rd.fail(
             "[vehicle] spray_output", "PX4 has no DO_SPRAYER: give { servo = N, on_pwm, off_pwm } or { relay = N }"
         )
-    return MissionSpec(source, field, vehicle, obstacles, planner, mission)
+    spec = MissionSpec(source, field, vehicle, obstacles, planner, mission)
+    check_plausible(spec, rd, field_key)
+    return replace(spec, warnings=tuple(rd.warnings))
+
+
+def _values(rd: Reader, t: dict[str, Any], section: str, label: str | None = None) -> dict[str, Any]:
+    """Every key of ``section`` read from ``t`` (defaults filled in); unknown keys refused."""
+    rd.known(t, section, label)
+    return {k.name: rd.get(t, k, None if label is None else f"{label}{k.name}") for k in keys_of(section)}
+
+
+def _attrs(values: dict[str, Any], section: str) -> dict[str, Any]:
+    """The values whose rows name a spec field, keyed by that field."""
+    return {k.attr: values[k.name] for k in keys_of(section) if k.attr}
 
 
 def _mission(rd: Reader, t: dict[str, Any]) -> MissionSection:
-    rd.known(t, "mission", "[mission] ")
-    home = rd.point(t["home"], "[mission] home") if "home" in t else None
+    v = _values(rd, t, "mission")
     origin = None
     if "origin" in t:
-        o = rd.table(t, "origin", "[mission] origin")
-        rd.known(o, "mission.origin", "[mission] origin.")
-        lat = rd.number(o, "lat", "[mission] origin.lat")
-        lon = rd.number(o, "lon", "[mission] origin.lon")
-        if not (-90 <= lat <= 90 and -180 <= lon <= 180):
-            raise rd.fail(
-                "[mission] origin", f"expected lat within [-90, 90] and lon within [-180, 180], got {lat}, {lon}"
-            )
-        origin = (lat, lon, rd.number(o, "alt", "[mission] origin.alt", default=0.0))
-    limits = {k: rd.whole(t, k, f"[mission] {k}", None, 1) for k in _LIMITS if k in t}
-    return MissionSection(
-        home=home,
-        origin=origin,
-        autopilot=rd.choice(t, "autopilot", "[mission] autopilot", tuple(PROFILES), "ardupilot"),
-        chord_tolerance_m=rd.number(t, "chord_tolerance_m", "[mission] chord_tolerance_m", default=0.1, positive=True),
-        min_waypoint_spacing_m=rd.number(
-            t, "min_waypoint_spacing_m", "[mission] min_waypoint_spacing_m", default=0.3, minimum=0.0
-        ),
-        arc_mode=rd.choice(t, "arc_mode", "[mission] arc_mode", ("waypoints", "arc"), "waypoints"),
-        end=rd.choice(t, "end", "[mission] end", ("rtl", "land"), "rtl"),
-        limits=limits,
-    )
-
-
-def _local_polygon(rd: Reader, raw: Any) -> tuple[tuple[float, float], ...]:
-    if not isinstance(raw, list) or len(raw) < 3:
-        raise rd.fail("[field] polygon", f"expected [[x, y], ...] with at least 3 points, got {raw!r}")
-    pts = tuple(rd.point(p, f"[field] polygon[{i}]") for i, p in enumerate(raw))
-    return pts[:-1] if pts[0] == pts[-1] else pts
+        o = _values(rd, v["origin"], "mission.origin")
+        origin = (o["lat"], o["lon"], o["alt"])
+    limits = {k: v[k] for k in _LIMITS if v[k] is not None}
+    return MissionSection(origin=origin, limits=limits, **_attrs(v, "mission"))
 
 
 def _field(
     rd: Reader, t: dict[str, Any], mission: MissionSection, folder: Path
-) -> tuple[FieldSpec, list[ObstacleSpec], MissionSection]:
-    rd.known(t, "field", "[field] ")
-    given = [k for k in ("polygon", "geojson", "kml") if k in t]
+) -> tuple[FieldSpec, str, list[ObstacleSpec], MissionSection]:
+    v = _values(rd, t, "field")
+    given = [k for k in _FIELD_KINDS if k in t]
     if len(given) != 1:
         raise rd.fail(
             "[field]",
             "expected exactly one of polygon (local metres), geojson or kml (a file), "
             f"got {', '.join(given) or 'none'}",
         )
+    kind = given[0]
     holes: tuple[tuple[tuple[float, float], ...], ...] = ()
     obstacles: list[ObstacleSpec] = []
     parts = 1
-    if given[0] == "polygon":
-        pts = _local_polygon(rd, t["polygon"])
+    if kind == "polygon":
+        pts = v["polygon"]
     else:
-        geo, mission = _geo_field(rd, given[0], t[given[0]], mission, folder)
-        frame = LocalFrame(*mission.origin)  # type: ignore[misc]
+        geo, mission = _geo_field(rd, kind, v[kind], mission, folder)
+        assert mission.origin is not None
+        frame = LocalFrame(*mission.origin)
         part = max(geo.parts, key=lambda p: Polygon(p.exterior).area)
         parts = len(geo.parts)
         pts = tuple(map(tuple, frame.to_local(np.array(part.exterior[:-1]))))
         holes = tuple(tuple(map(tuple, frame.to_local(np.array(h[:-1])))) for h in part.holes)
         for o in geo.obstacles:
             if o.point is not None and o.radius_m is not None:
+                small = key("obstacles", "radius").warn_low
+                if small is not None and o.radius_m < small:
+                    rd.warn(f"[field] {kind} {o.name}", f"radius {o.radius_m:g} m is under {small:g} m (metres, km?)")
                 ((x, y),) = frame.to_local(np.array([o.point]))
                 obstacles.append(ObstacleSpec(o.name, (float(x), float(y)), o.radius_m))
             elif o.outline is not None:
                 ring = tuple(map(tuple, frame.to_local(np.array(o.outline))))
                 c, r = enclosing_circle(ring)
                 obstacles.append(ObstacleSpec(o.name, c, r, from_polygon=True))
+    where = f"[field] {kind}"
     poly = Polygon(pts)
     if not poly.is_valid:
         raise rd.fail(
-            "[field] " + given[0],
-            f"not a simple polygon ({explain_validity(poly)}); expected non-self-intersecting vertices in order",
+            where, f"not a simple polygon ({explain_validity(poly)}); expected non-self-intersecting vertices in order"
         )
     if poly.area <= 0.0:
-        raise rd.fail("[field] " + given[0], "has zero area")
+        raise rd.fail(where, "has zero area")
     if parts > 1:
-        raise rd.fail("[field] " + given[0], f"a MultiPolygon of {parts} parts: plan each part as its own mission")
-    angle = rd.number(t, "pass_angle_deg", "[field] pass_angle_deg", default=90.0)
-    margin = rd.number(t, "margin", "[field] margin", minimum=0.0) if "margin" in t else None
-    return FieldSpec(pts, angle, margin, holes, parts), obstacles, mission
+        raise rd.fail(where, f"a MultiPolygon of {parts} parts: plan each part as its own mission")
+    return FieldSpec(pts, holes=holes, parts=parts, **_attrs(v, "field")), where, obstacles, mission
 
 
 def _geo_field(
-    rd: Reader, kind: str, name: Any, mission: MissionSection, folder: Path
+    rd: Reader, kind: str, name: str, mission: MissionSection, folder: Path
 ) -> tuple[GeoField, MissionSection]:
-    if not isinstance(name, str) or not name:
-        raise rd.fail(f"[field] {kind}", f"expected a file name, got {name!r}")
     path = (folder / name) if not Path(name).is_absolute() else Path(name)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise rd.fail(f"[field] {kind}", f"cannot read {path} ({getattr(exc, 'strerror', None) or exc})") from None
     geo = (load_geojson_field if kind == "geojson" else load_kml_field)(text, str(path))
+    given = mission.origin is not None
     if mission.origin is None:  # default origin: the field's first vertex, at sea level
         lat, lon = geo.parts[0].exterior[0]
-        mission = MissionSection(
-            **{**{f: getattr(mission, f) for f in mission.__dataclass_fields__}, "origin": (lat, lon, 0.0)}
-        )
+        mission = replace(mission, origin=(lat, lon, 0.0))
+    assert mission.origin is not None
+    latlon = np.array([p for part in geo.parts for p in part.exterior])
+    check_origin_near(rd, f"[field] {kind}", latlon, mission.origin[:2], given)
     return geo, mission
 
 
 def _vehicle(rd: Reader, t: dict[str, Any]) -> VehicleSpec:
-    rd.known(t, "vehicle", "[vehicle] ")
-    return VehicleSpec(
-        spray_radius_m=rd.number(t, "spray_radius", "[vehicle] spray_radius", positive=True),
-        speed_m_s=rd.number(t, "speed", "[vehicle] speed", positive=True),
-        min_turn_radius_m=rd.number(t, "min_turn_radius", "[vehicle] min_turn_radius", positive=True),
-        safety_distance_m=rd.number(t, "safety_distance", "[vehicle] safety_distance", default=0.0, minimum=0.0),
-        altitude_m=rd.number(t, "altitude", "[vehicle] altitude", default=3.0, positive=True),
-        max_lateral_accel_m_s2=(
-            rd.number(t, "max_lateral_accel", "[vehicle] max_lateral_accel", positive=True)
-            if "max_lateral_accel" in t
-            else None
-        ),
-        max_accel_m_s2=rd.number(t, "max_accel", "[vehicle] max_accel", default=2.0, positive=True),
-        tracking_margin_m=rd.number(t, "tracking_margin_m", "[vehicle] tracking_margin_m", default=0.5, minimum=0.0),
-        max_altitude_m=rd.number(t, "max_altitude", "[vehicle] max_altitude", default=30.0, positive=True),
-        spray=_spray(rd, rd.table(t, "spray_output", "[vehicle] spray_output", required=False)),
-        pump_latency_s=rd.number(t, "pump_latency_s", "[vehicle] pump_latency_s", default=0.3, minimum=0.0),
-        min_spray_segment_m=rd.number(
-            t, "min_spray_segment_m", "[vehicle] min_spray_segment_m", default=1.0, minimum=0.0
-        ),
-    )
+    v = _values(rd, t, "vehicle")
+    return VehicleSpec(spray=_spray(rd, v["spray_output"]), **_attrs(v, "vehicle"))
 
 
 def _spray(rd: Reader, t: dict[str, Any]) -> SprayOutput:
-    rd.known(t, "vehicle.spray_output", "[vehicle] spray_output.")
+    v = _values(rd, t, "vehicle.spray_output")
     if not t:
         return SprayOutput()
     if "servo" in t and "relay" in t:
         raise rd.fail("[vehicle] spray_output", "expected either servo or relay, not both")
     if "relay" in t:
-        return SprayOutput("relay", rd.whole(t, "relay", "[vehicle] spray_output.relay", None, 0))
-    servo = rd.whole(t, "servo", "[vehicle] spray_output.servo", None, 1)
-    on = rd.whole(t, "on_pwm", "[vehicle] spray_output.on_pwm", 1900, 800)
-    off = rd.whole(t, "off_pwm", "[vehicle] spray_output.off_pwm", 1100, 800)
-    if max(on, off) > 2200:
-        raise rd.fail("[vehicle] spray_output", f"expected PWM values within [800, 2200], got {on}, {off}")
-    return SprayOutput("servo", servo, on, off)
+        return SprayOutput("relay", v["relay"])
+    if "servo" not in t:
+        raise rd.fail(key("vehicle.spray_output", "servo").where, "missing (expected a servo number, or relay = N)")
+    return SprayOutput("servo", v["servo"], v["on_pwm"], v["off_pwm"])
 
 
-def _obstacles(rd: Reader, raw: Any, from_files: list[ObstacleSpec]) -> tuple[ObstacleSpec, ...]:
-    if not isinstance(raw, list):
-        raise rd.fail("[[obstacles]]", f"expected an array of tables, got {kind_of(raw)}")
+def _obstacles(rd: Reader, raw: list[dict[str, Any]], from_files: list[ObstacleSpec]) -> tuple[ObstacleSpec, ...]:
     out: list[ObstacleSpec] = list(from_files)
     seen: set[str] = {o.name for o in out}
     for i, t in enumerate(raw):
-        key = f"obstacles[{i}]"
-        if not isinstance(t, dict):
-            raise rd.fail(key, f"expected a table, got {kind_of(t)}")
-        rd.known(t, "obstacles", f"{key}.")
-        name = t.get("name", f"O{len(out) + 1}")
-        if not isinstance(name, str) or not name:
-            raise rd.fail(f"{key}.name", f"expected a non-empty string, got {name!r}")
+        label = f"obstacles[{i}]."
+        v = _values(rd, t, "obstacles", label)
+        name = v["name"] or f"O{len(out) + 1}"
         if name in seen:
-            raise rd.fail(f"{key}.name", f"duplicate obstacle name {name!r}")
+            raise rd.fail(f"{label}name", f"duplicate obstacle name {name!r}")
         seen.add(name)
-        if "center" not in t:
-            raise rd.fail(f"{key}.center", "missing (expected [x, y] in metres)")
-        center = rd.point(t["center"], f"{key}.center")
-        radius = rd.number(t, "radius", f"{key}.radius", positive=True)
-        out.append(ObstacleSpec(name, center, radius))
+        out.append(ObstacleSpec(name, v["center"], v["radius"]))
     return tuple(out)
 
 
 def _planner(rd: Reader, t: dict[str, Any]) -> PlannerSpec:
-    rd.known(t, "planner", "[planner] ")
-    weights = rd.table(t, "weights", "[planner] weights", required=False)
-    rd.known(weights, "planner.weights", "[planner] weights.")
-    wl = rd.number(weights, "length", "[planner] weights.length", default=0.5, minimum=0.0)
-    ws = rd.number(weights, "overlap_skip", "[planner] weights.overlap_skip", default=0.5, minimum=0.0)
-    if wl + ws <= 0.0:
+    v = _values(rd, t, "planner")
+    w = _values(rd, v["weights"], "planner.weights")
+    if w["length"] + w["overlap_skip"] <= 0.0:
         raise rd.fail("[planner] weights", "length + overlap_skip must be > 0")
-    return PlannerSpec(
-        method=rd.choice(t, "method", "[planner] method", METHODS, "improved"),
-        w_length=wl,
-        w_overlap_skip=ws,
-        search=rd.choice(t, "search", "[planner] search", SEARCHES, "exact"),
-        normalization=rd.choice(t, "normalization", "[planner] normalization", tuple(NORMALIZATIONS), "arctan"),
-        ga=_ga(rd, rd.table(t, "ga", "[planner] ga", required=False)),
-        turning=rd.choice(t, "turning", "[planner] turning", TURNING, "auto"),
-        spray_control=rd.choice(t, "spray_control", "[planner] spray_control", ("pass", "section"), "section"),
-    )
+    return PlannerSpec(ga=_ga(rd, v["ga"]), **_attrs(v, "planner"), **_attrs(w, "planner.weights"))
 
 
 def _ga(rd: Reader, t: dict[str, Any]) -> GeneticSearch:
-    rd.known(t, "planner.ga", "[planner] ga.")
-    d = GeneticSearch()
-
-    def fraction(name: str, default: float) -> float:
-        value = rd.number(t, name, f"[planner] ga.{name}", default=default, minimum=0.0)
-        if value > 1.0:
-            raise rd.fail(f"[planner] ga.{name}", f"expected a probability within [0, 1], got {value!r}")
-        return value
-
-    population = rd.whole(t, "population", "[planner] ga.population", d.population, 2)
-    elite = rd.whole(t, "elite", "[planner] ga.elite", d.elite, 0)
-    if elite >= population:
-        raise rd.fail("[planner] ga.elite", f"expected fewer than population ({population}), got {elite!r}")
-    return GeneticSearch(
-        population=population,
-        generations=rd.whole(t, "generations", "[planner] ga.generations", d.generations, 0),
-        crossover=fraction("crossover", d.crossover),
-        mutation=fraction("mutation", d.mutation),
-        seed=rd.whole(t, "seed", "[planner] ga.seed", d.seed, 0),
-        elite=elite,
-    )
+    v = _values(rd, t, "planner.ga")
+    if v["elite"] >= v["population"]:
+        raise rd.fail("[planner] ga.elite", f"expected fewer than population ({v['population']}), got {v['elite']!r}")
+    return GeneticSearch(**v)

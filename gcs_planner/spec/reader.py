@@ -1,85 +1,153 @@
-"""Reading TOML values with one-line errors that name the file, the key and the expected form."""
+"""Reading TOML values through the schema's rows, with one-line errors naming file, key and expected form."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
+from .schema import MAX_COORD_M, REQUIRED, KeySpec, Kind, keys_of
 
-__all__ = ["Reader", "kind_of"]
+__all__ = ["Reader", "SpecWarning", "kind_of"]
+
+
+@dataclass(frozen=True, slots=True)
+class SpecWarning:
+    """An implausible but possible setting: the plan goes ahead, the user is told."""
+
+    key: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.key}: {self.message}"
 
 
 class Reader:
-    def __init__(self, source: str, keys: dict[str, set[str]]) -> None:
+    """Reads one mission file's tables; collects the warnings it meets on the way."""
+
+    def __init__(self, source: str) -> None:
         self.source = source
-        self.keys = keys  # every key the schema knows, per table
+        self.warnings: list[SpecWarning] = []
 
     def fail(self, key: str, problem: str) -> InputError:
         return InputError(self.source, key, problem)
 
-    def table(self, data: dict[str, Any], name: str, key: str, required: bool = True) -> dict[str, Any]:
-        if name not in data:
-            if required:
-                raise self.fail(key, "missing table")
-            return {}
-        value = data[name]
-        if not isinstance(value, dict):
-            raise self.fail(key, f"expected a table, got {kind_of(value)}")
-        return value
+    def warn(self, key: str, message: str) -> None:
+        self.warnings.append(SpecWarning(key, message))
 
-    def known(self, data: dict[str, Any], schema: str, key: str) -> None:
-        extra = sorted(set(data) - self.keys[schema])
+    def known(self, data: dict[str, Any], section: str, label: str | None = None) -> None:
+        """Refuse keys the schema does not declare for ``section``; ``label`` prefixes the key named."""
+        allowed = [k.name for k in keys_of(section)]
+        extra = sorted(set(data) - set(allowed))
         if extra:
-            allowed = ", ".join(sorted(self.keys[schema]))
-            raise self.fail(f"{key}{extra[0]}" if key else extra[0], f"unknown key (expected one of: {allowed})")
+            prefix = _prefix(section) if label is None else label
+            raise self.fail(f"{prefix}{extra[0]}", f"unknown key (expected one of: {', '.join(sorted(allowed))})")
 
-    def number(
-        self,
-        data: dict[str, Any],
-        name: str,
-        key: str,
-        *,
-        default: float | None = None,
-        minimum: float | None = None,
-        positive: bool = False,
-    ) -> float:
-        if name not in data:
-            if default is None:
-                raise self.fail(key, "missing (expected a number)")
-            return default
-        value = data[name]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise self.fail(key, f"expected a finite number, got {value!r}")
-        if positive and not value > 0:
-            raise self.fail(key, f"expected a number > 0, got {value!r}")
-        if minimum is not None and value < minimum:
-            raise self.fail(key, f"expected a number >= {minimum:g}, got {value!r}")
-        return float(value)
+    def get(self, data: dict[str, Any], spec: KeySpec, label: str | None = None) -> Any:
+        """The value of ``spec`` in ``data`` (its default when absent), checked against the row.
 
-    def point(self, value: Any, key: str) -> tuple[float, float]:
-        ok = (
-            isinstance(value, list)
-            and len(value) == 2
-            and all(isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in value)
-        )
+        ``label`` names the key in messages when the row's own name is not enough (``obstacles[2].radius``).
+        """
+        where = label or spec.where
+        if spec.name not in data:
+            if spec.default is REQUIRED:
+                table = spec.kind is Kind.TABLE
+                raise self.fail(where, "missing table" if table else f"missing (expected {spec.expected})")
+            if spec.default is None and spec.kind in _EMPTY:
+                return _EMPTY[spec.kind]()
+            return spec.default
+        value = data[spec.name]
+        reader = _READERS[spec.kind]
+        return reader(self, value, spec, where)
+
+    def point(self, value: Any, where: str) -> tuple[float, float]:
+        ok = isinstance(value, list) and len(value) == 2 and all(_finite(c) for c in value)
         if not ok:
-            raise self.fail(key, f"expected [x, y] in metres, got {value!r}")
+            raise self.fail(where, f"expected [x, y] in metres, got {value!r}")
+        if max(abs(value[0]), abs(value[1])) > MAX_COORD_M:
+            raise self.fail(where, f"expected coordinates within +-{MAX_COORD_M:.0e} m of the origin, got {value!r}")
         return float(value[0]), float(value[1])
 
-    def choice(self, data: dict[str, Any], name: str, key: str, options: tuple[str, ...], default: str) -> str:
-        value = data.get(name, default)
-        if value not in options:
-            raise self.fail(key, f"expected one of {', '.join(options)}, got {value!r}")
-        return str(value)
 
-    def whole(self, data: dict[str, Any], name: str, key: str, default: int | None, minimum: int) -> int:
-        value = data.get(name, default)
-        if value is None:
-            raise self.fail(key, f"missing (expected a whole number >= {minimum})")
-        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-            raise self.fail(key, f"expected a whole number >= {minimum}, got {value!r}")
-        return value
+def _finite(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _number(rd: Reader, value: Any, spec: KeySpec, where: str) -> float | int:
+    whole = spec.kind is Kind.WHOLE
+    if isinstance(value, bool) or not isinstance(value, int if whole else (int, float)):
+        raise rd.fail(where, f"expected {spec.expected}, got {kind_of(value)} {value!r}")
+    if not whole and not math.isfinite(value):
+        raise rd.fail(where, f"expected {spec.expected}, got {value!r} (not a finite number)")
+    lo, hi = spec.low, spec.high
+    if (lo is not None and (value < lo or (spec.low_open and value == lo))) or (hi is not None and value > hi):
+        raise rd.fail(where, f"expected {spec.expected}, got {value!r}")
+    hint = f" (expected {spec.warn_hint}?)" if spec.warn_hint else ""
+    if spec.warn_high is not None and value > spec.warn_high:
+        rd.warn(where, f"{value:g} {spec.unit} is implausibly high (over {spec.warn_high:g}){hint}")
+    if spec.warn_low is not None and value < spec.warn_low:
+        rd.warn(where, f"{value:g} {spec.unit} is implausibly small (under {spec.warn_low:g}){hint}")
+    return int(value) if whole else float(value)
+
+
+def _choice(rd: Reader, value: Any, spec: KeySpec, where: str) -> Any:
+    for c in spec.choices:
+        if isinstance(value, str) and c == value:
+            return c
+    raise rd.fail(where, f"expected {spec.expected}, got {value!r}")
+
+
+def _string(rd: Reader, value: Any, spec: KeySpec, where: str) -> str:
+    if not isinstance(value, str) or not value:
+        raise rd.fail(where, f"expected {spec.expected}, got {value!r}")
+    return value
+
+
+def _point(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[float, float]:
+    return rd.point(value, where)
+
+
+def _polygon(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[tuple[float, float], ...]:
+    if not isinstance(value, list) or len(value) < 3:
+        raise rd.fail(where, f"expected [[x, y], ...] with at least 3 points, got {value!r}")
+    pts = tuple(rd.point(p, f"{where}[{i}]") for i, p in enumerate(value))
+    return pts[:-1] if pts[0] == pts[-1] else pts
+
+
+def _table(rd: Reader, value: Any, spec: KeySpec, where: str) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise rd.fail(where, f"expected a table, got {kind_of(value)}")
+    return value
+
+
+def _tables(rd: Reader, value: Any, spec: KeySpec, where: str) -> list[dict[str, Any]]:
+    if not isinstance(value, list):
+        raise rd.fail(f"[[{spec.name}]]", f"expected an array of tables, got {kind_of(value)}")
+    for i, t in enumerate(value):
+        if not isinstance(t, dict):
+            raise rd.fail(f"{spec.name}[{i}]", f"expected a table, got {kind_of(t)}")
+    return value
+
+
+_EMPTY: dict[Kind, Any] = {Kind.TABLE: dict, Kind.TABLES: list}
+
+_READERS = {
+    Kind.NUMBER: _number,
+    Kind.WHOLE: _number,
+    Kind.CHOICE: _choice,
+    Kind.STRING: _string,
+    Kind.FILE: _string,
+    Kind.POINT: _point,
+    Kind.POLYGON: _polygon,
+    Kind.TABLE: _table,
+    Kind.TABLES: _tables,
+}
+
+
+def _prefix(section: str) -> str:
+    head, _, rest = section.partition(".")
+    return "" if not head else f"[{head}] " + (f"{rest}." if rest else "")
 
 
 def kind_of(value: Any) -> str:

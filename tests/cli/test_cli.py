@@ -17,6 +17,7 @@ polygon = [[0, 0], [20, 0], [20, 30], [0, 30]]
 spray_radius = 2.0
 speed = 4.0
 min_turn_radius = 2.0
+max_lateral_accel = 8.0
 """
 
 

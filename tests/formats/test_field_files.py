@@ -35,6 +35,7 @@ origin = {{ lat = {ORIGIN[0]}, lon = {ORIGIN[1]}, alt = {ORIGIN[2]} }}
 spray_radius = 2.0
 speed = 4.0
 min_turn_radius = 2.0
+max_lateral_accel = 8.0
 """)
     return tmp_path / "m.toml"
 
