@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +22,7 @@ from .core.coverage import Coverage  # noqa: E402
 from .core.obstacles import hugged_circle, is_small  # noqa: E402
 from .core.planner import Problem  # noqa: E402
 from .core.route import Route  # noqa: E402
+from .fileio import atomic_path  # noqa: E402
 
 __all__ = ["plot_plan"]
 
@@ -152,15 +151,9 @@ def plot_plan(path: str | Path, problem: Problem, route: Route, coverage: Covera
     _scale_bar(ax, (b[0], b[1], b[2], b[3]))
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
-    target = Path(path)
-    suffix = target.suffix.lower()
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix, dir=target.parent or ".")
-    os.close(fd)
+    suffix = Path(path).suffix.lower()
     try:
-        fig.savefig(tmp, format=suffix.lstrip(".") or "png", bbox_inches="tight")
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        with atomic_path(path, suffix) as tmp:
+            fig.savefig(tmp, format=suffix.lstrip(".") or "png", bbox_inches="tight")
     finally:
         plt.close(fig)

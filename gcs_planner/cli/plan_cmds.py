@@ -61,6 +61,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         exact = plan_mission(spec, method=method, search="exact", turning=planned.route.strategy)
         optimal = planned.route.plan.objective <= exact.route.plan.objective + 1e-12
     report = route_report(planned.route, source=spec.source, planning_time_s=elapsed, optimal=optimal)
+    report["warnings"] = [asdict(w) for w in spec.warnings]
     report.update(
         coverage_report(
             planned.coverage,

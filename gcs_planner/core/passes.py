@@ -10,7 +10,18 @@ import shapely
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
-__all__ = ["Pass", "generate_passes", "pass_axes", "lines_of", "fly_lines", "boustrophedon"]
+__all__ = [
+    "Pass",
+    "generate_passes",
+    "line_offsets",
+    "pass_axes",
+    "lines_of",
+    "fly_lines",
+    "boustrophedon",
+    "MIN_LAST_GAP_FRACTION",
+]
+
+MIN_LAST_GAP_FRACTION = 0.05  # no swath line closer than this share of a swath to its neighbour
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,7 +73,8 @@ def generate_passes(
     The first line lies half a swath inside the field's edge on the right of the pass direction
     (the west edge for passes heading north, as in the paper). When the width is not a whole number
     of swaths, the last line is moved back to half a swath inside the far edge, so no strip is
-    left unsprayed (the last two swaths overlap instead). Lines that the field cuts into several
+    left unsprayed (the last two swaths overlap instead), unless it would come closer than
+    ``MIN_LAST_GAP_FRACTION`` of a swath to its neighbour (see ``line_offsets``). Lines that the field cuts into several
     pieces give one pass per piece, ordered along the line. Directions alternate pass by pass.
     """
     if not swath_width_m > 0.0:
@@ -73,13 +85,7 @@ def generate_passes(
     lateral = coords @ np.asarray(n)
     along = coords @ np.asarray(u)
     t_min, t_max = float(lateral.min()), float(lateral.max())
-    half = swath_width_m / 2.0
-    width = t_max - t_min
-    if width <= swath_width_m:
-        offsets = [t_min + width / 2.0]
-    else:
-        count = math.ceil((width - swath_width_m) / swath_width_m - 1e-9) + 1
-        offsets = [min(t_min + half + k * swath_width_m, t_max - half) for k in range(count)]
+    offsets = line_offsets(t_min, t_max, swath_width_m)
     s_lo, s_hi = float(along.min()) - 1.0, float(along.max()) + 1.0
     passes: list[Pass] = []
     for line_index, t in enumerate(offsets):
@@ -89,6 +95,32 @@ def generate_passes(
             if math.hypot(p1[0] - p0[0], p1[1] - p0[1]) >= min_pass_length_m:
                 passes.append(Pass(len(passes), line_index, p0, p1))
     return passes
+
+
+def line_offsets(t_min: float, t_max: float, swath_width_m: float) -> list[float]:
+    """Lateral positions of the swath lines across a field spanning ``[t_min, t_max]``.
+
+    Lines are a swath apart from half a swath inside ``t_min``. When the width is not a whole
+    number of swaths, one more line half a swath inside ``t_max`` closes the strip left over,
+    unless that strip is narrower than ``MIN_LAST_GAP_FRACTION`` of a swath: a line that close to
+    its neighbour would double the spray there for almost nothing, so the whole swaths are
+    centred instead, leaving half that strip at each edge.
+
+    >>> [round(t, 6) for t in line_offsets(0.0, 12.01, 6.0)]  # a hair over two swaths: two lines, centred
+    [3.005, 9.005]
+    >>> line_offsets(0.0, 13.0, 6.0)  # a 1 m strip left: a third line, overlapping
+    [3.0, 9.0, 10.0]
+    """
+    width = t_max - t_min
+    half = swath_width_m / 2.0
+    if width <= swath_width_m:
+        return [t_min + width / 2.0]
+    whole = math.floor(width / swath_width_m + 1e-9)
+    left = width - whole * swath_width_m
+    if left <= 1e-9 * swath_width_m or left >= MIN_LAST_GAP_FRACTION * swath_width_m:
+        count = whole if left <= 1e-9 * swath_width_m else whole + 1
+        return [min(t_min + half + k * swath_width_m, t_max - half) for k in range(count)]
+    return [t_min + left / 2.0 + half + k * swath_width_m for k in range(whole)]
 
 
 def lines_of(passes: list[Pass]) -> list[list[Pass]]:

@@ -84,6 +84,9 @@ def _mission(rd: Reader, t: dict[str, Any]) -> MissionSection:
     v = _values(rd, t, "mission")
     origin = None
     if "origin" in t:
+        lat, lon = (v["origin"].get(k) for k in ("lat", "lon"))
+        if all(isinstance(c, (int, float)) for c in (lat, lon)) and abs(lon) <= 90 < abs(lat) <= 180:
+            raise rd.fail("[mission] origin", f"lat {lat} is out of range and lon {lon} is not: lat and lon swapped?")
         o = _values(rd, v["origin"], "mission.origin")
         origin = (o["lat"], o["lon"], o["alt"])
     limits = {k: v[k] for k in _LIMITS if v[k] is not None}
@@ -117,9 +120,12 @@ def _field(
         holes = tuple(tuple(map(tuple, frame.to_local(np.array(h[:-1])))) for h in part.holes)
         for o in geo.obstacles:
             if o.point is not None and o.radius_m is not None:
-                small = key("obstacles", "radius").warn_low
-                if small is not None and o.radius_m < small:
-                    rd.warn(f"[field] {kind} {o.name}", f"radius {o.radius_m:g} m is under {small:g} m (metres, km?)")
+                row = key("obstacles", "radius")
+                if row.warn_low is not None and o.radius_m < row.warn_low:
+                    rd.warn(
+                        f"[field] {kind} {o.name}",
+                        f"radius {o.radius_m:g} m is implausibly small (under {row.warn_low:g} m): {row.warn_hint}",
+                    )
                 ((x, y),) = frame.to_local(np.array([o.point]))
                 obstacles.append(ObstacleSpec(o.name, (float(x), float(y)), o.radius_m))
             elif o.outline is not None:

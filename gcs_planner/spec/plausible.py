@@ -58,11 +58,9 @@ def check_origin_near(rd: Reader, where: str, latlon: np.ndarray, origin: tuple[
     d = far(origin[0], origin[1], lat, lon)
     if d <= MAX_ORIGIN_DISTANCE_M:
         return
-    hint = ""
-    if given and abs(origin[1]) <= 90 and far(origin[1], origin[0], lat, lon) <= MAX_ORIGIN_DISTANCE_M:
-        hint = ": [mission] origin looks like lat and lon swapped"
-    elif np.all(np.abs(lon) <= 90) and far(origin[0], origin[1], lon, lat) <= MAX_ORIGIN_DISTANCE_M:
-        hint = ": its positions look like [lat, lon] (GeoJSON and KML give lon first)"
+    # swapping the origin or swapping the field is the same test: lat <-> lon on one side
+    swapped = given and bool(np.all(np.abs(lon) <= 90)) and far(origin[0], origin[1], lon, lat) <= MAX_ORIGIN_DISTANCE_M
+    hint = ": the origin or the field has lat and lon swapped (GeoJSON and KML give lon first)" if swapped else ""
     raise rd.fail(
         where,
         f"the field reaches {_km(d)} from [mission] origin (at most {_km(MAX_ORIGIN_DISTANCE_M)}){hint}",

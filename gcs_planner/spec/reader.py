@@ -83,11 +83,11 @@ def _number(rd: Reader, value: Any, spec: KeySpec, where: str) -> float | int:
     lo, hi = spec.low, spec.high
     if (lo is not None and (value < lo or (spec.low_open and value == lo))) or (hi is not None and value > hi):
         raise rd.fail(where, f"expected {spec.expected}, got {value!r}")
-    hint = f" (expected {spec.warn_hint}?)" if spec.warn_hint else ""
+    hint = f": {spec.warn_hint}" if spec.warn_hint else ""
     if spec.warn_high is not None and value > spec.warn_high:
-        rd.warn(where, f"{value:g} {spec.unit} is implausibly high (over {spec.warn_high:g}){hint}")
+        rd.warn(where, f"{value:g} {spec.unit} is implausibly high (over {spec.warn_high:g} {spec.unit}){hint}")
     if spec.warn_low is not None and value < spec.warn_low:
-        rd.warn(where, f"{value:g} {spec.unit} is implausibly small (under {spec.warn_low:g}){hint}")
+        rd.warn(where, f"{value:g} {spec.unit} is implausibly small (under {spec.warn_low:g} {spec.unit}){hint}")
     return int(value) if whole else float(value)
 
 
