@@ -3,14 +3,47 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 from .core.coverage import Coverage
 from .core.planner import Plan
 from .core.route import Route
 from .core.segments import Arc
+from .spec.reader import SpecWarning
 
-__all__ = ["plan_report", "route_report", "coverage_report", "comparison_rows", "turning_rows"]
+__all__ = ["PlanReport", "plan_report", "route_report", "coverage_report", "comparison_rows", "turning_rows"]
+
+
+@dataclass(frozen=True, slots=True)
+class PlanReport:
+    """What ``gcs-plan plan`` reports about one plan; ``to_json()`` gives report.json's keys (README).
+
+    ``optimal``: None lets the search speak for itself (see ``plan_report``). ``warnings`` are the
+    mission file's implausible settings the plan went ahead with.
+    """
+
+    source: str
+    route: Route
+    coverage: Coverage
+    spray_control: str
+    planning_time_s: float
+    optimal: bool | None = None
+    warnings: tuple[SpecWarning, ...] = ()
+    chord_tol_m: float = 0.05
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON-ready report: plain dicts, lists and numbers."""
+        out = route_report(
+            self.route,
+            source=self.source,
+            planning_time_s=self.planning_time_s,
+            optimal=self.optimal,
+            chord_tol_m=self.chord_tol_m,
+        )
+        out.update(coverage_report(self.coverage, self.route, self.spray_control))
+        out["warnings"] = [{"key": w.key, "message": w.message} for w in self.warnings]
+        return out
 
 
 def plan_report(

@@ -16,7 +16,7 @@ from ..formats.qgc_plan import dump_plan
 from ..formats.waypoints import dump_waypoints
 from ..mission.validate import validate_bundle
 from ..pipeline import Planned, checks_for, load_bundle, plan_mission
-from ..report import comparison_rows, coverage_report, route_report, turning_rows
+from ..report import PlanReport, comparison_rows, turning_rows
 from ..spec import load_mission
 from .render import comparison_table, coverage_table, plan_summary, turning_table
 
@@ -60,15 +60,15 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.check_optimal and method == "improved":
         exact = plan_mission(spec, method=method, search="exact", turning=planned.route.strategy)
         optimal = planned.route.plan.objective <= exact.route.plan.objective + 1e-12
-    report = route_report(planned.route, source=spec.source, planning_time_s=elapsed, optimal=optimal)
-    report["warnings"] = [asdict(w) for w in spec.warnings]
-    report.update(
-        coverage_report(
-            planned.coverage,
-            planned.route,
-            spec.planner.spray_control if args.spray_control is None else args.spray_control,
-        )
-    )
+    report = PlanReport(
+        source=spec.source,
+        route=planned.route,
+        coverage=planned.coverage,
+        spray_control=args.spray_control or spec.planner.spray_control,
+        planning_time_s=elapsed,
+        optimal=optimal,
+        warnings=spec.warnings,
+    ).to_json()
     files = _mission_files(planned)
     findings = []
     if planned.bundle is not None and planned.fence is not None:

@@ -86,7 +86,10 @@ def _mission(rd: Reader, t: dict[str, Any]) -> MissionSection:
     if "origin" in t:
         lat, lon = (v["origin"].get(k) for k in ("lat", "lon"))
         if all(isinstance(c, (int, float)) for c in (lat, lon)) and abs(lon) <= 90 < abs(lat) <= 180:
-            raise rd.fail("[mission] origin", f"lat {lat} is out of range and lon {lon} is not: lat and lon swapped?")
+            raise rd.fail(
+                "[mission] origin.lat",
+                f"expected a number >= -90 and <= 90 (deg), got {lat} (lon {lon} would fit: lat and lon swapped?)",
+            )
         o = _values(rd, v["origin"], "mission.origin")
         origin = (o["lat"], o["lon"], o["alt"])
     limits = {k: v[k] for k in _LIMITS if v[k] is not None}

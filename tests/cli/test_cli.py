@@ -213,3 +213,60 @@ def test_validate_exit_codes(tmp_path):
     for broken in ("wrong_mission_version", "not_a_plan", "short_params"):
         r = run("validate", str(plans / f"{broken}.plan"))
         assert r.returncode == 2 and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+STRIP = """
+[mission]
+origin = { lat = 47.3977, lon = 8.5456, alt = 488.0 }
+[field]
+polygon = [[0, 0], [12.01, 0], [12.01, 100], [0, 100]]
+[vehicle]
+spray_radius = 3.0
+speed = 5.0
+min_turn_radius = 2.0
+max_lateral_accel = 12.5
+"""
+
+
+def test_a_strip_a_hair_over_two_swaths_plans_two_passes_without_crawling(tmp_path, capsys):
+    path = tmp_path / "strip.toml"
+    path.write_text(STRIP)
+    out = tmp_path / "out"
+    assert main(["plan", str(path), "--out", str(out), "--json"]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["pass_count"] == 2
+    assert all(s["length_m"] > 1e-6 for s in report["segments"]), "no zero-length legs"
+    rows = [line.split("\t") for line in (out / "mission.waypoints").read_text().splitlines()[1:]]
+    speeds = [float(r[5]) for r in rows if r[3] == "178"]  # DO_CHANGE_SPEED, p2 = m/s
+    assert speeds and min(speeds) >= 1.0, speeds
+    spots = [(r[8], r[9]) for r in rows if r[3] == "16"]
+    assert all(a != b for a, b in zip(spots, spots[1:])), "no repeated waypoints"
+
+
+def test_negative_coordinates_are_option_values():
+    from gcs_planner.cli import _parser
+
+    for argv in (["sim", "--home", "-34.6,-60.5,0"], ["sim", "--home=-34.6,-60.5,0"]):
+        assert _parser().parse_args(argv).home == "-34.6,-60.5,0"
+
+
+def test_output_files_honour_the_umask(tmp_path):
+    import os
+
+    old = os.umask(0o022)
+    try:
+        out = tmp_path / "out"
+        assert main(["plan", PAPER, "--out", str(out)]) == 0
+        modes = {p.name: p.stat().st_mode & 0o777 for p in out.iterdir()}
+        assert set(modes.values()) == {0o644}, modes
+        os.umask(0o077)
+        target = tmp_path / "m.plan"
+        assert main(["export", PAPER, "--format", "plan", "-o", str(target)]) == 0
+        assert target.stat().st_mode & 0o777 == 0o600
+    finally:
+        os.umask(old)
+
+
+def test_argparse_errors_return_2_in_process(capsys):
+    assert main(["plan", PAPER, "--turning", "loop"]) == 2
+    assert "invalid choice" in capsys.readouterr().err

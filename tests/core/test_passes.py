@@ -3,7 +3,7 @@ import math
 import pytest
 from shapely.geometry import Point, Polygon
 
-from gcs_planner.core.passes import boustrophedon, generate_passes
+from gcs_planner.core.passes import MIN_LAST_GAP_FRACTION, boustrophedon, generate_passes
 
 
 def test_paper_field_gives_five_boustrophedon_passes():
@@ -48,3 +48,17 @@ def test_rotated_passes_are_parallel_and_spaced():
     offsets = sorted({round(-p.start[0] * math.sin(a) + p.start[1] * math.cos(a), 6) for p in passes})
     gaps = [b - a for a, b in zip(offsets, offsets[1:])]
     assert all(g <= 6.0 + 1e-6 for g in gaps) and gaps.count(pytest.approx(6.0)) >= len(gaps) - 1
+
+
+def test_a_hair_over_whole_swaths_adds_no_pass_next_to_its_neighbour():
+    # 12.01 m strip, 6 m swath: two passes, centred; not a third one 1 cm from the second
+    passes = generate_passes(Polygon([(0, 0), (12.01, 0), (12.01, 100), (0, 100)]), math.pi / 2, 6.0)
+    assert [p.start[0] for p in passes] == [pytest.approx(3.005), pytest.approx(9.005)]
+
+
+def test_a_real_leftover_strip_still_gets_its_overlapping_pass():
+    passes = generate_passes(Polygon([(0, 0), (13, 0), (13, 100), (0, 100)]), math.pi / 2, 6.0)
+    xs = [p.start[0] for p in passes]
+    assert xs == [pytest.approx(3.0), pytest.approx(9.0), pytest.approx(10.0)]
+    gaps = [b - a for a, b in zip(xs, xs[1:])]
+    assert min(gaps) >= MIN_LAST_GAP_FRACTION * 6.0

@@ -100,7 +100,9 @@ def test_every_section_is_reachable_and_every_table_row_has_its_section():
 
 
 def test_pump_latency_and_min_spray_segment_are_accepted():
-    spec = parse_mission({**MINIMAL, "vehicle": {**MINIMAL["vehicle"], "pump_latency_s": 0.5, "min_spray_segment_m": 2}})
+    spec = parse_mission(
+        {**MINIMAL, "vehicle": {**MINIMAL["vehicle"], "pump_latency_s": 0.5, "min_spray_segment_m": 2}}
+    )
     assert spec.vehicle.pump_latency_s == 0.5 and spec.vehicle.min_spray_segment_m == 2.0
     assert spec.spray_control().pump_latency_s == 0.5
 
