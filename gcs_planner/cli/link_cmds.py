@@ -359,8 +359,10 @@ def cmd_fly(args: argparse.Namespace) -> int:
         where = "the built-in simulated autopilot" if sim is not None else args.port
         route = planned.route
         print(f"{args.mission}: {bundle.profile.name} mission flown on {where}")
-        print(f"planned          {route.total_length_m:.1f} m, about {route.flight_time_s:.1f} s, "
-              f"coverage {planned.coverage.coverage_pct:.1f} %")
+        print(
+            f"planned          {route.total_length_m:.1f} m, about {route.flight_time_s:.1f} s, "
+            f"coverage {planned.coverage.coverage_pct:.1f} %"
+        )
         print(f"uploaded and verified: {', '.join(f'{k} {v}' for k, v in summary['items'].items())} items")
         if "flown_length_m" in summary:
             print(
