@@ -16,6 +16,7 @@ from .chain import ChainZone, pareto_front
 from .clearance import ClearanceChecker
 from .cluster import Blocker, cluster_path, interaction_interval
 from .detours import improved_detour
+from .modes import Method
 from .objective import Objective, Scale
 from .obstacles import Blockage, Zone, find_blockages, is_small
 from .passes import Pass, boustrophedon, generate_passes
@@ -25,7 +26,7 @@ from .traditional import shortest_taut_path
 
 __all__ = ["Problem", "DetourChoice", "Cluster", "PassPath", "Plan", "plan", "side_choices", "ClusterCache", "METHODS"]
 
-METHODS = ("improved", "traditional")
+METHODS = tuple(Method)
 SIDE_NAMES = {1: "left", -1: "right"}
 MAX_ENUMERATED = 10  # clusters this small also try every side choice of the older constructions
 
