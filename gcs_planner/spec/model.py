@@ -61,6 +61,7 @@ class VehicleSpec:
     max_lateral_accel_m_s2: float | None = default("vehicle", "max_lateral_accel")  # None: speed^2 / r_z
     max_accel_m_s2: float = default("vehicle", "max_accel")
     tracking_margin_m: float = default("vehicle", "tracking_margin_m")
+    corner_allowance_m: float = default("vehicle", "corner_allowance_m")
     max_altitude_m: float = default("vehicle", "max_altitude")
     spray: SprayOutput = SprayOutput()
     pump_latency_s: float = default("vehicle", "pump_latency_s")
@@ -131,11 +132,11 @@ class MissionSpec:
 
         Holes in the field are zones too (their minimum enclosing circle), named ``hole1``, ...
         """
-        grow = self.vehicle.safety_distance_m + self.vehicle.tracking_margin_m
+        grow = self.vehicle.safety_distance_m + self.vehicle.tracking_margin_m + self.vehicle.corner_allowance_m
         zones = [Zone(o.name, o.center, o.radius_m + grow) for o in self.obstacles]
         for k, ring in enumerate(self.field.holes):
             c, r = enclosing_circle(ring)
-            zones.append(Zone(f"hole{k + 1}", c, r + self.vehicle.tracking_margin_m))
+            zones.append(Zone(f"hole{k + 1}", c, r + self.vehicle.tracking_margin_m + self.vehicle.corner_allowance_m))
         return tuple(zones)
 
     def problem(self) -> Problem:

@@ -247,6 +247,17 @@ KEYS: tuple[KeySpec, ...] = (
     ),
     KeySpec(
         "vehicle",
+        "corner_allowance_m",
+        Kind.NUMBER,
+        "added to every zone for the autopilot's corner rounding (ArduCopter flies a few cm inside waypoint arcs)",
+        "m",
+        default=0.1,
+        low=0,
+        high=10,
+        attr="corner_allowance_m",
+    ),
+    KeySpec(
+        "vehicle",
         "max_altitude",
         Kind.NUMBER,
         "validate flags waypoints higher above home",

@@ -363,6 +363,7 @@ WARNINGS: dict[str, tuple[Edit, str, str]] = {
             setk("vehicle.min_turn_radius", 50.0),
             setk("obstacles", []),
             setk("planner.spray_control", "pass"),  # section control's 0.25 m steps take 25 s on 12 km^2
+            setk("mission.mission_capacity", 100000),  # one mission of 1,273 items: sorties are another issue
         ),
         "[field] polygon",
         "km^2",

@@ -1,0 +1,34 @@
+"""The safety corpus: seeded random fields of every kind, planned as a user would, checked exactly.
+
+Every field is either refused with one clean line (exit 2 from the CLI) or planned with a route
+and mission legs (after densification and degE7 rounding) that keep out of every zone, stay in
+the flight area and never turn tighter than the vehicle can at its speed (the validator). The
+bench (``bench/safety.py``) runs thousands; here a fixed slice of the same seeds.
+"""
+
+import pytest
+
+from gcs_planner.corpus import KINDS, random_field
+from gcs_planner.safety_check import check_field
+
+SEEDS = range(120)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_random_field_is_planned_safely_or_refused_cleanly(seed):
+    out = check_field(seed)
+    assert out.status != "violation", (
+        f"seed {seed} ({out.kind}, {out.layout}): route {out.route_clearance_m:.3f} m, legs "
+        f"{out.leg_clearance_m:.3f} m from a zone edge; {out.detail}"
+    )
+    if out.status == "refused":
+        assert "\n" not in out.detail and out.detail
+    else:
+        assert out.route_clearance_m >= -1e-6 and out.leg_clearance_m >= -0.02  # degE7 rounding, see validate
+
+
+def test_the_corpus_covers_every_kind_and_layout():
+    fields = [random_field(s) for s in SEEDS]
+    assert {f.kind for f in fields} == set(KINDS)
+    assert {f.layout for f in fields} == {"isolated", "clusters", "tree_row"}
+    assert any(f.obstacles >= 13 and f.layout == "tree_row" for f in fields)
