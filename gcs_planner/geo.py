@@ -2,12 +2,23 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
 
 import numpy as np
-from pyproj import CRS, Transformer
 
 __all__ = ["LocalFrame"]
+
+
+@lru_cache(maxsize=16)
+def _transformers(lat_deg: float, lon_deg: float) -> tuple[Any, Any]:
+    """(local -> WGS84, WGS84 -> local) for a frame at the origin; pyproj loads on first use."""
+    from pyproj import CRS, Transformer  # a tenth of a second to import: only commands with lat/lon pay it
+
+    local = CRS.from_proj4(f"+proj=aeqd +lat_0={lat_deg!r} +lon_0={lon_deg!r} +ellps=WGS84 +units=m")
+    wgs84 = CRS.from_epsg(4326)
+    return Transformer.from_crs(local, wgs84, always_xy=True), Transformer.from_crs(wgs84, local, always_xy=True)
 
 
 @dataclass(frozen=True, slots=True)
@@ -22,27 +33,21 @@ class LocalFrame:
     lat_deg: float
     lon_deg: float
     alt_m: float = 0.0
-    _to_geo: Transformer = field(init=False, repr=False, compare=False)
-    _to_local: Transformer = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not -90.0 <= self.lat_deg <= 90.0:
             raise ValueError(f"lat_deg must be within [-90, 90], got {self.lat_deg!r}")
         if not -180.0 <= self.lon_deg <= 180.0:
             raise ValueError(f"lon_deg must be within [-180, 180], got {self.lon_deg!r}")
-        local = CRS.from_proj4(f"+proj=aeqd +lat_0={self.lat_deg!r} +lon_0={self.lon_deg!r} +ellps=WGS84 +units=m")
-        wgs84 = CRS.from_epsg(4326)
-        object.__setattr__(self, "_to_geo", Transformer.from_crs(local, wgs84, always_xy=True))
-        object.__setattr__(self, "_to_local", Transformer.from_crs(wgs84, local, always_xy=True))
 
     def to_geo(self, xy: np.ndarray) -> np.ndarray:
         """(N, 2) east/north metres -> (N, 2) latitude/longitude degrees."""
         pts = np.asarray(xy, dtype=float).reshape(-1, 2)
-        lon, lat = self._to_geo.transform(pts[:, 0], pts[:, 1])
+        lon, lat = _transformers(self.lat_deg, self.lon_deg)[0].transform(pts[:, 0], pts[:, 1])
         return np.column_stack((lat, lon))
 
     def to_local(self, latlon: np.ndarray) -> np.ndarray:
         """(N, 2) latitude/longitude degrees -> (N, 2) east/north metres."""
         pts = np.asarray(latlon, dtype=float).reshape(-1, 2)
-        x, y = self._to_local.transform(pts[:, 1], pts[:, 0])
+        x, y = _transformers(self.lat_deg, self.lon_deg)[1].transform(pts[:, 1], pts[:, 0])
         return np.column_stack((x, y))

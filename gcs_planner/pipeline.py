@@ -8,7 +8,8 @@ from pathlib import Path
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from .core.coverage import Coverage, footprint, measure_coverage, target_area
+from .core.coverage import Coverage, footprints, measure_coverage, target_area
+from .core.planner import Problem
 from .core.route import Route, plan_route
 from .core.segments import Line
 from .core.spray import apply_spray_control
@@ -22,7 +23,7 @@ from .mission.profiles import PROFILES
 from .mission.validate import Checks, checks_from_fence
 from .spec import MissionSpec, load_mission
 
-__all__ = ["Planned", "plan_mission", "coverage_of", "checks_for", "load_bundle"]
+__all__ = ["Planned", "Stages", "plan_mission", "coverage_of", "checks_for", "load_bundle"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,17 +38,112 @@ class Planned:
     fence: FencePlan | None
 
 
-def coverage_of(spec: MissionSpec, route: Route, target: BaseGeometry | None = None) -> Coverage:
+def coverage_of(
+    spec: MissionSpec,
+    route: Route,
+    target: BaseGeometry | None = None,
+    problem: Problem | None = None,
+    *,
+    strips: bool = True,
+) -> Coverage:
     """The swath coverage of ``route``'s spraying pieces over the field less zones and holes."""
-    problem = spec.problem()
+    problem = problem or spec.problem()
     if target is None:
         target = target_area(problem.field, problem.zones, spec.hole_polygons())
     pieces = [(r.pass_index or 0, r.segment) for r in route.segments if r.spraying]
-    strips = {
-        pp.pass_.index: footprint(Line(pp.pass_.start, pp.pass_.end), problem.spray_radius_m)
-        for pp in route.plan.passes
-    }
-    return measure_coverage(problem.field, target, pieces, problem.spray_radius_m, strips)
+    nominal = None
+    if strips:
+        lines = [Line(pp.pass_.start, pp.pass_.end) for pp in route.plan.passes]
+        polys = footprints(lines, problem.spray_radius_m)
+        nominal = {pp.pass_.index: poly for pp, poly in zip(route.plan.passes, polys)}
+    return measure_coverage(problem.field, target, pieces, problem.spray_radius_m, nominal)
+
+
+class Stages:
+    """The stages of one mission file, each computed once and shared by whoever asks again.
+
+    Route (per method, search and turning), spray switching and coverage (per route and control
+    mode) and the mission bundle (per sprayed route); a command runs only the stages it asks for.
+    """
+
+    def __init__(self, spec: MissionSpec) -> None:
+        self.spec = spec
+        self.problem = spec.problem()
+        self._target: BaseGeometry | None = None
+        self._routes: dict[tuple[str, str | None, str], Route] = {}
+        self._sprayed: dict[tuple[int, str], tuple[Route, Coverage]] = {}
+
+    @property
+    def target(self) -> BaseGeometry:
+        """The field less the zones and holes."""
+        if self._target is None:
+            self._target = target_area(self.problem.field, self.problem.zones, self.spec.hole_polygons())
+        return self._target
+
+    def route(self, method: str | None = None, search: str | None = None, turning: str | None = None) -> Route:
+        """The planned route (no spray switching yet); a plan that cannot be made is the mission
+        file's fault (InputError, exit 2)."""
+        spec = self.spec
+        key = (method or spec.planner.method, search, turning or spec.planner.turning)
+        if key not in self._routes:
+            try:
+                self._routes[key] = plan_route(
+                    self.problem,
+                    spec.vehicle.limits(),
+                    turning=key[2],
+                    method=key[0],
+                    search=spec.planner.strategy(search),
+                    home=spec.mission.home,
+                )
+            except PlanningError as exc:
+                names = ", ".join(repr(n) for n in exc.obstacles)
+                where = exc.key or (f"[[obstacles]] {names}" if names else "[field]")
+                raise InputError(spec.source, where, str(exc)) from None
+        return self._routes[key]
+
+    def sprayed(self, route: Route, spray_control: str | None = None) -> tuple[Route, Coverage]:
+        """``route`` with its spray switching, and its true coverage."""
+        control = self.spec.spray_control(spray_control)
+        key = (id(route), control.mode)
+        if key not in self._sprayed:
+            pass_skip = None
+            if control.mode == "section" and (id(route), "pass") in self._sprayed:
+                pass_skip = self._sprayed[(id(route), "pass")][1].skip_area_m2
+            p = self.problem
+            out = apply_spray_control(route, p.field, self.target, p.spray_radius_m, control, pass_skip)
+            self._sprayed[key] = (out, coverage_of(self.spec, out, self.target, p))
+        return self._sprayed[key]
+
+    def mission(self, route: Route) -> tuple[MissionBundle, FencePlan] | None:
+        """The MAVLink bundle flying the sprayed ``route``; None when the file gives no origin."""
+        spec = self.spec
+        frame = spec.frame()
+        if frame is None:
+            return None
+        # The inclusion fence leaves room for the densified legs (chord tolerance) and the tracking error.
+        slack = spec.mission.chord_tolerance_m + spec.vehicle.tracking_margin_m
+        return build_bundle(
+            route,
+            frame,
+            spec.profile(),
+            spec.mission_settings(),
+            self.problem.flight_area.buffer(slack),
+            spec.hole_polygons(),
+        )
+
+    def plan(
+        self,
+        method: str | None = None,
+        search: str | None = None,
+        turning: str | None = None,
+        spray_control: str | None = None,
+    ) -> Planned:
+        """Route, spray switching, coverage and (with an origin) the mission bundle."""
+        route, coverage = self.sprayed(self.route(method, search, turning), spray_control)
+        built = self.mission(route)
+        if built is None:
+            return Planned(self.spec, route, coverage, None, None)
+        return Planned(self.spec, route, coverage, *built)
 
 
 def plan_mission(
@@ -59,37 +155,7 @@ def plan_mission(
     spray_control: str | None = None,
 ) -> Planned:
     """Plan ``spec``; a plan that cannot be made is the mission file's fault (InputError, exit 2)."""
-    try:
-        route = plan_route(
-            spec.problem(),
-            spec.vehicle.limits(),
-            turning=turning or spec.planner.turning,
-            method=method or spec.planner.method,
-            search=spec.planner.strategy(search),
-            home=spec.mission.home,
-        )
-    except PlanningError as exc:
-        names = ", ".join(repr(n) for n in exc.obstacles)
-        key = exc.key or (f"[[obstacles]] {names}" if names else "[field]")
-        raise InputError(spec.source, key, str(exc)) from None
-    problem = spec.problem()
-    target = target_area(problem.field, problem.zones, spec.hole_polygons())
-    route = apply_spray_control(route, problem.field, target, problem.spray_radius_m, spec.spray_control(spray_control))
-    coverage = coverage_of(spec, route, target)
-    frame = spec.frame()
-    if frame is None:
-        return Planned(spec, route, coverage, None, None)
-    # The inclusion fence leaves room for the densified legs (chord tolerance) and the tracking error.
-    slack = spec.mission.chord_tolerance_m + spec.vehicle.tracking_margin_m
-    bundle, fence = build_bundle(
-        route,
-        frame,
-        spec.profile(),
-        spec.mission_settings(),
-        spec.problem().flight_area.buffer(slack),
-        spec.hole_polygons(),
-    )
-    return Planned(spec, route, coverage, bundle, fence)
+    return Stages(spec).plan(method, search, turning, spray_control)
 
 
 def checks_for(spec: MissionSpec) -> Checks:

@@ -8,14 +8,14 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-from ..core.route import STRATEGIES
+from ..core.route import STRATEGIES, Route
 from ..errors import InputError
 from ..fileio import write_text_atomic
 from ..formats.geojson import dump_geojson
 from ..formats.qgc_plan import dump_plan
 from ..formats.waypoints import dump_waypoints
 from ..mission.validate import validate_bundle
-from ..pipeline import Planned, checks_for, load_bundle, plan_mission
+from ..pipeline import Planned, Stages, checks_for, load_bundle, plan_mission
 from ..report import comparison_rows, coverage_report, route_report, turning_rows
 from ..spec import load_mission
 from .render import comparison_table, coverage_table, plan_summary, turning_table
@@ -118,32 +118,38 @@ def _picture(path: str, planned: Planned, report: dict[str, object]) -> None:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     spec = load_mission(args.mission)
-    improved = plan_mission(spec, method="improved").route
-    traditional = plan_mission(spec, method="traditional", turning=improved.strategy).route
+    stages = Stages(spec)
+    # every turning strategy's improved route once: the table of strategies, and the pick of "auto"
+    routes: dict[str, object] = {}
+    for name in STRATEGIES:
+        try:
+            routes[name] = stages.route(method="improved", turning=name)
+        except InputError as exc:
+            routes[name] = exc.problem
+    chosen = spec.planner.turning
+    fitted = [r for r in routes.values() if isinstance(r, Route)]
+    if chosen == "auto" and len(fitted) == len(routes):
+        improved = min(fitted, key=lambda r: r.flight_time_s)  # as plan_route's "auto" picks
+    else:
+        improved = stages.route(method="improved")  # one strategy, or one fails: plan_route decides
+    traditional = stages.route(method="traditional", turning=improved.strategy)
     rows = comparison_rows(improved.plan, traditional.plan)
     cover = []
-    for method in ("improved", "traditional"):
+    for method, route in (("improved", improved), ("traditional", traditional)):
         for control in ("pass", "section"):
-            pl = plan_mission(spec, method=method, turning=improved.strategy, spray_control=control)
-            c = pl.coverage
+            sprayed, c = stages.sprayed(route, control)
             cover.append(
                 {
                     "method": method,
                     "spray_control": control,
-                    "path_length_m": pl.route.plan.path_length_m,
-                    "overlap_skip_area_m2": pl.route.plan.overlap_skip_area_m2,
+                    "path_length_m": sprayed.plan.path_length_m,
+                    "overlap_skip_area_m2": sprayed.plan.overlap_skip_area_m2,
                     "skip_area_m2": c.skip_area_m2,
                     "overlap_area_m2": c.overlap_area_m2,
                     "outside_area_m2": c.outside_area_m2,
                     "coverage_pct": c.coverage_pct,
                 }
             )
-    routes: dict[str, object] = {}
-    for name in STRATEGIES:
-        try:
-            routes[name] = plan_mission(spec, method="improved", turning=name).route
-        except InputError as exc:
-            routes[name] = exc.problem
     turns = turning_rows(routes)  # type: ignore[arg-type]
     if args.json:
         print(json.dumps({"mission": spec.source, "methods": rows, "coverage": cover, "turning": turns}))

@@ -9,8 +9,9 @@ arc tighter than r_p sweeps its inner side more than once; that self-overlap is 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from dataclasses import field as _field
 
 import numpy as np
 import shapely
@@ -20,8 +21,18 @@ from shapely.geometry.base import BaseGeometry
 from .obstacles import Zone
 from .segments import Line, Segment
 
-__all__ = ["PassCoverage", "Coverage", "footprint", "target_area", "measure_coverage"]
+__all__ = [
+    "PassCoverage",
+    "Coverage",
+    "footprint",
+    "footprints",
+    "areas_within",
+    "LocalClip",
+    "target_area",
+    "measure_coverage",
+]
 
+_GROUP = 16  # polygons intersected with one local cut of a large geometry
 _ARC_STEP_RAD = 0.005  # arc boundaries of swaths: within r (1 - cos 0.0025), a few micrometres
 
 
@@ -42,8 +53,81 @@ class Coverage:
     outside_area_m2: float
     coverage_pct: float
     passes: tuple[PassCoverage, ...]
-    skip: BaseGeometry  # the unsprayed target, for pictures
-    overlap: BaseGeometry  # target sprayed more than once
+    # (skip, overlap) geometry, built only when a picture asks for it
+    _pictures: Callable[[], tuple[BaseGeometry, BaseGeometry]] = _field(repr=False, compare=False)
+    _built: list[tuple[BaseGeometry, BaseGeometry]] = _field(default_factory=list, repr=False, compare=False)
+
+    def _geometry(self) -> tuple[BaseGeometry, BaseGeometry]:
+        if not self._built:
+            self._built.append(self._pictures())
+        return self._built[0]
+
+    @property
+    def skip(self) -> BaseGeometry:
+        """The unsprayed target (for pictures)."""
+        return self._geometry()[0]
+
+    @property
+    def overlap(self) -> BaseGeometry:
+        """The target sprayed more than once (for pictures)."""
+        return self._geometry()[1]
+
+
+def footprints(segments: Sequence[Segment], spray_radius_m: float) -> np.ndarray:
+    """``footprint`` of each of ``segments``, as an array; the lines' rectangles built in bulk."""
+    out = np.empty(len(segments), dtype=object)
+    lines = [i for i, seg in enumerate(segments) if isinstance(seg, Line)]
+    if lines:
+        ends = np.array([(*segments[i].start, *segments[i].end) for i in lines], dtype=float)
+        x0, y0, x1, y1 = ends.T
+        h = np.arctan2(y1 - y0, x1 - x0)
+        nx, ny = -np.sin(h) * spray_radius_m, np.cos(h) * spray_radius_m
+        ring = np.stack(
+            [
+                np.column_stack(c)
+                for c in ((x0 + nx, y0 + ny), (x1 + nx, y1 + ny), (x1 - nx, y1 - ny), (x0 - nx, y0 - ny))
+            ],
+            axis=1,
+        )
+        out[lines] = shapely.polygons(ring)
+    for i, seg in enumerate(segments):
+        if not isinstance(seg, Line):
+            out[i] = footprint(seg, spray_radius_m)
+    return out
+
+
+class LocalClip:
+    """A large geometry (a field less a thousand zones) cut to small boxes quickly.
+
+    ``geom`` is split once into its shells and holes, the holes in an STRtree; the part of
+    ``geom`` in a box is then the shells in the box less the few holes the tree finds there,
+    instead of one overlay against every hole of the whole field per box.
+    """
+
+    def __init__(self, geom: BaseGeometry) -> None:
+        parts = [p for p in shapely.get_parts(geom) if isinstance(p, Polygon) and not p.is_empty]
+        self._shells = [Polygon(p.exterior) for p in parts]
+        holes = [Polygon(r) for p in parts for r in p.interiors]
+        self._holes = np.array(holes, dtype=object)
+        self._tree = shapely.STRtree(self._holes) if holes else None
+        self._shell_bounds = np.array([s.bounds for s in self._shells]).reshape(-1, 4)
+        self._plain = geom if not holes and len(parts) == 1 else None
+
+    def box(self, xmin: float, ymin: float, xmax: float, ymax: float) -> BaseGeometry:
+        """The part of the geometry inside the box."""
+        box = shapely.box(xmin, ymin, xmax, ymax)
+        if self._plain is not None:
+            return shapely.intersection(self._plain, box)
+        b = self._shell_bounds
+        near = (b[:, 0] <= xmax) & (b[:, 2] >= xmin) & (b[:, 1] <= ymax) & (b[:, 3] >= ymin)
+        kept: BaseGeometry = shapely.union_all(
+            [shapely.intersection(self._shells[i], box) for i in np.flatnonzero(near)]
+        )
+        if self._tree is not None and not kept.is_empty:
+            hit = self._tree.query(box)
+            if len(hit):
+                kept = shapely.difference(kept, shapely.union_all(self._holes[hit]))
+        return kept
 
 
 def footprint(seg: Segment, spray_radius_m: float) -> Polygon:
@@ -83,6 +167,26 @@ def target_area(field: Polygon, zones: Sequence[Zone], holes: Sequence[Polygon] 
     return field.difference(shapely.union_all(cut)) if cut else field
 
 
+def areas_within(polys: np.ndarray, geom: BaseGeometry, inner: np.ndarray | None = None) -> np.ndarray:
+    """Area of each of ``polys`` inside ``geom``.
+
+    Those wholly inside (``inner``, e.g. the polygons a millimetre narrower, wholly inside) skip
+    the intersection; the others are intersected in groups of neighbours with ``geom`` cut to
+    the group's box, since an overlay costs as much as both geometries have vertices.
+    """
+    shapely.prepare(geom)
+    out: np.ndarray = np.asarray(shapely.area(polys), dtype=float)
+    rest = np.flatnonzero(~shapely.contains(geom, polys if inner is None else inner))
+    if not len(rest):
+        return out
+    box = shapely.bounds(polys[rest])
+    for chunk in np.array_split(np.arange(len(rest)), math.ceil(len(rest) / _GROUP)):
+        b = box[chunk]
+        local = shapely.intersection(geom, shapely.box(*b[:, :2].min(axis=0), *b[:, 2:].max(axis=0)))
+        out[rest[chunk]] = shapely.area(shapely.intersection(polys[rest[chunk]], local))
+    return out
+
+
 def measure_coverage(
     field: Polygon,
     target: BaseGeometry,
@@ -94,46 +198,62 @@ def measure_coverage(
 
     ``strips``: each pass's nominal swath (its pre-planned line buffered by r_p), to tell per pass
     what it left unsprayed.
+
+    Every figure is an exact area of swath polygons, summed pass by pass in flight order: what a
+    pass newly covers is its swath on the target less the earlier swaths it meets (an STRtree
+    finds them), so no step works on the whole field's union at once.
     """
-    shapely.prepare(target)
-    by_pass: dict[int, list[Polygon]] = {}
-    for k, seg in pieces:
-        if seg.length_m > 1e-9:
-            by_pass.setdefault(k, []).append(footprint(seg, spray_radius_m))
-    union_so_far: BaseGeometry = Polygon()
-    layers = 0.0
+    kept = [(k, seg) for k, seg in pieces if seg.length_m > 1e-9]
+    polys = footprints([seg for _, seg in kept], spray_radius_m)
+    by_pass: dict[int, list[int]] = {}
+    for i, (k, _) in enumerate(kept):
+        by_pass.setdefault(k, []).append(i)
+    order = list(by_pass)
+    mines = np.array([shapely.union_all(polys[by_pass[k]]) for k in order], dtype=object)
+    tree = shapely.STRtree(mines) if len(mines) else None
+    local_target, local_field = LocalClip(target), LocalClip(field)
+    layers = covered = outside_total = 0.0
     per_pass = []
-    for k, polys in by_pass.items():
-        on_target = [p.intersection(target) for p in polys]
-        area_layers = sum(p.area for p in on_target)
-        mine = shapely.union_all(polys)
-        mine_t = mine.intersection(target)
-        overlap = area_layers - mine_t.area + mine_t.intersection(union_so_far).area
-        outside = mine.difference(field).area
-        per_pass.append([k, mine_t.area, overlap, outside])
+    for j, k in enumerate(order):
+        mine = mines[j]
+        box = mine.bounds
+        t_here = local_target.box(*box)
+        area_layers = float(areas_within(polys[by_pass[k]], t_here).sum())
+        mine_t = shapely.intersection(mine, t_here)
+        earlier = [i for i in (tree.query(mine, predicate="intersects") if tree is not None else []) if i < j]
+        prior = shapely.union_all(mines[earlier]) if earlier else Polygon()
+        again = shapely.intersection(mine_t, prior).area if earlier else 0.0
+        out_here = shapely.difference(mine, local_field.box(*box))
+        per_pass.append([k, mine_t.area, area_layers - mine_t.area + again, out_here.area])
         layers += area_layers
-        union_so_far = union_so_far.union(mine)
-    covered = union_so_far.intersection(target)
-    skip = target.difference(union_so_far)
-    overlap_total = layers - covered.area
-    # where two or more layers lie: the pairwise intersections of the passes' footprints
-    polys_all = [shapely.union_all(v) for v in by_pass.values()]
-    over = _multi_covered(polys_all).intersection(target)
+        covered += mine_t.area - again
+        outside_total += out_here.area - (shapely.intersection(out_here, prior).area if earlier else 0.0)
+    total = float(target.area)
     passes = []
     for k, sprayed, ov, out in per_pass:
-        strip_skip = strips[k].intersection(skip).area if strips and k in strips else 0.0
+        strip_skip = _strip_skip(strips[k], local_target, mines, tree) if strips and k in strips else 0.0
         passes.append(PassCoverage(k, sprayed, ov, out, strip_skip))
-    total = target.area
+
+    def pictures() -> tuple[BaseGeometry, BaseGeometry]:
+        union = shapely.union_all(mines) if len(mines) else Polygon()
+        return target.difference(union), _multi_covered(list(mines)).intersection(target)
+
     return Coverage(
         target_m2=total,
-        skip_area_m2=skip.area,
-        overlap_area_m2=overlap_total,
-        outside_area_m2=union_so_far.difference(field).area,
-        coverage_pct=100.0 * covered.area / total if total > 0 else 0.0,
+        skip_area_m2=max(0.0, total - covered),
+        overlap_area_m2=layers - covered,
+        outside_area_m2=outside_total,
+        coverage_pct=100.0 * covered / total if total > 0 else 0.0,
         passes=tuple(passes),
-        skip=skip,
-        overlap=over,
+        _pictures=pictures,
     )
+
+
+def _strip_skip(strip: BaseGeometry, target: LocalClip, swaths: np.ndarray, tree: shapely.STRtree | None) -> float:
+    """Area of ``strip`` on the target that none of ``swaths`` covers."""
+    on_target = shapely.intersection(strip, target.box(*strip.bounds))
+    near = tree.query(strip, predicate="intersects") if tree is not None else []
+    return float(on_target.difference(shapely.union_all(swaths[near])).area if len(near) else on_target.area)
 
 
 def _multi_covered(polys: list[BaseGeometry]) -> BaseGeometry:

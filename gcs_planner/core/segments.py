@@ -20,6 +20,7 @@ __all__ = [
     "min_distance_to_point",
     "bounds",
     "split_segment",
+    "points_along",
 ]
 
 
@@ -266,3 +267,28 @@ def split_segment(seg: Segment, at_m: float) -> tuple[Segment, Segment]:
         Arc(seg.center, seg.radius_m, seg.start_angle_rad, a),
         Arc(seg.center, seg.radius_m, seg.start_angle_rad + a, seg.sweep_rad - a),
     )
+
+
+def points_along(segments: Sequence[Segment], d_m: np.ndarray) -> np.ndarray:
+    """(N, 2) points at the path distances ``d_m`` along ``segments`` (numpy over all of them).
+
+    A distance on a joint belongs to the piece it ends; distances beyond the ends are clamped.
+    """
+    d = np.asarray(d_m, dtype=float)
+    lengths = np.array([seg.length_m for seg in segments])
+    ends = np.cumsum(lengths)
+    starts = np.concatenate(([0.0], ends[:-1]))
+    k = np.minimum(np.searchsorted(ends, d, side="left"), len(segments) - 1)
+    local = np.clip(d - starts[k], 0.0, lengths[k])
+    out = np.empty((len(d), 2))
+    for i in np.unique(k):
+        seg, m = segments[i], k == i
+        if isinstance(seg, Arc):
+            a = seg.start_angle_rad + seg.turn_sign * local[m] / seg.radius_m
+            out[m, 0] = seg.center[0] + seg.radius_m * np.cos(a)
+            out[m, 1] = seg.center[1] + seg.radius_m * np.sin(a)
+        else:
+            t = local[m] / lengths[i] if lengths[i] > 0.0 else np.zeros(int(m.sum()))
+            out[m, 0] = seg.start[0] + t * (seg.end[0] - seg.start[0])
+            out[m, 1] = seg.start[1] + t * (seg.end[1] - seg.start[1])
+    return out

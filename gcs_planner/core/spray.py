@@ -9,22 +9,33 @@ to skip created first, while the extra skip stays within ``skip_budget`` of pass
 Off-gaps shorter than ``min_spray_segment_m`` are bridged. Either way the pump is off over turns
 and transits, and every switch is commanded ``pump_latency_s`` early (speed x latency before the
 point where spray must start or stop), so the spray itself starts and stops at the planned points.
+
+The steps are weighed exactly (swath polygons against the target) but only where the boom meets
+an edge: each straight piece's swath less the target still to spray, projected onto the piece,
+gives the stretches where anything but new target lies under the boom; every other step is
+wholly on new target (on, nothing wasted) and needs no polygon at all.
 """
 
 from __future__ import annotations
 
+import bisect
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from .coverage import footprint
+from .coverage import LocalClip, areas_within, footprints, measure_coverage
 from .route import Route, RouteSegment
-from .segments import Arc, Segment, split_segment
+from .segments import Arc, Segment, bounds, points_along, split_segment
 
 __all__ = ["SprayControl", "apply_spray_control"]
+
+_THIN_M = 1e-3  # neighbouring swaths share their edges exactly: containment is tested a millimetre narrower
+_EPS_M = 1e-6
+_SLIVER_M2 = 1e-9
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,16 +53,6 @@ class SprayControl:
             raise ValueError(f"mode must be pass or section, got {self.mode!r}")
         if self.pump_latency_s < 0 or self.min_spray_segment_m < 0:
             raise ValueError("pump_latency_s and min_spray_segment_m must be >= 0")
-
-
-def _pose_at(seg: Segment, d: float) -> tuple[float, float, float]:
-    if isinstance(seg, Arc):
-        a = seg.start_angle_rad + seg.turn_sign * d / seg.radius_m
-        p = seg.point_at_angle(a)
-        return p[0], p[1], a + seg.turn_sign * math.pi / 2
-    t = d / seg.length_m
-    h = seg.start_heading_rad
-    return seg.start[0] + t * (seg.end[0] - seg.start[0]), seg.start[1] + t * (seg.end[1] - seg.start[1]), h
 
 
 def _split_at(pieces: list[RouteSegment], cuts: list[float]) -> list[RouteSegment]:
@@ -74,13 +75,17 @@ def _split_at(pieces: list[RouteSegment], cuts: list[float]) -> list[RouteSegmen
     return out
 
 
+def _true_runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end (exclusive) indices of the runs of True in ``mask``."""
+    d = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
+    return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+
+
 def _on_runs(flags: np.ndarray, step: float, total: float, min_gap: float) -> list[tuple[float, float]]:
-    """Sample flags (one per step, at its middle) -> (from, to) distances where the pump is on."""
+    """Step flags (one per step) -> (from, to) distances where the pump is on; short gaps bridged."""
     runs: list[list[float]] = []
-    for i, on in enumerate(flags):
-        if not on:
-            continue
-        lo, hi = i * step, min(total, (i + 1) * step)
+    for i, j in zip(*_true_runs(flags)):
+        lo, hi = float(i * step), min(total, float(j * step))
         if runs and lo - runs[-1][1] < max(min_gap, 1e-9):
             runs[-1][1] = hi  # bridge a short gap
         else:
@@ -92,11 +97,18 @@ def _on_runs(flags: np.ndarray, step: float, total: float, min_gap: float) -> li
 
 
 def apply_spray_control(
-    route: Route, field: BaseGeometry, target: BaseGeometry, spray_radius_m: float, control: SprayControl
+    route: Route,
+    field: BaseGeometry,
+    target: BaseGeometry,
+    spray_radius_m: float,
+    control: SprayControl,
+    pass_skip_m2: float | None = None,
 ) -> Route:
-    """``route`` with its pieces cut where the spray switches, ``spraying`` and ``pump_on`` set."""
-    shapely.prepare(target)
-    shapely.prepare(field)
+    """``route`` with its pieces cut where the spray switches, ``spraying`` and ``pump_on`` set.
+
+    ``pass_skip_m2``: the skip of pass control on this route when the caller has it already
+    (section control's skip budget is a share of it); computed only if a stretch needs it.
+    """
     pieces = [replace(r, spraying=False) if r.kind != "pass" else r for r in route.segments]
     # the passes as blocks of consecutive pieces
     blocks: list[tuple[int, int]] = []
@@ -107,22 +119,21 @@ def apply_spray_control(
             blocks[-1] = (blocks[-1][0], i + 1)
     starts = np.concatenate([[0.0], np.cumsum([r.segment.length_m for r in pieces])])
     physical: list[tuple[float, float]] = []  # route distances where spray is on
-    done: list[BaseGeometry] = []  # the swaths sprayed so far, pass by pass
-    budget = [0.0]
+    section = None
     if control.mode == "section":
-        whole = shapely.union_all([footprint(r.segment, spray_radius_m) for r in pieces if r.kind == "pass"])
-        budget[0] = control.skip_budget * target.difference(whole).area  # skip we may add, m^2
+
+        def pass_skip() -> float:
+            if pass_skip_m2 is not None:
+                return pass_skip_m2
+            spraying = [(r.pass_index or 0, r.segment) for r in pieces if r.kind == "pass"]
+            return measure_coverage(field, target, spraying, spray_radius_m).skip_area_m2
+
+        section = _Section(field, target, spray_radius_m, control, pass_skip)
     for b0, b1 in blocks:
         total = float(starts[b1] - starts[b0])
-        if control.mode == "pass":
-            runs = [(0.0, total)]
-        else:
-            runs = _useful_runs(pieces[b0:b1], total, done, target, field, spray_radius_m, control, budget)
+        runs = [(0.0, total)] if section is None else section.runs(pieces[b0:b1], total)
         for a, b in runs:
             physical.append((float(starts[b0]) + a, float(starts[b0]) + b))
-        on_pieces = _pieces_between(pieces[b0:b1], runs)
-        if on_pieces:
-            done.append(shapely.union_all([footprint(s, spray_radius_m) for s in on_pieces]))
     speed = route.limits.speed_m_s
     lead = speed * control.pump_latency_s
     commands = sorted(
@@ -130,6 +141,7 @@ def apply_spray_control(
     )
     cuts = sorted({round(d, 9) for a, b in physical for d in (a, b)} | {round(d, 9) for d, _ in commands})
     cut = _split_at(pieces, [c for c in cuts if 0.0 < c < starts[-1]])
+    on_from = [a for a, _ in physical]
     out = []
     pos = 0.0
     state = False
@@ -139,21 +151,57 @@ def apply_spray_control(
         while ci < len(commands) and commands[ci][0] <= mid:
             state = commands[ci][1]
             ci += 1
-        on = r.kind == "pass" and any(a <= mid <= b for a, b in physical)
+        on = r.kind == "pass" and _within(physical, on_from, mid)
         out.append(replace(r, spraying=on, pump_on=state))
         pos += r.segment.length_m
     return replace(route, segments=tuple(out))
 
 
-def _area_within(swaths: np.ndarray, thin: np.ndarray, geom: BaseGeometry, full: np.ndarray) -> np.ndarray:
-    """Area of each swath inside ``geom``; the (many) swaths wholly inside skip the intersection."""
-    shapely.prepare(geom)
-    inside = shapely.contains(geom, thin)
-    out = full.copy()
-    rest = ~inside
-    if rest.any():
-        out[rest] = shapely.area(shapely.intersection(swaths[rest], geom))
-    return out
+def _within(runs: list[tuple[float, float]], run_starts: list[float], d: float) -> bool:
+    """``d`` lies in one of the sorted, disjoint ``runs``."""
+    k = bisect.bisect_right(run_starts, d) - 1
+    return any(runs[i][0] <= d <= runs[i][1] for i in (k - 1, k) if 0 <= i < len(runs))
+
+
+def _slab_areas(geom: BaseGeometry, origin: np.ndarray, u: np.ndarray, cuts: np.ndarray) -> np.ndarray:
+    """Area of ``geom`` between consecutive ``cuts`` along the direction ``u`` from ``origin``.
+
+    Exact for polygons: with rings oriented (shells counter-clockwise), the area of the part with
+    s <= c is -sum of the integral of t ds along every edge clipped to s <= c (the cut itself has
+    ds = 0), a closed form per edge, taken for every edge and cut at once.
+    """
+    rings, _ = shapely.get_rings(shapely.orient_polygons(shapely.get_parts(geom)), return_index=True)
+    if not len(rings):
+        return np.zeros(len(cuts) - 1)
+    xy, ring = shapely.get_coordinates(rings, return_index=True)
+    rel = xy - origin
+    st = np.column_stack((rel @ u, rel @ np.array([-u[1], u[0]])))
+    same = ring[1:] == ring[:-1]
+    (s0, t0), (s1, t1) = st[:-1][same].T, st[1:][same].T
+    c = cuts[:, None]
+    a, b = np.minimum(s0, c), np.minimum(s1, c)
+    ds = s1 - s0
+    slope = np.divide(t1 - t0, ds, out=np.zeros_like(ds), where=ds != 0.0)
+    t_a, t_b = t0 + (a - s0) * slope, t0 + (b - s0) * slope
+    below = -((b - a) * (t_a + t_b) / 2.0).sum(axis=1)  # area with s <= each cut
+    return np.diff(below)
+
+
+def _line_steps(
+    seg: Segment, offset: float, at: np.ndarray, steps: np.ndarray, geoms: list[BaseGeometry], r_p: float
+) -> np.ndarray:
+    """(len(geoms), len(steps)) areas of each of ``geoms`` under consecutive ``steps`` of a line.
+
+    The steps' swaths are slabs of one rectangle along the line: one overlay per geometry with
+    that rectangle, then the slab areas in closed form.
+    """
+    start, end = np.asarray(seg.start, dtype=float), np.asarray(seg.end, dtype=float)
+    u = (end - start) / seg.length_m
+    cuts = np.append(at[4 * steps], at[4 * steps[-1] + 4]) - offset
+    n = np.array([-u[1], u[0]]) * r_p
+    a, b = start + cuts[0] * u, start + cuts[-1] * u
+    rect = shapely.Polygon([a + n, b + n, b - n, a - n])
+    return np.array([_slab_areas(shapely.intersection(g, rect), start, u, cuts) for g in geoms])
 
 
 def _pieces_between(block: list[RouteSegment], runs: list[tuple[float, float]]) -> list[Segment]:
@@ -169,64 +217,161 @@ def _pieces_between(block: list[RouteSegment], runs: list[tuple[float, float]]) 
     return out
 
 
-def _useful_runs(
-    block: list[RouteSegment],
-    total: float,
-    done: list[BaseGeometry],
-    target: BaseGeometry,
-    field: BaseGeometry,
-    r_p: float,
-    control: SprayControl,
-    budget: list[float],
-) -> list[tuple[float, float]]:
-    """On-runs (block distances) of one pass: each ``step_m`` piece's swath is weighed exactly."""
-    n = max(1, math.ceil(total / control.step_m))
-    step = total / n
-    # the route along the pass at quarter steps: each step's piece of path, as a short polyline
-    at = np.linspace(0.0, total, 4 * n + 1)
-    pts = []
-    seg_start, k = 0.0, 0
-    for d in at:
-        while k < len(block) - 1 and d > seg_start + block[k].segment.length_m:
-            seg_start += block[k].segment.length_m
-            k += 1
-        x, y, _ = _pose_at(block[k].segment, min(max(d - seg_start, 0.0), block[k].segment.length_m))
-        pts.append((x, y))
-    p = np.asarray(pts)
-    lines = shapely.linestrings(np.stack([p[4 * i : 4 * i + 5] for i in range(n)]))
-    swaths = shapely.buffer(lines, r_p, cap_style="flat", quad_segs=8)
-    # work on the pass's own neighbourhood: intersections with the whole field's geometry are slow
-    x0, y0 = p.min(axis=0) - (r_p + 1.0)
-    x1, y1 = p.max(axis=0) + (r_p + 1.0)
-    near = shapely.box(x0, y0, x1, y1)
-    target, field = (shapely.intersection(g, near) for g in (target, field))
-    earlier = [g for g in done if g.intersects(near)]  # only neighbouring passes can have sprayed here
-    remaining = target.difference(shapely.union_all(earlier)) if earlier else target
-    full = shapely.area(swaths)
-    # a millimetre narrower for the containment test: neighbouring swaths share their edges exactly
-    thin = shapely.buffer(lines, r_p - 1e-3, cap_style="flat", quad_segs=8)
-    useful = _area_within(swaths, thin, remaining, full)
-    on_target = _area_within(swaths, thin, target, full)
-    # what spraying here wastes: a second layer on target, and spray outside the field
-    waste = (on_target - useful) + (full - _area_within(swaths, thin, field, full))
-    cell = 2 * r_p * step
-    flags = useful > control.useful_fraction * cell
-    # stretches worth switching off although they would leave a little skip
-    weak = flags & (useful < control.partial_fraction * cell)
-    runs, i = [], 0
-    while i < n:
-        if weak[i]:
-            j = i
-            while j < n and weak[j]:
-                j += 1
+def _edge_steps(segs: list[Segment], n: int, step: float, remaining: BaseGeometry, r_p: float) -> np.ndarray:
+    """Indices of the steps whose (thin) swath may reach beyond ``remaining``: all others lie
+    wholly on it. Found exactly: each line's thin swath less ``remaining``, each part projected
+    onto the line; arcs and the joints between pieces are taken whole."""
+    lengths = np.array([s.length_m for s in segs])
+    offsets = np.concatenate(([0.0], np.cumsum(lengths)[:-1]))
+    lo: list[np.ndarray] = []
+    hi: list[np.ndarray] = []
+    for k, seg in enumerate(segs):
+        if isinstance(seg, Arc) or k > 0:
+            end = offsets[k] + (lengths[k] if isinstance(seg, Arc) else 0.0)
+            lo.append(np.array([offsets[k]]))
+            hi.append(np.array([end]))
+    lines = [k for k, seg in enumerate(segs) if not isinstance(seg, Arc) and lengths[k] > 0.0]
+    if lines:
+        beyond = shapely.difference(footprints([segs[k] for k in lines], r_p - _THIN_M), remaining)
+        parts, owner = shapely.get_parts(beyond, return_index=True)
+        # slivers where a swath edge runs along the field's: nothing the steps' areas would notice
+        real = shapely.area(parts) > _SLIVER_M2
+        parts, owner = parts[real], owner[real]
+        if len(parts):
+            xy, part = shapely.get_coordinates(parts, return_index=True)
+            which = np.asarray(lines)[owner[part]]
+            x0 = np.array([segs[k].start for k in lines])[owner[part]]
+            x1 = np.array([segs[k].end for k in lines])[owner[part]]
+            u = (x1 - x0) / lengths[which][:, None]
+            s = np.clip(((xy - x0) * u).sum(axis=1), 0.0, lengths[which]) + offsets[which]
+            a = np.full(len(parts), np.inf)
+            b = np.full(len(parts), -np.inf)
+            np.minimum.at(a, part, s)
+            np.maximum.at(b, part, s)
+            lo.append(a[a <= b])  # empty parts have no coordinates
+            hi.append(b[a <= b])
+    mark = np.zeros(n + 1, dtype=int)
+    if lo:
+        a, b = np.concatenate(lo), np.concatenate(hi)
+        i0 = np.clip(np.floor((a - _EPS_M) / step), 0, n - 1).astype(int)
+        i1 = np.clip(np.floor((b + _EPS_M) / step), 0, n - 1).astype(int)
+        np.add.at(mark, i0, 1)
+        np.add.at(mark, i1 + 1, -1)
+    return np.flatnonzero(np.cumsum(mark)[:n] > 0)
+
+
+class _Section:
+    """Section control pass by pass in flight order: what each pass has left to spray."""
+
+    def __init__(
+        self,
+        field: BaseGeometry,
+        target: BaseGeometry,
+        r_p: float,
+        control: SprayControl,
+        pass_skip: Callable[[], float],
+    ) -> None:
+        self.field, self.target = LocalClip(field), LocalClip(target)
+        self.r_p, self.control = r_p, control
+        self._pass_skip = pass_skip
+        self._budget: float | None = None  # skip we may add, m^2
+        self.done: list[BaseGeometry] = []  # the swaths sprayed so far, pass by pass
+        self.done_bounds: list[tuple[float, float, float, float]] = []
+
+    @property
+    def budget(self) -> float:
+        if self._budget is None:
+            self._budget = self.control.skip_budget * self._pass_skip()
+        return self._budget
+
+    def runs(self, block: list[RouteSegment], total: float) -> list[tuple[float, float]]:
+        """On-runs (block distances) of one pass; its sprayed swath is remembered for the next."""
+        runs = self._useful_runs(block, total)
+        on_pieces = _pieces_between(block, runs)
+        if on_pieces:
+            done = shapely.union_all(footprints(on_pieces, self.r_p))
+            self.done.append(done)
+            self.done_bounds.append(done.bounds)
+        return runs
+
+    def _useful_runs(self, block: list[RouteSegment], total: float) -> list[tuple[float, float]]:
+        """Each ``step_m`` piece's swath weighed exactly, where it meets an edge."""
+        control, r_p = self.control, self.r_p
+        segs = [r.segment for r in block]
+        n = max(1, math.ceil(total / control.step_m))
+        step = total / n
+        # work on the pass's own neighbourhood: intersections with the whole field's geometry are slow
+        x0, y0, x1, y1 = bounds(segs)
+        pad = r_p + 1.0
+        box = (x0 - pad, y0 - pad, x1 + pad, y1 + pad)
+        target, field = self.target.box(*box), self.field.box(*box)
+        # only neighbouring passes can have sprayed under this one's boom
+        reach = shapely.union_all(footprints(segs, pad))
+        shapely.prepare(reach)
+        earlier = [
+            g
+            for g, (a, b, c, d) in zip(self.done, self.done_bounds)
+            if a <= box[2] and c >= box[0] and b <= box[3] and d >= box[1] and reach.intersects(g)
+        ]
+        remaining = target.difference(shapely.union_all(earlier)) if earlier else target
+        cell = 2 * r_p * step
+        useful = np.full(n, cell)
+        waste = np.zeros(n)
+        flags = np.ones(n, dtype=bool)
+        idx = _edge_steps(segs, n, step, remaining, r_p)
+        if len(idx):
+            at = np.linspace(0.0, total, 4 * n + 1)
+            new, on_target, in_field, full = self._weigh(segs, at, idx, (remaining, target, field))
+            useful[idx] = new
+            # what spraying here wastes: a second layer on target, and spray outside the field
+            waste[idx] = (on_target - new) + (full - in_field)
+            flags[idx] = new > control.useful_fraction * cell
+        # stretches worth switching off although they would leave a little skip
+        weak = flags & (useful < control.partial_fraction * cell)
+        candidates = []
+        for i, j in zip(*_true_runs(weak)):
             cost, gain = float(useful[i:j].sum()), float(waste[i:j].sum())
             if gain > 0:
-                runs.append((gain / max(cost, 1e-12), cost, i, j))
-            i = j
-        else:
-            i += 1
-    for _, cost, i, j in sorted(runs, reverse=True):
-        if cost <= budget[0]:
-            flags[i:j] = False
-            budget[0] -= cost
-    return _on_runs(flags, step, total, control.min_spray_segment_m)
+                candidates.append((gain / max(cost, 1e-12), cost, int(i), int(j)))
+        for _, cost, i, j in sorted(candidates, reverse=True):
+            if cost <= self.budget:
+                flags[i:j] = False
+                self._budget = self.budget - cost
+        return _on_runs(flags, step, total, control.min_spray_segment_m)
+
+    def _weigh(
+        self, segs: list[Segment], at: np.ndarray, idx: np.ndarray, geoms: tuple[BaseGeometry, ...]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Areas of ``geoms`` (remaining, target, field) under the steps ``idx``, and the steps' own.
+
+        Steps within one straight piece are rectangles: slabs of the piece's swath (exact, in
+        bulk). The others (on arcs, across joints) are their path's polyline buffered, as a boom
+        sweeps it, each weighed by overlay.
+        """
+        r_p = self.r_p
+        out = np.zeros((4, len(idx)))
+        lengths = np.array([s.length_m for s in segs])
+        ends = np.cumsum(lengths)
+        offsets = ends - lengths
+        lo, hi = at[4 * idx], at[4 * idx + 4]
+        k = np.searchsorted(ends, hi, side="left").clip(0, len(segs) - 1)
+        straight = (lo >= offsets[k] - _EPS_M) & np.array([not isinstance(segs[i], Arc) for i in k], dtype=bool)
+        # runs of consecutive straight steps on the same piece
+        brk = np.flatnonzero(~straight[1:] | ~straight[:-1] | (np.diff(idx) != 1) | (np.diff(k) != 0)) + 1
+        for run in np.split(np.arange(len(idx)), brk):
+            if not straight[run[0]]:
+                continue
+            areas = _line_steps(segs[k[run[0]]], offsets[k[run[0]]], at, idx[run], list(geoms), r_p)
+            out[:3, run] = areas
+            out[3, run] = 2 * r_p * (hi[run] - lo[run])
+        curved = np.flatnonzero(~straight)
+        if len(curved):
+            pts = points_along(segs, at[4 * idx[curved, None] + np.arange(5)].ravel()).reshape(-1, 5, 2)
+            lines = shapely.linestrings(pts)
+            swaths = shapely.buffer(lines, r_p, cap_style="flat", quad_segs=8)
+            thin = shapely.buffer(lines, r_p - _THIN_M, cap_style="flat", quad_segs=8)
+            full = shapely.area(swaths)
+            for g, geom in enumerate(geoms):
+                out[g, curved] = areas_within(swaths, geom, thin)
+            out[3, curved] = full
+        return out[0], out[1], out[2], out[3]
