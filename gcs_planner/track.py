@@ -3,17 +3,19 @@
 from __future__ import annotations
 
 import csv
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .core.coverage import measure_coverage, target_area
+from .core.obstacles import Zone
 from .core.segments import Line
 from .errors import InputError
 
-__all__ = ["Track", "read_track", "track_summary"]
+__all__ = ["Track", "ZoneClearance", "flown_clearance", "read_track", "track_summary", "zone_clearance"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,3 +77,67 @@ def track_summary(track: Track, spec: Any = None) -> dict[str, Any]:
         out["coverage_pct"] = cov.coverage_pct
         out["skip_area_m2"] = cov.skip_area_m2
     return out
+
+
+@dataclass(frozen=True, slots=True)
+class ZoneClearance:
+    """How close a flown track came to one zone: ``clearance_m`` < 0 means it flew that deep inside."""
+
+    zone: str
+    clearance_m: float  # distance from the track to the zone's circle (m)
+    x_m: float  # the track's closest point to the zone's centre, local ENU
+    y_m: float
+    t_s: float  # when it was there (interpolated along the closest segment)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "zone": self.zone,
+            "clearance_m": round(self.clearance_m, 4),
+            "x_m": round(self.x_m, 3),
+            "y_m": round(self.y_m, 3),
+            "t_s": round(self.t_s, 2),
+        }
+
+
+def flown_clearance(xy: np.ndarray, t_s: np.ndarray, zones: Sequence[Zone]) -> list[ZoneClearance]:
+    """The least distance from the polyline ``xy`` (N, 2; local metres) to each zone's circle.
+
+    Exact on every segment of the polyline (the closest point of each segment to the zone's
+    centre), vectorised over segments; ``t_s`` (N,) dates the points.
+
+    Examples
+    --------
+    >>> xy = np.array([[0.0, -5.0], [0.0, 5.0]])
+    >>> c = flown_clearance(xy, np.array([0.0, 10.0]), [Zone("pole", (3.0, 0.0), 2.0)])[0]
+    >>> round(c.clearance_m, 6), round(c.y_m, 6), round(c.t_s, 6)
+    (1.0, 0.0, 5.0)
+    """
+    pts = np.asarray(xy, dtype=float).reshape(-1, 2)
+    times = np.asarray(t_s, dtype=float).reshape(-1)
+    if len(pts) == 0 or len(times) != len(pts):
+        raise ValueError(f"xy and t_s must be non-empty and of one length, got {len(pts)} and {len(times)}")
+    if len(pts) == 1:
+        pts, times = np.vstack([pts, pts]), np.concatenate([times, times])
+    a, d = pts[:-1], np.diff(pts, axis=0)
+    dd = np.einsum("ij,ij->i", d, d)
+    out = []
+    for z in zones:
+        c = np.asarray(z.center, dtype=float)
+        u = np.divide(np.einsum("ij,ij->i", c - a, d), dd, out=np.zeros_like(dd), where=dd > 0)
+        u = np.clip(u, 0.0, 1.0)
+        near = a + u[:, None] * d
+        dist = np.hypot(*(near - c).T)
+        k = int(np.argmin(dist))
+        t = float(times[k] + u[k] * (times[k + 1] - times[k]))
+        out.append(ZoneClearance(z.name, float(dist[k]) - z.radius_m, float(near[k, 0]), float(near[k, 1]), t))
+    return out
+
+
+def zone_clearance(track: Track, spec: Any) -> list[ZoneClearance]:
+    """Flown clearance from each of the mission's zones: obstacle radius + safety distance, *without*
+    the tracking margin, so that a clearance >= ``tracking_margin_m`` is the requirement."""
+    frame = spec.frame()
+    if frame is None or len(track.t_s) == 0:
+        return []
+    bare = replace(spec, vehicle=replace(spec.vehicle, tracking_margin_m=0.0))
+    return flown_clearance(frame.to_local(track.latlon), track.t_s, bare.zones())
