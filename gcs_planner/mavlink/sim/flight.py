@@ -1,4 +1,15 @@
-"""A kinematic copter flying a mission: speed, lateral-acceleration limit, acceptance radius, spray."""
+"""A copter flying a mission the way ArduCopter's AUTO mode does: S-curve legs blended at corners.
+
+ArduCopter (AC_WPNav, 4.x) plans every leg as its own rest-to-rest S-curve (``scurve``). When the
+next waypoint is known ("fast waypoint"), it starts the next leg's S-curve while this leg is still
+braking and adds the two, so the position target leaves this leg before the corner and joins the
+next leg after it: the corner is rounded towards its inside. The next leg starts once this leg is
+braking, will finish before the next one has accelerated, and the blended turn's midpoint stays
+within WPNAV_RADIUS of the corner, below both legs' speeds and within the corner acceleration. The
+waypoint counts as reached half way through that blend. Legs too short to reach the commanded
+speed are flown slower, as on the real vehicle (about 0.5 m/s on a 2 m arc densified at 0.1 m).
+The vehicle chases that target with a lag, which cuts a few centimetres further inside.
+"""
 
 from __future__ import annotations
 
@@ -9,8 +20,14 @@ import numpy as np
 
 from ...geo import LocalFrame
 from ...mission.items import Cmd, MissionItem
+from .scurve import Leg, Limits, jerk_ramp_s
 
-__all__ = ["FlightModel", "TrackPoint"]
+__all__ = ["FlightModel", "TrackPoint", "NAV_COMMANDS"]
+
+NAV_COMMANDS = frozenset(
+    {Cmd.NAV_TAKEOFF, Cmd.NAV_WAYPOINT, Cmd.NAV_ARC_WAYPOINT, Cmd.NAV_LAND, Cmd.NAV_RETURN_TO_LAUNCH}
+)
+_STEP_S = 0.01  # the model's own time step (ArduCopter runs its waypoint controller at 100-400 Hz)
 
 
 @dataclass(frozen=True, slots=True)
@@ -19,21 +36,33 @@ class TrackPoint:
     x_m: float
     y_m: float
     alt_m: float
-    speed_m_s: float
+    speed_m_s: float  # ground speed, climb included
     spraying: bool
 
 
 @dataclass
 class FlightModel:
     """Flies NAV_TAKEOFF, NAV_WAYPOINT, NAV_ARC_WAYPOINT, RTL and LAND; obeys DO_CHANGE_SPEED and the
-    spray commands. Headings turn at most a_lat / v per second, so turns are flown at
-    radius >= v^2 / a_lat; a waypoint counts as reached within ``acceptance_m``.
+    spray commands. ``speed_m_s`` is the commanded horizontal speed (WPNAV_SPEED, then
+    DO_CHANGE_SPEED); the ``wp_*`` fields are ArduCopter's WPNAV_* defaults (4.x). The corner
+    acceleration (WPNAV_ACCEL_C, 0 = twice WPNAV_ACCEL) never exceeds ``max_lateral_accel_m_s2``,
+    which also caps the speed on an arc at sqrt(a * R).
     """
 
     frame: LocalFrame
     speed_m_s: float
     max_lateral_accel_m_s2: float
-    acceptance_m: float = 0.3
+    wp_accel_m_s2: float = 2.5  # WPNAV_ACCEL 250 cm/s^2
+    wp_accel_c_m_s2: float = 0.0  # WPNAV_ACCEL_C: 0 = 2 x WPNAV_ACCEL
+    wp_jerk_m_s3: float = 1.0  # WPNAV_JERK
+    wp_radius_m: float = 2.0  # WPNAV_RADIUS 200 cm
+    # The vehicle chases its position target: velocity = target's + pos_gain x position error
+    # (PSC_POSXY_P), acceleration = target's + vel_gain x velocity error (PSC_VELXY_P), reached with a
+    # first-order lag of response_s (attitude and motors). 0.4 s reproduces ArduCopter SITL's flown
+    # clearance on the paper mission within 1 cm; 0 puts the vehicle on its target.
+    response_s: float = 0.4
+    pos_gain: float = 1.0
+    vel_gain: float = 2.0
     climb_m_s: float = 2.0
     spray_on_pwm: int = 1900
     pump_latency_s: float = 0.0  # spray reaches the ground this long after the command
@@ -41,6 +70,7 @@ class FlightModel:
     y: float = 0.0
     alt: float = 0.0
     heading: float = math.pi / 2
+    ground_speed_m_s: float = 0.0
     t: float = 0.0
     spraying: bool = False
     armed: bool = False
@@ -50,13 +80,27 @@ class FlightModel:
     reached: list[int] = field(default_factory=list)
     track: list[TrackPoint] = field(default_factory=list)
     items: list[MissionItem] = field(default_factory=list)
-    _leg_from: tuple[float, float] | None = None  # where the current leg started
     _pump: list[tuple[float, bool]] = field(default_factory=list)  # commanded switches not yet effective
-    _arc: list[float] | None = None  # centre x, y, radius, start angle, sweep, angle flown so far
+    _prev: Leg | None = None  # the leg before, still braking into the corner
+    _this: Leg | None = None
+    _next: Leg | None = None  # the leg after the corner, once known (a "fast" waypoint)
+    _next_index: int | None = None  # its item
+    _descending: bool = False  # over the RTL/LAND point
+    _h: float = _STEP_S  # the step being flown
+    _vel: np.ndarray = field(default_factory=lambda: np.zeros(2))  # the vehicle's, horizontal
+    _acc: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+    @property
+    def corner_accel_m_s2(self) -> float:
+        a = self.wp_accel_c_m_s2 if self.wp_accel_c_m_s2 > 0 else 2.0 * self.wp_accel_m_s2
+        return min(a, self.max_lateral_accel_m_s2)
 
     def load(self, items: list[MissionItem], first: int) -> None:
         self.items, self.current = items, first
         self.reached.clear()
+        self._prev = self._this = self._next = None
+        self._next_index = None
+        self._vel, self._acc = np.zeros(2), np.zeros(2)
 
     def _local(self, it: MissionItem) -> tuple[float, float]:
         x, y = self.frame.to_local(np.array([[it.lat_deg, it.lon_deg]]))[0]
@@ -64,103 +108,188 @@ class FlightModel:
 
     def step(self, dt: float) -> None:
         """Advance the model by ``dt`` seconds of simulated time."""
-        self.t += dt
-        while self._pump and self._pump[0][0] <= self.t:
-            self.spraying = self._pump.pop(0)[1]
-        if self.running and self.current < len(self.items):
-            self._fly(self.items[self.current], dt)
-        self.track.append(
-            TrackPoint(self.t, self.x, self.y, self.alt, self.speed_m_s if self.running else 0.0, self.spraying)
-        )
+        x0, y0, alt0 = self.x, self.y, self.alt
+        left = dt
+        while left > 1e-12:
+            h = min(_STEP_S, left)
+            left -= h
+            self.t += h
+            while self._pump and self._pump[0][0] <= self.t:
+                self.spraying = self._pump.pop(0)[1]
+            if self.running:
+                self._h = h
+                self._fly(h)
+        if dt > 0:
+            moved = math.hypot(self.x - x0, self.y - y0)
+            self.ground_speed_m_s = math.hypot(moved, self.alt - alt0) / dt
+            if moved > 1e-9:
+                self.heading = math.atan2(self.y - y0, self.x - x0)
+        self.track.append(TrackPoint(self.t, self.x, self.y, self.alt, self.ground_speed_m_s, self.spraying))
 
-    def _next(self) -> None:
+    # -- the mission sequence -------------------------------------------------------------------
+    def _nav_after(self, index: int) -> int | None:
+        """The next navigation item after ``index`` (DO commands in between are skipped)."""
+        for k in range(index + 1, len(self.items)):
+            if self.items[k].command in NAV_COMMANDS:
+                return k
+        return None
+
+    def _complete(self) -> None:
+        """The current navigation item is done: run the DO commands after it, move to the next."""
         self.reached.append(self.current)
         self.current += 1
-        self._arc = None
+        while self.current < len(self.items) and self.items[self.current].command not in NAV_COMMANDS:
+            self._do(self.items[self.current])
+            self.reached.append(self.current)
+            self.current += 1
         if self.current >= len(self.items):
             self.running = False
 
-    def _fly(self, it: MissionItem, dt: float) -> None:
+    def _do(self, it: MissionItem) -> None:
         c = it.command
-        if c == Cmd.DO_CHANGE_SPEED:
-            if it.param2 > 0:
-                self.speed_m_s = it.param2
-            return self._next()
-        if c in (Cmd.DO_SPRAYER, Cmd.DO_SET_SERVO, Cmd.DO_SET_RELAY):
+        if c == Cmd.DO_CHANGE_SPEED and it.param2 > 0:
+            self.speed_m_s = it.param2  # for the legs planned from now on
+        elif c in (Cmd.DO_SPRAYER, Cmd.DO_SET_SERVO, Cmd.DO_SET_RELAY):
             on = (
                 it.param1 > 0
                 if c == Cmd.DO_SPRAYER
                 else (int(it.param2) == self.spray_on_pwm if c == Cmd.DO_SET_SERVO else it.param2 > 0)
             )
             self._pump.append((self.t + self.pump_latency_s, on))
-            return self._next()
+
+    def _fly(self, h: float) -> None:
+        if self.current < len(self.items) and self.items[self.current].command not in NAV_COMMANDS:
+            self._do(self.items[self.current])  # DO commands before the first navigation item
+            self.reached.append(self.current)
+            self.current += 1
+            return
+        if self.current >= len(self.items):
+            self.running = False
+            return
+        it = self.items[self.current]
+        c = it.command
         if c == Cmd.NAV_TAKEOFF:
             self.landed = False
-            self.alt = min(it.z, self.alt + self.climb_m_s * dt)
-            if self.alt >= it.z - 1e-6:
-                self._next()
-            return None
-        if c in (Cmd.NAV_RETURN_TO_LAUNCH, Cmd.NAV_LAND):
-            target = (0.0, 0.0) if c == Cmd.NAV_RETURN_TO_LAUNCH else self._local(it)
-            if self._move_to(target, dt):
-                self.alt = max(0.0, self.alt - self.climb_m_s * dt)
-                if self.alt <= 0.0:
-                    self.landed, self.armed, self.spraying = True, False, False
-                    self._next()
-            return None
-        if c == Cmd.NAV_ARC_WAYPOINT:
-            return self._fly_arc(it, dt)
-        if c == Cmd.NAV_WAYPOINT:
-            if self._move_to(self._local(it), dt):
-                self._next()
-            return None
-        return self._next()  # anything else: done at once
+            if self._vertical(it.z, h):
+                self._complete()
+        elif c in (Cmd.NAV_WAYPOINT, Cmd.NAV_ARC_WAYPOINT):
+            if self._this is None:
+                self._this = self._leg_to(self.current, (self.x, self.y))
+                self._plan_next()
+            if self._this is None or self._advance(h):
+                self._corner_passed()
+        else:  # RTL, LAND: to the point, stop, descend
+            if self._this is None and not self._descending:
+                if c == Cmd.NAV_RETURN_TO_LAUNCH:
+                    target = (0.0, 0.0)
+                else:  # a LAND without a position lands where the vehicle is
+                    target = (self.x, self.y) if it.x == 0 and it.y == 0 else self._local(it)
+                self._this = self._leg_to(self.current, (self.x, self.y), target)
+                self._descending = self._this is None
+            if not self._descending and self._advance(h):
+                self._this, self._descending = None, True
+            if self._descending and self._vertical(0.0, h):
+                self.landed, self.armed, self.spraying, self._descending = True, False, False, False
+                self._complete()
 
-    def _move_to(self, target: tuple[float, float], dt: float) -> bool:
-        """Steer towards ``target``; True once it is reached or passed (as an autopilot accepts an
-        intermediate waypoint when it crosses the line through it, square to the leg)."""
-        dx, dy = target[0] - self.x, target[1] - self.y
-        dist = math.hypot(dx, dy)
-        step = self.speed_m_s * dt
-        if self._leg_from is None:
-            self._leg_from = (self.x, self.y)
-        lx, ly = target[0] - self._leg_from[0], target[1] - self._leg_from[1]
-        passed = (lx * -dx + ly * -dy) >= 0.0 and math.hypot(lx, ly) > 1e-9
-        if dist <= max(self.acceptance_m, step) or passed:
-            if dist <= step:
-                self.x, self.y = target
-            self._leg_from = target
-            return True
-        want = math.atan2(dy, dx)
-        turn = math.remainder(want - self.heading, 2 * math.pi)
-        max_turn = self.max_lateral_accel_m_s2 / max(self.speed_m_s, 1e-6) * dt
-        self.heading += max(-max_turn, min(max_turn, turn))
-        self.x += step * math.cos(self.heading)
-        self.y += step * math.sin(self.heading)
-        return False
+    def _vertical(self, target_alt: float, h: float) -> bool:
+        step = self.climb_m_s * h
+        new = min(target_alt, self.alt + step) if target_alt >= self.alt else max(target_alt, self.alt - step)
+        self.alt = new
+        return abs(self.alt - target_alt) < 1e-6
 
-    def _fly_arc(self, it: MissionItem, dt: float) -> None:
-        end = self._local(it)
-        if self._arc is None:
+    # -- legs -----------------------------------------------------------------------------------
+    def _leg_to(self, index: int, start: tuple[float, float], end: tuple[float, float] | None = None) -> Leg | None:
+        it = self.items[index]
+        end = end if end is not None else self._local(it)
+        limits = Limits(
+            self.speed_m_s,
+            self.wp_accel_m_s2,
+            self.corner_accel_m_s2,
+            self.wp_jerk_m_s3,
+            jerk_ramp_s(self.wp_jerk_m_s3),
+        )
+        if it.command == Cmd.NAV_ARC_WAYPOINT:
             sweep = -math.radians(it.param1)  # MAVLink: positive clockwise
-            chord = math.hypot(end[0] - self.x, end[1] - self.y)
-            if abs(sweep) < 1e-9 or chord < 1e-9:
-                self._next()
-                return
-            r = chord / (2 * abs(math.sin(sweep / 2)))
-            mid = math.atan2(end[1] - self.y, end[0] - self.x)
-            # the centre lies to the left of the chord for a counter-clockwise arc
-            h = math.sqrt(max(0.0, r * r - chord * chord / 4)) * (1 if abs(sweep) <= math.pi else -1)
-            s = 1 if sweep > 0 else -1
-            mx, my = (self.x + end[0]) / 2, (self.y + end[1]) / 2
-            cx, cy = mx - s * h * math.sin(mid), my + s * h * math.cos(mid)
-            self._arc = [cx, cy, r, math.atan2(self.y - cy, self.x - cx), sweep, 0.0]
-        cx, cy, r, a0, sweep, done = self._arc
-        new = min(abs(sweep), done + self.speed_m_s * dt / r)
-        self._arc[5] = new
-        a = a0 + math.copysign(new, sweep)
-        self.x, self.y = cx + r * math.cos(a), cy + r * math.sin(a)
-        self.heading = a + math.copysign(math.pi / 2, sweep)
-        if new >= abs(sweep) - 1e-9:
-            self.x, self.y = end
-            self._next()
+            return Leg.arc(start, end, sweep, limits)
+        return Leg.straight(start, end, limits)
+
+    def _plan_next(self) -> None:
+        """Know the leg after this one when ArduCopter would: no hold time here, a waypoint next."""
+        self._next, self._next_index = None, None
+        it = self.items[self.current]
+        k = self._nav_after(self.current)
+        if self._this is None or it.param1 > 0 or k is None:
+            return
+        if self.items[k].command not in (Cmd.NAV_WAYPOINT, Cmd.NAV_ARC_WAYPOINT):
+            return
+        end = self._this.origin[0] + self._this.delta[0], self._this.origin[1] + self._this.delta[1]
+        self._next, self._next_index = self._leg_to(k, end), k
+
+    def _advance(self, h: float) -> bool:
+        """Move the target ``h`` seconds along; True once the corner (or the leg's end) is passed."""
+        this, prev, nxt = self._this, self._prev, self._next
+        assert this is not None
+        if prev is not None:
+            prev.advance(h)
+        this.advance(h)
+        done = this.finished
+        if nxt is not None and not nxt.started:
+            if this.t_s >= this.profile.decel_start_s and this.remaining_s <= nxt.profile.accel_end_s:
+                if self._may_turn(this, nxt):
+                    nxt.advance(h)
+        elif nxt is not None:
+            nxt.advance(h)
+            done = done or nxt.t_s >= this.remaining_s
+        self._place()
+        return done
+
+    def _may_turn(self, this: Leg, nxt: Leg) -> bool:
+        """The blended turn's midpoint: near the corner, slower than both legs, within the corner
+        acceleration (ArduCopter's conditions for starting the next leg early)."""
+        half = this.remaining_s / 2.0
+        p1, v1, a1 = this.state(this.t_s + half)
+        p2, v2, a2 = nxt.state(half)
+        mid = p1 - np.array(this.delta) + p2
+        speed = float(np.hypot(*(v1 + v2)))
+        return (
+            float(np.hypot(*mid)) < self.wp_radius_m
+            and speed < min(this.profile.speed_limit_m_s, nxt.profile.speed_limit_m_s)
+            and float(np.hypot(*(a1 + a2))) < self.corner_accel_m_s2
+        )
+
+    def _corner_passed(self) -> None:
+        """This waypoint is reached: the next leg (already under way, or from rest) becomes this one."""
+        old = self._this
+        k = self._next_index
+        self._complete()
+        if not self.running or self.items[self.current].command not in (Cmd.NAV_WAYPOINT, Cmd.NAV_ARC_WAYPOINT):
+            self._prev = self._this = self._next = None
+            return
+        if k == self.current and self._next is not None:
+            self._prev, self._this = old, self._next
+        else:
+            self._prev, self._this = None, None
+            self._this = self._leg_to(self.current, (self.x, self.y))
+        self._plan_next()
+
+    def _place(self) -> None:
+        """Move the vehicle after its target: this leg's origin plus every active leg's offset."""
+        this = self._this
+        assert this is not None
+        pos, vel, acc = this.state()
+        pos = pos + np.array(this.origin)
+        if self._prev is not None and not self._prev.finished:
+            p, v, a = self._prev.state()
+            pos, vel, acc = pos + p - np.array(self._prev.delta), vel + v, acc + a
+        if self._next is not None and self._next.started:
+            p, v, a = self._next.state()
+            pos, vel, acc = pos + p, vel + v, acc + a
+        if self.response_s <= 0:
+            self.x, self.y = float(pos[0]), float(pos[1])
+            return
+        h, me = self._h, np.array([self.x, self.y])
+        want = acc + self.vel_gain * (vel + self.pos_gain * (pos - me) - self._vel)
+        self._acc = self._acc + (want - self._acc) * min(1.0, h / self.response_s)
+        self._vel = self._vel + self._acc * h
+        self.x, self.y = float(me[0] + self._vel[0] * h), float(me[1] + self._vel[1] * h)

@@ -1,0 +1,250 @@
+"""Rest-to-rest, jerk-limited motion along one mission leg, as ArduCopter's waypoint navigation plans it.
+
+ArduCopter (AC_WPNav, 4.x) moves its position target along each leg with an S-curve that starts
+and ends at rest: jerk rises and falls in raised-cosine ramps (their length set by the snap the
+airframe allows), acceleration is capped by WPNAV_ACCEL and speed by WPNAV_SPEED. Corners are
+not flown by one curve: the next leg's S-curve starts while this one is still braking and the two
+are *added* (see ``flight``). This module is the one-leg part: a profile along a path length,
+and the leg's geometry (a straight line or a circular arc) that turns a distance into a point.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+__all__ = ["Leg", "Limits", "SCurve", "jerk_ramp_s"]
+
+_GRID = 400  # samples of the acceleration phase; the cruise and the braking are exact
+
+
+def jerk_ramp_s(jerk_m_s3: float, input_tc_s: float = 0.15, accel_max_rad_s2: float = 19.2) -> float:
+    """Duration of a jerk ramp (0 to full jerk) from the airframe's snap limit.
+
+    ArduCopter derives snap from the attitude controller: jerk * pi / (2 * input time constant),
+    at most the roll/pitch angular acceleration times g, then halved. Defaults: ATC_INPUT_TC 0.15 s,
+    ATC_ACCEL_R_MAX 110000 cdeg/s^2; with WPNAV_JERK 1 m/s^3 the ramp takes 0.30 s.
+    """
+    snap = min(jerk_m_s3 * math.pi / (2.0 * max(input_tc_s, 0.1)), accel_max_rad_s2 * 9.80665) * 0.5
+    return jerk_m_s3 * math.pi / (2.0 * snap)
+
+
+@dataclass(frozen=True, slots=True)
+class _Accel:
+    """The acceleration phase to ``peak_m_s`` from rest: a jerk pulse up, a constant acceleration, a
+    jerk pulse down. The acceleration is symmetric in time, so the mean speed is half the peak."""
+
+    peak_m_s: float
+    accel_m_s2: float  # the acceleration held between the pulses
+    jerk_m_s3: float  # the pulses' height
+    ramp_s: float  # each raised-cosine flank of a pulse
+    hold_jerk_s: float  # a pulse's flat top
+    hold_accel_s: float
+
+    @classmethod
+    def to_speed(cls, peak_m_s: float, accel_m_s2: float, jerk_m_s3: float, ramp_s: float) -> _Accel:
+        tj = ramp_s
+        if peak_m_s <= 2.0 * jerk_m_s3 * tj * tj:
+            a = peak_m_s / (2.0 * tj)  # two bare flanks already reach the speed: a lower pulse
+        else:  # a(tj + a / J) = v: the flat-topped pulses alone reach the speed
+            a = 0.5 * jerk_m_s3 * (math.sqrt(tj * tj + 4.0 * peak_m_s / jerk_m_s3) - tj)
+        a = min(a, accel_m_s2)
+        jm, top = (a / tj, 0.0) if a <= jerk_m_s3 * tj else (jerk_m_s3, a / jerk_m_s3 - tj)
+        pulse = 2.0 * tj + top
+        return cls(peak_m_s, a, jm, tj, top, max(0.0, peak_m_s / a - pulse))
+
+    @property
+    def pulse_s(self) -> float:
+        return 2.0 * self.ramp_s + self.hold_jerk_s
+
+    @property
+    def duration_s(self) -> float:
+        return 2.0 * self.pulse_s + self.hold_accel_s
+
+    @property
+    def distance_m(self) -> float:
+        return 0.5 * self.peak_m_s * self.duration_s
+
+    def sampled(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Time, acceleration, speed and distance on a fine grid over the phase."""
+        t = np.linspace(0.0, self.duration_s, _GRID)
+        tj, top, p = self.ramp_s, self.hold_jerk_s, self.pulse_s
+
+        def pulse(u: np.ndarray) -> np.ndarray:  # 0..1 shape of one jerk pulse starting at u = 0
+            rise = 0.5 * (1.0 - np.cos(np.pi * np.clip(u, 0.0, tj) / tj))
+            fall = 0.5 * (1.0 + np.cos(np.pi * np.clip(u - tj - top, 0.0, tj) / tj))
+            return np.where(u <= tj, rise, np.where(u <= tj + top, 1.0, fall)) * ((u >= 0.0) & (u <= p))
+
+        jerk = self.jerk_m_s3 * (pulse(t) - pulse(t - p - self.hold_accel_s))
+        dt = np.diff(t)
+        a = np.concatenate([[0.0], np.cumsum(0.5 * (jerk[1:] + jerk[:-1]) * dt)])
+        v = np.concatenate([[0.0], np.cumsum(0.5 * (a[1:] + a[:-1]) * dt)])
+        v *= self.peak_m_s / v[-1]  # remove the integration's rounding: exactly the peak speed
+        s = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * dt)])
+        s *= self.distance_m / s[-1]
+        return t, a, v, s
+
+
+@dataclass(frozen=True, slots=True)
+class SCurve:
+    """Distance, speed and acceleration along a leg of ``length_m`` against time, from rest to rest.
+
+    The peak speed is ``speed_m_s`` when the leg is long enough to reach it, else the highest speed
+    from which it can still brake within the leg. ``accel_end_s``/``decel_start_s`` bound the cruise.
+    """
+
+    length_m: float
+    speed_limit_m_s: float
+    peak_m_s: float
+    accel_end_s: float
+    decel_start_s: float
+    end_s: float
+    _t: np.ndarray
+    _a: np.ndarray
+    _v: np.ndarray
+    _s: np.ndarray
+
+    @staticmethod
+    @lru_cache(maxsize=4096)
+    def plan(length_m: float, speed_m_s: float, accel_m_s2: float, jerk_m_s3: float, ramp_s: float) -> SCurve:
+        """The profile for a leg (cached: densified arcs repeat the same leg many times)."""
+        if not (length_m > 0 and speed_m_s > 0 and accel_m_s2 > 0 and jerk_m_s3 > 0 and ramp_s > 0):
+            raise ValueError(
+                f"SCurve needs positive length, speed, accel, jerk and ramp, got "
+                f"{length_m!r}, {speed_m_s!r}, {accel_m_s2!r}, {jerk_m_s3!r}, {ramp_s!r}"
+            )
+
+        def phase(v: float) -> _Accel:
+            return _Accel.to_speed(v, accel_m_s2, jerk_m_s3, ramp_s)
+
+        acc = phase(speed_m_s)
+        if 2.0 * acc.distance_m > length_m:  # too short to reach the speed: the fastest that fits
+            lo, hi = 0.0, speed_m_s
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if 2.0 * phase(mid).distance_m <= length_m else (lo, mid)
+            acc = phase(max(lo, 1e-6))
+        cruise = max(0.0, (length_m - 2.0 * acc.distance_m) / acc.peak_m_s)
+        t, a, v, s = acc.sampled()
+        return SCurve(
+            length_m,
+            speed_m_s,
+            acc.peak_m_s,
+            acc.duration_s,
+            acc.duration_s + cruise,
+            2 * acc.duration_s + cruise,
+            t,
+            a,
+            v,
+            s,
+        )
+
+    def at(self, t_s: float) -> tuple[float, float, float]:
+        """(distance m, speed m/s, acceleration m/s^2) along the leg at ``t_s`` after its start."""
+        t = min(max(t_s, 0.0), self.end_s)
+        if t <= self.accel_end_s:
+            return (
+                float(np.interp(t, self._t, self._s)),
+                float(np.interp(t, self._t, self._v)),
+                float(np.interp(t, self._t, self._a)),
+            )
+        if t <= self.decel_start_s:
+            return float(self._s[-1] + self.peak_m_s * (t - self.accel_end_s)), self.peak_m_s, 0.0
+        u = self.end_s - t
+        return (
+            self.length_m - float(np.interp(u, self._t, self._s)),
+            float(np.interp(u, self._t, self._v)),
+            -float(np.interp(u, self._t, self._a)),
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class Limits:
+    """What a leg's S-curve obeys: WPNAV_SPEED (or the last DO_CHANGE_SPEED), WPNAV_ACCEL, the corner
+    acceleration, WPNAV_JERK and the jerk ramp (``jerk_ramp_s``)."""
+
+    speed_m_s: float
+    accel_m_s2: float
+    corner_accel_m_s2: float
+    jerk_m_s3: float
+    ramp_s: float
+
+    def plan(self, length_m: float, speed_m_s: float | None = None) -> SCurve:
+        speed = self.speed_m_s if speed_m_s is None else speed_m_s
+        return SCurve.plan(round(length_m, 6), speed, self.accel_m_s2, self.jerk_m_s3, self.ramp_s)
+
+
+@dataclass
+class Leg:
+    """One leg being flown: its geometry, its S-curve and the time since it started.
+
+    ``center``/``sweep_rad`` make it a circular arc (``center`` relative to ``origin``, the sweep
+    counter-clockwise positive); without them it is straight to ``origin + delta``.
+    """
+
+    origin: tuple[float, float]
+    delta: tuple[float, float]
+    profile: SCurve
+    center: tuple[float, float] | None = None
+    sweep_rad: float = 0.0
+    t_s: float = 0.0
+
+    @property
+    def radius_m(self) -> float:
+        return math.inf if self.center is None else math.hypot(*self.center)
+
+    @property
+    def remaining_s(self) -> float:
+        return self.profile.end_s - self.t_s
+
+    @property
+    def started(self) -> bool:
+        return self.t_s > 0.0
+
+    @property
+    def finished(self) -> bool:
+        return self.t_s >= self.profile.end_s
+
+    def advance(self, dt_s: float) -> None:
+        self.t_s = min(self.t_s + dt_s, self.profile.end_s)
+
+    def state(self, t_s: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Offset from the origin, velocity and acceleration (2-vectors) at ``t_s`` (default: now)."""
+        s, v, a = self.profile.at(self.t_s if t_s is None else t_s)
+        if self.center is None:
+            u = np.array(self.delta) / self.profile.length_m
+            return u * s, u * v, u * a
+        c = np.array(self.center)
+        r, sign = self.radius_m, math.copysign(1.0, self.sweep_rad)
+        start = math.atan2(-c[1], -c[0])
+        ang = start + sign * s / r
+        radial = np.array([math.cos(ang), math.sin(ang)])
+        tangent = sign * np.array([-radial[1], radial[0]])
+        return c + r * radial, tangent * v, tangent * a - radial * v * v / r
+
+    @classmethod
+    def straight(cls, start: tuple[float, float], end: tuple[float, float], limits: Limits) -> Leg | None:
+        d = (end[0] - start[0], end[1] - start[1])
+        length = math.hypot(*d)
+        if length < 1e-6:
+            return None
+        return cls(start, d, limits.plan(length))
+
+    @classmethod
+    def arc(cls, start: tuple[float, float], end: tuple[float, float], sweep_rad: float, limits: Limits) -> Leg | None:
+        """An arc from ``start`` to ``end`` turning ``sweep_rad`` (CCW +), flown no faster than
+        sqrt(corner accel * R); straight when the sweep is under a degree, as ArduCopter does."""
+        chord = math.hypot(end[0] - start[0], end[1] - start[1])
+        if abs(sweep_rad) < math.radians(1.0) or chord < 1e-6:
+            return cls.straight(start, end, limits)
+        r = chord / (2.0 * abs(math.sin(sweep_rad / 2.0)))
+        h = math.sqrt(max(0.0, r * r - chord * chord / 4.0)) * (1.0 if abs(sweep_rad) <= math.pi else -1.0)
+        ux, uy = (end[0] - start[0]) / chord, (end[1] - start[1]) / chord
+        s = 1.0 if sweep_rad > 0 else -1.0  # the centre lies left of the chord for a counter-clockwise arc
+        center = (chord / 2.0 * ux - s * h * uy, chord / 2.0 * uy + s * h * ux)
+        speed = min(limits.speed_m_s, math.sqrt(limits.corner_accel_m_s2 * r))
+        d = (end[0] - start[0], end[1] - start[1])
+        return cls(start, d, limits.plan(r * abs(sweep_rad), speed), center, sweep_rad)
