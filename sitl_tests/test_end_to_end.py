@@ -7,7 +7,6 @@ import json
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -141,20 +140,10 @@ def test_clear(sim):
     not os.environ.get("ARDUPILOT_SITL"),
     reason="ARDUPILOT_SITL is not set (path to an ArduCopter SITL binary): skipping the real SITL run",
 )
-def test_against_ardupilot_sitl(tmp_path):
-    binary = os.environ["ARDUPILOT_SITL"]
-    port = 5760
-    proc = subprocess.Popen(
-        [binary, "--model", "+", "--home", "30.5728,114.3546,24,0", "--speedup", "5"],
-        cwd=tmp_path,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    try:
-        time.sleep(5)
-        url = f"tcp:127.0.0.1:{port}"
-        r = gcs("upload", PAPER, "--port", url, "--wait", "30", "--json", timeout=300)
+def test_against_ardupilot_sitl():
+    from sitl_tests.ardupilot import run_sitl
+
+    with run_sitl(os.environ["ARDUPILOT_SITL"], (30.5728, 114.3546, 24.0), speedup=5) as sitl:
+        r = gcs("upload", PAPER, "--port", sitl.url, "--wait", "30", "--json", timeout=300)
         assert r.returncode == 0, r.stderr
         assert json.loads(r.stdout)["verified"]
-    finally:
-        proc.terminate()
