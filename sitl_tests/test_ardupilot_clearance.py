@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 
 import pytest
 
@@ -20,16 +19,8 @@ pytestmark = pytest.mark.skipif(
 )
 
 
-def with_default_margin(tmp_path):
-    """missions/paper_sec4.toml with its tracking_margin_m left to the default."""
-    text = (ROOT / "missions" / "paper_sec4.toml").read_text(encoding="utf-8")
-    path = tmp_path / "paper_default_margin.toml"
-    path.write_text(re.sub(r"(?m)^tracking_margin_m\s*=.*$", "", text), encoding="utf-8")
-    return path
-
-
-def test_paper_mission_flown_on_arducopter_keeps_the_tracking_margin(tmp_path):
-    mission = with_default_margin(tmp_path)
+def test_paper_mission_flown_on_arducopter_keeps_the_tracking_margin():
+    mission = ROOT / "missions" / "paper_sec4_flight.toml"  # the paper's field with the default margins
     spec = load_mission(mission)
     bundle = plan_mission(spec).bundle
     assert bundle is not None
