@@ -1,6 +1,11 @@
 """Benchmark: mission upload rate over loopback UDP, this uploader against MAVSDK's, same peer.
 
 Run: python bench/upload.py [--sizes 100,1000,5000] [--loss 0,0.2] [--cap-s 120] [--json FILE]
+     python bench/upload.py --runs 20 --sizes 1000 --loss 0.05,0.1 [--jobs 2]   (seeded success rates)
+
+With ``--runs N`` each (size, loss) is uploaded N times, seeds 0..N-1, the way a user runs it:
+``gcs-plan upload FILE.waypoints --port udpout:... --autopilot generic`` (verified by read-back),
+and MAVSDK's own uploader through the same relay and seed; it prints successes out of N and items/s.
 
 The peer is MAVSDK's MissionRawServer (the autopilot side shipped in the mavsdk wheel). Between
 uploader and server sits a loopback relay that drops each datagram with the given probability in
@@ -11,6 +16,7 @@ run, and their ratio; a run that does not finish within --cap-s seconds, or fail
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 import threading
@@ -21,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from gcs_planner.mavlink.link import Link  # noqa: E402
 from gcs_planner.mavlink.protocol import Timing, Upload  # noqa: E402
-from gcs_planner.mavlink.upload import run_transfer  # noqa: E402
+from gcs_planner.mavlink.session import run_transfer  # noqa: E402
 from gcs_planner.mission.items import Cmd, item  # noqa: E402
 from tests.mavsdk_peer import mavsdk_mission_server, wait_for  # noqa: E402
 from tests.udp_relay import LossyRelay  # noqa: E402
@@ -38,11 +44,11 @@ def _items(n: int) -> list:
 def ours(port: int, n: int, cap_s: float) -> dict:
     items = _items(n)
     with Link(f"udpout:127.0.0.1:{port}") as link:
-        v = link.find_vehicle(5.0)
+        v = link.find_vehicle(5.0, system=1)
         t0 = time.perf_counter()
         up = Upload(items, 0, Timing(0.25, max(5, int(cap_s / 0.25))))
         try:
-            run_transfer(link, up, (v.system, v.component))
+            run_transfer(link, up, v)
         except Exception as exc:  # reported, not raised: a benchmark row
             return {"ok": False, "error": str(exc), "seconds": time.perf_counter() - t0}
         return {"ok": True, "seconds": time.perf_counter() - t0}
@@ -94,14 +100,106 @@ def measure(which: str, n: int, loss: float, cap_s: float, seed: int) -> dict:
         return r
 
 
+def _waypoints(n: int, path: Path) -> None:
+    rows = ["QGC WPL 110", "0\t1\t0\t16\t0\t0\t0\t0\t47.39774200\t8.54559400\t488\t1"]
+    for i in _items(n):
+        rows.append(f"{i.seq + 1}\t0\t3\t16\t0\t0\t0\t0\t{i.x / 1e7:.8f}\t{i.y / 1e7:.8f}\t3\t1")
+    path.write_text("\n".join(rows) + "\n")
+
+
+def cli_run(n: int, loss: float, seed: int, cap_s: float, workdir: Path, args_timeout: str = "0.2") -> dict:
+    """One ``gcs-plan upload`` of n items through a lossy relay to MAVSDK's server, verified by read-back."""
+    import subprocess
+
+    wp = workdir / f"m{n}.waypoints"
+    if not wp.exists():
+        _waypoints(n, wp)
+    with mavsdk_mission_server() as (port, incoming), LossyRelay(port, loss, seed) as relay:
+        t0 = time.perf_counter()
+        r = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "gcs_planner",
+                "upload",
+                str(wp),
+                "--port",
+                f"udpout:127.0.0.1:{relay.port}",
+                "--autopilot",
+                "generic",
+                "--json",
+                "--timeout",
+                "0.5",
+                "--retries",
+                "10",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=cap_s,
+            cwd=Path(__file__).resolve().parents[1],
+        )
+        seconds = time.perf_counter() - t0
+    out = json.loads(r.stdout.strip().splitlines()[-1]) if r.stdout.strip() else {}
+    ok = r.returncode == 0 and out.get("verified") is True
+    return {
+        "ok": ok,
+        "seconds": seconds,
+        "items_per_s": n / seconds if ok else None,
+        "error": None if ok else (out.get("error") or r.stderr.strip()[-200:]),
+    }
+
+
+def runs(args: argparse.Namespace) -> None:
+    import tempfile
+    from concurrent.futures import ThreadPoolExecutor
+
+    workdir = Path(tempfile.mkdtemp(prefix="bench-upload-"))
+    rows = []
+    print(f"{'items':>6} {'loss':>5} {'ours verified':>14} {'ours items/s':>13} {'MAVSDK ok':>10}")
+    for loss in (float(x) for x in args.loss.split(",")):
+        for n in (int(x) for x in args.sizes.split(",")):
+            with ThreadPoolExecutor(args.jobs) as pool:
+                mine = list(
+                    pool.map(functools.partial(cli_run, n, loss, cap_s=args.cap_s, workdir=workdir), range(args.runs))
+                )
+            theirs_ = [measure("mavsdk", n, loss, args.cap_s, s) for s in range(args.runs)] if args.mavsdk else []
+            good = [r["items_per_s"] for r in mine if r["ok"]]
+            median = sorted(good)[len(good) // 2] if good else None
+            print(
+                f"{n:>6} {loss:>5.2f} {sum(r['ok'] for r in mine):>9}/{args.runs:<4} "
+                f"{(f'{median:.0f}' if median else '-'):>13} "
+                f"{(str(sum(r['ok'] for r in theirs_)) + '/' + str(args.runs) if theirs_ else '-'):>10}"
+            )
+            rows.append(
+                {
+                    "items": n,
+                    "loss": loss,
+                    "runs": args.runs,
+                    "ours": mine,
+                    "mavsdk": theirs_,
+                    "ours_verified": sum(r["ok"] for r in mine),
+                    "ours_median_items_per_s": median,
+                }
+            )
+    text = json.dumps({"benchmark": "upload-runs", "rows": rows}, indent=1)
+    if args.json:
+        Path(args.json).write_text(text + "\n")
+    print(text)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, help="seeded CLI runs per (size, loss): success rates")
+    ap.add_argument("--jobs", type=int, default=2, help="parallel runs with --runs")
+    ap.add_argument("--no-mavsdk", dest="mavsdk", action="store_false", help="with --runs: skip MAVSDK's uploader")
     ap.add_argument("--sizes", default="100,1000,5000")
     ap.add_argument("--loss", default="0,0.2")
     ap.add_argument("--cap-s", type=float, default=120.0, help="give up on a run after this many seconds")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--json", metavar="FILE")
     args = ap.parse_args()
+    if args.runs:
+        return runs(args)
     rows = []
     print(f"{'items':>6} {'loss':>5} {'ours items/s':>13} {'MAVSDK items/s':>15} {'ratio':>7}")
     for loss in (float(x) for x in args.loss.split(",")):

@@ -1,39 +1,36 @@
-"""The commands that talk to an aircraft: upload, download, clear, sim, fly."""
+"""The commands that talk to an aircraft: upload, download, clear, sim, fly.
+
+Nothing here imports pymavlink at module level: ``gcs-plan plan`` and the other offline commands
+load this module to build the argument parser and must stay quick.
+"""
 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import sys
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from ..errors import InputError, LinkError, MissionRejected, VerifyMismatch
-from ..fileio import write_text_atomic
-from ..formats.qgc_plan import dump_plan
-from ..formats.waypoints import dump_waypoints
-from ..geo import LocalFrame
-from ..mavlink.commands import start_mission, vehicle_position, wait_mission_end
-from ..mavlink.link import Link, Vehicle, signing_key
-from ..mavlink.protocol import TYPE_NAMES, Timing
-from ..mavlink.sim.runner import Faults, SimConfig, SimVehicle, free_udp_port
-from ..mavlink.upload import clear_items, download_bundle, upload_bundle
+from ..errors import EXIT_OK, GcsPlannerError, InputError, LinkError, ValidationFailed
 from ..mission.profiles import PROFILES
-from ..mission.validate import validate_bundle
-from ..pipeline import checks_for, load_bundle, plan_mission
-from ..spec import load_mission
-from ..track import read_track, track_summary
+
+if TYPE_CHECKING:
+    from ..mavlink.link import Link
+    from ..mavlink.protocol import Timing
+    from ..mavlink.session import Vehicle
 
 __all__ = ["add_link_commands"]
 
-EXIT_OK, EXIT_REJECTED, EXIT_BAD_INPUT, EXIT_LINK = 0, 1, 2, 3
+_TYPES = {"mission": 0, "fence": 1, "rally": 2}
+_LINK_HINT = " (a reboot, a lost link, or a vehicle that requires MAVLink signing?)"
 
 
 def _link_args(p: argparse.ArgumentParser, port_required: bool = True) -> None:
@@ -55,13 +52,28 @@ def _link_args(p: argparse.ArgumentParser, port_required: bool = True) -> None:
     p.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
+def _types(text: str) -> list[int]:
+    names = [t.strip() for t in text.split(",") if t.strip()]
+    bad = [n for n in names if n not in _TYPES]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list of mission, fence, rally; got {text!r}")
+    return [_TYPES[n] for n in names]
+
+
 def add_link_commands(sub: Any) -> None:
-    u = sub.add_parser("upload", help="validate, upload mission/fence/rally, read them back and verify")
+    u = sub.add_parser("upload", help="validate, upload the file's mission/fence/rally, read them back and verify")
     u.add_argument("file", help="MISSION.toml, FILE.plan or FILE.waypoints")
     _link_args(u)
     u.add_argument("--attempts", type=int, default=3, help="whole uploads before giving up (default 3)")
     u.add_argument("--force", action="store_true", help="upload even when validation finds problems")
-    u.add_argument("--autopilot", choices=tuple(PROFILES), help="profile for a .waypoints file")
+    u.add_argument(
+        "--autopilot",
+        choices=tuple(PROFILES),
+        help="profile of a .waypoints/.plan file (generic: any other MAVLink autopilot, e.g. MAVSDK's server)",
+    )
+    u.add_argument("--types", type=_types, help="only these of the file's types (e.g. mission)")
+    u.add_argument("--clear-fence", action="store_true", help="also clear the vehicle's fence (the file has none)")
+    u.add_argument("--clear-rally", action="store_true", help="also clear the vehicle's rally points")
     u.set_defaults(run=cmd_upload)
     d = sub.add_parser("download", help="read the vehicle's mission, fence and rally into a file")
     _link_args(d)
@@ -69,6 +81,7 @@ def add_link_commands(sub: Any) -> None:
     d.set_defaults(run=cmd_download)
     c = sub.add_parser("clear", help="clear the vehicle's mission, fence and rally points")
     _link_args(c)
+    c.add_argument("--types", type=_types, default=[0, 1, 2], help="which to clear (default mission,fence,rally)")
     c.set_defaults(run=cmd_clear)
     s = sub.add_parser("sim", help="run the simulated autopilot until interrupted")
     s.add_argument("--port", default="udpin:127.0.0.1:14550", help="where to listen (default udpin:127.0.0.1:14550)")
@@ -85,11 +98,16 @@ def add_link_commands(sub: Any) -> None:
 
 
 def _sim_args(s: argparse.ArgumentParser) -> None:
-    s.add_argument("--autopilot", choices=tuple(PROFILES), default="ardupilot")
+    s.add_argument("--autopilot", choices=tuple(PROFILES), default="ardupilot", help="whose habits it plays")
+    s.add_argument("--system-id", type=int, default=1, help="its MAVLink system id (default 1)")
     s.add_argument("--capacity", type=int, help="mission items it takes (default: the profile's)")
     s.add_argument("--home", default="47.397742,8.545594,488", help="LAT,LON,ALT of home")
     s.add_argument("--speed", type=float, default=5.0, help="default speed m/s")
     s.add_argument("--lateral-accel", type=float, default=12.5, help="m/s^2: turn radius v^2 / this")
+    s.add_argument("--boot-delay", type=float, default=2.0, help="s it refuses uploads after start (ArduPilot)")
+    s.add_argument("--no-fence", action="store_true", help="a vehicle that keeps neither fence nor rally")
+    s.add_argument("--mavlink1", choices=("port", "only"), help="speak MAVLink 1 (only: understand nothing else)")
+    s.add_argument("--old-firmware", action="store_true", help="ignore mission_type (ArduPilot 3.x)")
     s.add_argument("--loss", type=float, default=0.0, help="probability a message is lost, each direction")
     s.add_argument("--duplicate", type=float, default=0.0)
     s.add_argument("--reorder", type=float, default=0.0)
@@ -102,20 +120,52 @@ def _sim_args(s: argparse.ArgumentParser) -> None:
 
 
 def _timing(args: argparse.Namespace) -> Timing:
+    from ..mavlink.protocol import Timing
+
     if args.timeout <= 0 or args.retries < 0:
         raise InputError("--timeout/--retries", "value", "expected a timeout > 0 and retries >= 0")
     return Timing(args.timeout, args.retries)
 
 
-def _connect(args: argparse.Namespace) -> tuple[Link, Vehicle]:
+def _json_errors(run: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
+    """With ``--json``, an error is also printed as ``{"ok": false, "error": ...}`` on stdout; ``main``
+    prints it on stderr and returns its exit code."""
+
+    @functools.wraps(run)
+    def wrapped(args: argparse.Namespace) -> int:
+        try:
+            return run(args)
+        except GcsPlannerError as exc:
+            if getattr(args, "json", False):
+                extra = {"findings": list(exc.findings)} if isinstance(exc, ValidationFailed) else {}
+                print(json.dumps({"ok": False, "error": str(exc), "exit_code": exc.exit_code, **extra}))
+            raise
+
+    return wrapped
+
+
+@contextmanager
+def _on_vehicle(args: argparse.Namespace) -> Iterator[tuple[Link, Vehicle]]:
+    """The link and the one vehicle on it (closed afterwards); a link failure names likely causes."""
+    from ..mavlink.link import Link, signing_key
+
     key = signing_key(args.signing_key) if args.signing_key else None
-    link = Link(args.port, baud=args.baud, key=key)
-    try:
+    with Link(args.port, baud=args.baud, key=key) as link:
         vehicle = link.find_vehicle(args.wait, args.target_system, args.target_component)
-    except LinkError:
-        link.close()
-        raise
-    return link, vehicle
+        try:
+            yield link, vehicle
+        except LinkError as exc:
+            hint = _link_hint(vehicle)
+            raise type(exc)(f"{exc}{hint}") from None
+
+
+def _link_hint(vehicle: Vehicle) -> str:
+    if vehicle.mavlink1:
+        return (
+            " (the vehicle speaks MAVLink 1 on this link: if it ignores MAVLink 2, set the port to MAVLink 2,"
+            " ArduPilot: SERIALn_PROTOCOL = 2)"
+        )
+    return _LINK_HINT
 
 
 class _Progress:
@@ -141,73 +191,59 @@ class _Progress:
             sys.stderr.write("\n")
 
 
-def _on_vehicle(args: argparse.Namespace, work: Callable[[Link, Vehicle], Any], hint: str = "") -> tuple[int, Any]:
-    """Connect, run ``work(link, vehicle)``; failures become the exit code (printed), else (0, result)."""
-    try:
-        link, vehicle = _connect(args)
-    except LinkError as exc:
-        return _fail(args, EXIT_LINK, str(exc)), None
-    with link:
-        try:
-            return EXIT_OK, work(link, vehicle)
-        except (MissionRejected, VerifyMismatch) as exc:
-            return _fail(args, EXIT_REJECTED, str(exc)), None
-        except LinkError as exc:
-            return _fail(args, EXIT_LINK, f"{exc}{hint}"), None
-
-
-def _fail(args: argparse.Namespace, code: int, message: str, **extra: Any) -> int:
-    if getattr(args, "json", False):
-        print(json.dumps({"ok": False, "error": message, **extra}))
-    else:
-        print(f"gcs-plan: error: {message}", file=sys.stderr)
-    return code
-
-
 def _upload(args: argparse.Namespace, bundle: Any, link: Link, vehicle: Vehicle) -> list[Any]:
+    from ..errors import VehicleStateError
+    from ..mavlink.upload import upload_bundle
+
     if vehicle.autopilot != bundle.profile.autopilot_id:
-        kind = {3: "ArduPilot", 12: "PX4"}.get(vehicle.autopilot, f"autopilot {vehicle.autopilot}")
-        raise InputError(args.port, "autopilot", f"the vehicle is {kind}, the mission is for {bundle.profile.name}")
+        hint = " (--autopilot generic for any other MAVLink autopilot)" if vehicle.autopilot not in (3, 12) else ""
+        raise VehicleStateError(f"the vehicle is {vehicle.kind}, the mission is for {bundle.profile.name}{hint}")
     progress = _Progress(not args.json)
     try:
         return upload_bundle(
             link,
-            (vehicle.system, vehicle.component),
+            vehicle,
             bundle,
             timing=_timing(args),
             attempts=args.attempts,
             progress=progress,
+            types=set(args.types) if getattr(args, "types", None) else None,
+            clear_fence=getattr(args, "clear_fence", False),
+            clear_rally=getattr(args, "clear_rally", False),
         )
     finally:
         progress.end()
 
 
-def cmd_upload(args: argparse.Namespace) -> int:
-    bundle, checks, _ = load_bundle(args.file, args.autopilot)
+def _validated(bundle: Any, checks: Any, name: str, force: bool) -> None:
+    from ..mission.validate import validate_bundle
+
     findings = validate_bundle(bundle, checks)
-    if findings and not args.force:
+    if findings and not force:
         for f in findings:
             print(f"  {f}", file=sys.stderr)
-        return _fail(
-            args,
-            EXIT_REJECTED,
-            f"{args.file} does not validate ({len(findings)} finding(s)); not uploaded (--force to upload anyway)",
-            findings=[asdict(f) for f in findings],
+        raise ValidationFailed(
+            f"{name} does not validate ({len(findings)} finding(s)); not uploaded (--force to upload anyway)",
+            tuple(str(f) for f in findings),
         )
-    code, done = _on_vehicle(
-        args,
-        lambda link, v: (v, _upload(args, bundle, link, v)),
-        " (a reboot, a lost link, or a vehicle that requires MAVLink signing?)",
-    )
-    if code:
-        return code
-    vehicle, reports = done
+
+
+@_json_errors
+def cmd_upload(args: argparse.Namespace) -> int:
+    from ..pipeline import load_bundle
+
+    bundle, checks, _ = load_bundle(args.file, args.autopilot)
+    _validated(bundle, checks, args.file, args.force)
+    with _on_vehicle(args) as (link, vehicle):
+        reports = _upload(args, bundle, link, vehicle)
+    untouched = [n for n, t in _TYPES.items() if t not in {_TYPES[r.mission_type] for r in reports}]
     result = {
         "ok": True,
         "verified": all(r.verified for r in reports),
         "file": args.file,
         "vehicle": asdict(vehicle),
         "types": [asdict(r) for r in reports],
+        "untouched": untouched,
     }
     if args.json:
         print(json.dumps(result))
@@ -219,44 +255,50 @@ def cmd_upload(args: argparse.Namespace) -> int:
             )
             for note in r.notes:
                 print(f"         {note}")
+        for name in untouched:
+            print(f"{name:8s}     -        not in the file: left as the vehicle has it")
         print(f"verified: the vehicle (system {vehicle.system}) holds {args.file} item for item")
     return EXIT_OK
 
 
+@_json_errors
 def cmd_download(args: argparse.Namespace) -> int:
+    from ..fileio import write_text_atomic
+    from ..formats.qgc_plan import dump_plan
+    from ..formats.waypoints import dump_waypoints
+    from ..mavlink.upload import download_bundle
+
     suffix = Path(args.output).suffix.lower()
     if suffix not in (".plan", ".waypoints"):
         raise InputError(args.output, "-o", "expected a .plan or .waypoints file name")
-
-    def work(link: Link, vehicle: Vehicle) -> Any:
-        profile = next((p for p in PROFILES.values() if p.autopilot_id == vehicle.autopilot), PROFILES["ardupilot"])
-        return download_bundle(link, (vehicle.system, vehicle.component), profile, timing=_timing(args))
-
-    code, bundle = _on_vehicle(args, work)
-    if code:
-        return code
+    with _on_vehicle(args) as (link, vehicle):
+        profile = next((p for p in PROFILES.values() if p.autopilot_id == vehicle.autopilot), PROFILES["generic"])
+        bundle, notes = download_bundle(link, vehicle, profile, timing=_timing(args))
     write_text_atomic(args.output, dump_plan(bundle) if suffix == ".plan" else dump_waypoints(bundle))
     counts = {"mission": len(bundle.mission), "fence": len(bundle.fence), "rally": len(bundle.rally)}
     if args.json:
-        print(json.dumps({"ok": True, "file": args.output, "items": counts}))
+        print(json.dumps({"ok": True, "file": args.output, "items": counts, "notes": list(notes)}))
     else:
         print(
             f"wrote {args.output}: {counts['mission']} mission, {counts['fence']} fence, {counts['rally']} rally items"
         )
+        for n in notes:
+            print(f"  {n}")
     return EXIT_OK
 
 
+@_json_errors
 def cmd_clear(args: argparse.Namespace) -> int:
-    def work(link: Link, vehicle: Vehicle) -> None:
-        for t in (0, 1, 2):
-            clear_items(link, (vehicle.system, vehicle.component), t, _timing(args))
+    from ..mavlink.upload import clear_types
 
-    code, _ = _on_vehicle(args, work)
-    if code:
-        return code
-    print(
-        json.dumps({"ok": True, "cleared": list(TYPE_NAMES.values())}) if args.json else "cleared mission, fence, rally"
-    )
+    with _on_vehicle(args) as (link, vehicle):
+        cleared, notes = clear_types(link, vehicle, args.types, _timing(args))
+    if args.json:
+        print(json.dumps({"ok": True, "cleared": cleared, "notes": list(notes)}))
+    else:
+        print(f"cleared {', '.join(cleared) or 'nothing'}")
+        for n in notes:
+            print(f"  {n}")
     return EXIT_OK
 
 
@@ -269,6 +311,9 @@ def _home(text: str) -> tuple[float, float, float]:
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
+    from ..mavlink.link import signing_key
+    from ..mavlink.sim.runner import Faults, SimConfig, SimVehicle
+
     cfg = SimConfig(
         autopilot=args.autopilot,
         home=_home(args.home),
@@ -278,6 +323,11 @@ def cmd_sim(args: argparse.Namespace) -> int:
         speedup=args.speedup,
         track_path=args.track,
         signing_key=signing_key(args.require_signing) if args.require_signing else None,
+        boot_s=args.boot_delay,
+        system_id=args.system_id,
+        fence=not args.no_fence,
+        mavlink1=args.mavlink1,
+        ignores_mission_type=args.old_firmware,
     )
     faults = Faults(args.loss, args.duplicate, args.reorder, args.latency_ms, args.reboot_after_items, args.seed)
     sim = SimVehicle(args.port, cfg, faults).start()
@@ -292,17 +342,20 @@ def cmd_sim(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+@_json_errors
 def cmd_fly(args: argparse.Namespace) -> int:
+    from ..mavlink.commands import start_mission, wait_mission_end
+    from ..mavlink.sim.runner import SimConfig, SimVehicle, free_udp_port
+    from ..pipeline import checks_for, plan_mission
+    from ..spec import load_mission
+    from ..track import read_track, track_summary
+
     spec = load_mission(args.mission)
     planned = plan_mission(spec)
     if planned.bundle is None:
         raise InputError(spec.source, "[mission] origin", "missing (needed to build the mission items)")
     bundle, checks = planned.bundle, checks_for(spec)
-    findings = validate_bundle(bundle, checks)
-    if findings and not args.force:
-        return _fail(
-            args, EXIT_REJECTED, f"{args.mission} does not validate ({len(findings)} finding(s)): {findings[0]}"
-        )
+    _validated(bundle, checks, args.mission, args.force)
     sim = None
     track = args.track or str(Path(tempfile.mkdtemp(prefix="gcs-plan-")) / "track.csv")
     if args.port == "sim":
@@ -324,24 +377,14 @@ def cmd_fly(args: argparse.Namespace) -> int:
     else:
         args = replace_ns(args, attempts=3)
     try:
-        try:
-            link, vehicle = _connect(args)
-        except LinkError as exc:
-            return _fail(args, EXIT_LINK, str(exc))
-        with link:
-            try:
-                target = (vehicle.system, vehicle.component)
-                _check_at_home(link, target, bundle)
-                reports = _upload(args, bundle, link, vehicle)
-                start_mission(link, target, vehicle.autopilot)
-                # wall time to wait: the planned flight (faster in the simulator), with room for climb,
-                # landing and a tracking slower than planned
-                pace = args.speedup if sim is not None else 1.0
-                wait_mission_end(link, target, timeout_s=60.0 + 3.0 * planned.route.flight_time_s / pace)
-            except (MissionRejected, VerifyMismatch) as exc:
-                return _fail(args, EXIT_REJECTED, str(exc))
-            except LinkError as exc:
-                return _fail(args, EXIT_LINK, str(exc))
+        with _on_vehicle(args) as (link, vehicle):
+            _check_at_home(link, vehicle, bundle)
+            reports = _upload(args, bundle, link, vehicle)
+            start_mission(link, vehicle)
+            # wall time to wait: the planned flight (faster in the simulator), with room for climb,
+            # landing and a tracking slower than planned
+            pace = args.speedup if sim is not None else 1.0
+            wait_mission_end(link, vehicle, timeout_s=60.0 + 3.0 * planned.route.flight_time_s / pace)
     finally:
         if sim is not None:
             sim.stop()
@@ -359,8 +402,10 @@ def cmd_fly(args: argparse.Namespace) -> int:
         where = "the built-in simulated autopilot" if sim is not None else args.port
         route = planned.route
         print(f"{args.mission}: {bundle.profile.name} mission flown on {where}")
-        print(f"planned          {route.total_length_m:.1f} m, about {route.flight_time_s:.1f} s, "
-              f"coverage {planned.coverage.coverage_pct:.1f} %")
+        print(
+            f"planned          {route.total_length_m:.1f} m, about {route.flight_time_s:.1f} s, "
+            f"coverage {planned.coverage.coverage_pct:.1f} %"
+        )
         print(f"uploaded and verified: {', '.join(f'{k} {v}' for k, v in summary['items'].items())} items")
         if "flown_length_m" in summary:
             print(
@@ -376,9 +421,14 @@ def cmd_fly(args: argparse.Namespace) -> int:
 MAX_HOME_OFFSET_M = 50.0
 
 
-def _check_at_home(link: Link, target: tuple[int, int], bundle: Any) -> None:
+def _check_at_home(link: Link, vehicle: Vehicle, bundle: Any) -> None:
     """Refuse to fly a mission planned for somewhere else than where the vehicle stands."""
-    here = vehicle_position(link, target)
+    import numpy as np
+
+    from ..geo import LocalFrame
+    from ..mavlink.commands import vehicle_position
+
+    here = vehicle_position(link, vehicle)
     if here is None:
         raise LinkError("the vehicle sends no position (GLOBAL_POSITION_INT): not flying blind")
     frame = LocalFrame(bundle.home_lat_deg, bundle.home_lon_deg, bundle.home_alt_m)

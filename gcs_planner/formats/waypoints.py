@@ -42,9 +42,10 @@ def _row(it: MissionItem) -> str:
 
 
 def dump_waypoints(bundle: MissionBundle) -> str:
-    """The mission as WPL 110. ArduPilot's item 0 is home already; for PX4 a home row is added."""
+    """The mission as WPL 110. ArduPilot's item 0 is home already; for PX4 (and for an empty
+    mission, as downloaded from a vehicle that holds none) a home row is added, so the file loads back."""
     rows = list(bundle.mission)
-    if not bundle.profile.home_at_seq0:
+    if not bundle.profile.home_at_seq0 or not rows:
         home = item(
             0,
             Cmd.NAV_WAYPOINT,
@@ -53,7 +54,7 @@ def dump_waypoints(bundle: MissionBundle) -> str:
             y=round(bundle.home_lon_deg * 1e7),
             z=bundle.home_alt_m,
         )
-        rows = [home] + [replace(r, seq=r.seq + 1) for r in rows]
+        rows = [home] + [replace(r, seq=r.seq + 1) for r in rows] if not bundle.profile.home_at_seq0 else [home]
     return "\n".join([HEADER, *(_row(r) for r in rows)]) + "\n"
 
 

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from enum import IntEnum
+from functools import cache
 
-__all__ = ["MissionItem", "Cmd", "Frame", "MissionType", "POSITION_COMMANDS", "item"]
+__all__ = ["MissionItem", "Cmd", "Frame", "MissionType", "has_location", "item"]
 
 
-class Cmd:
-    """MAV_CMD values (common.xml; DO_SPRAYER from ardupilotmega.xml)."""
+class Cmd(IntEnum):
+    """MAV_CMD values (common.xml; DO_SPRAYER from ardupilotmega.xml); names as in the dialect without
+    the ``MAV_CMD_`` prefix (a test checks each against pymavlink's)."""
 
     NAV_WAYPOINT = 16
     NAV_RETURN_TO_LAUNCH = 20
@@ -20,6 +23,7 @@ class Cmd:
     DO_CHANGE_SPEED = 178
     DO_SET_RELAY = 181
     DO_SET_SERVO = 183
+    DO_SET_ACTUATOR = 187
     DO_SPRAYER = 216
     NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001
     NAV_FENCE_POLYGON_VERTEX_EXCLUSION = 5002
@@ -28,7 +32,7 @@ class Cmd:
     NAV_RALLY_POINT = 5100
 
 
-class Frame:
+class Frame(IntEnum):
     """MAV_FRAME values."""
 
     GLOBAL = 0
@@ -38,16 +42,26 @@ class Frame:
     GLOBAL_RELATIVE_ALT_INT = 6
 
 
-class MissionType:
+class MissionType(IntEnum):
+    """MAV_MISSION_TYPE values."""
+
     MISSION = 0
     FENCE = 1
     RALLY = 2
 
 
-# Commands whose x/y are a position the vehicle flies to (or that locate a fence/rally point).
-POSITION_COMMANDS = frozenset(
-    {Cmd.NAV_WAYPOINT, Cmd.NAV_LAND, Cmd.NAV_TAKEOFF, Cmd.NAV_ARC_WAYPOINT, Cmd.NAV_RALLY_POINT}
-)
+@cache
+def _location_commands() -> frozenset[int]:
+    """Every MAV_CMD the dialect marks ``hasLocation`` (read once; pymavlink is imported only here,
+    on first use, so planning without a position check never loads it)."""
+    from pymavlink.dialects.v20 import ardupilotmega as dialect
+
+    return frozenset(n for n, e in dialect.enums["MAV_CMD"].items() if getattr(e, "has_location", False))
+
+
+def has_location(command: int) -> bool:
+    """Whether x/y/z of ``command`` are a position (MAVLink's ``hasLocation``), as MAVProxy reads it."""
+    return command in _location_commands()
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,7 +94,7 @@ class MissionItem:
 
     @property
     def has_position(self) -> bool:
-        return self.command in POSITION_COMMANDS
+        return has_location(self.command)
 
     def wire(self) -> tuple[int, int, int, int, int, float, float, float, float, int, int, float, int]:
         """The fields after the target ids, in MAVLink's MISSION_ITEM_INT order (seq ... mission_type)."""
@@ -134,4 +148,6 @@ def item(
     fence and rally items (where it has no meaning; QGC and MAVSDK leave it 0)."""
     p1, p2, p3, p4 = (float(v) for v in params)
     auto = 1 if mission_type == MissionType.MISSION else 0
-    return MissionItem(0, 0, seq, frame, command, current, auto, p1, p2, p3, p4, int(x), int(y), float(z), mission_type)
+    return MissionItem(
+        0, 0, seq, int(frame), int(command), current, auto, p1, p2, p3, p4, int(x), int(y), float(z), int(mission_type)
+    )

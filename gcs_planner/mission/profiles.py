@@ -6,7 +6,7 @@ from dataclasses import dataclass, replace
 
 from .items import Cmd
 
-__all__ = ["AutopilotProfile", "PROFILES", "profile_named"]
+__all__ = ["AutopilotProfile", "PROFILES", "AUTOPILOT_NAMES", "profile_named"]
 
 _FENCE = frozenset(
     {
@@ -23,7 +23,7 @@ class AutopilotProfile:
     """An autopilot family's mission conventions and limits (overridable in the mission file)."""
 
     name: str
-    autopilot_id: int  # MAV_AUTOPILOT (also QGC's firmwareType): 3 ArduPilot, 12 PX4
+    autopilot_id: int  # MAV_AUTOPILOT (also QGC's firmwareType): 3 ArduPilot, 12 PX4, 0 generic
     home_at_seq0: bool  # ArduPilot keeps home as mission item 0
     mission_capacity: int
     fence_capacity: int
@@ -79,6 +79,9 @@ ARDUPILOT = AutopilotProfile(
 
 # PX4: 500 mission items (dataman default). It has no DO_SPRAYER and no NAV_ARC_WAYPOINT; fence and
 # rally limits here are conservative assumptions, not measurements: override them if yours differ.
+# PX4's mission parser (src/modules/mavlink/mavlink_mission.cpp, parse_mavlink_mission_item) takes
+# DO_SET_ACTUATOR for outputs and refuses DO_SET_SERVO / DO_SET_RELAY with MAV_MISSION_UNSUPPORTED;
+# the two stay listed only until the planner can emit DO_SET_ACTUATOR for the pump (see the README).
 PX4 = AutopilotProfile(
     name="px4",
     autopilot_id=12,
@@ -98,6 +101,7 @@ PX4 = AutopilotProfile(
             Cmd.DO_CHANGE_SPEED,
             Cmd.DO_SET_RELAY,
             Cmd.DO_SET_SERVO,
+            Cmd.DO_SET_ACTUATOR,
             Cmd.NAV_RALLY_POINT,
         }
     )
@@ -105,7 +109,13 @@ PX4 = AutopilotProfile(
     nan_yaw=True,
 )
 
-PROFILES = {p.name: p for p in (ARDUPILOT, PX4)}
+# Any other MAVLink autopilot (MAV_AUTOPILOT_GENERIC, e.g. MAVSDK's MissionRawServer): no home item,
+# items read back exactly as sent, every command this project emits; PX4's limits as a cautious default.
+GENERIC = replace(PX4, name="generic", autopilot_id=0, commands=frozenset(Cmd), nan_yaw=False)
+
+PROFILES = {p.name: p for p in (ARDUPILOT, PX4, GENERIC)}
+
+AUTOPILOT_NAMES = {3: "ArduPilot", 12: "PX4", 0: "a generic MAVLink autopilot"}
 
 
 def profile_named(name: str) -> AutopilotProfile:

@@ -1,11 +1,15 @@
 """Our uploader against MAVSDK's MissionRawServer, an independent autopilot-side implementation."""
 
+import json
+import subprocess
+import sys
+
 import pytest
 
 from gcs_planner.mavlink.link import Link
 from gcs_planner.mavlink.protocol import Timing, Upload
-from gcs_planner.mavlink.upload import run_transfer
-from gcs_planner.mission.items import Cmd, item
+from gcs_planner.mavlink.session import run_transfer
+from tests.conftest import ROOT
 from tests.mavlink.test_sim_link import paper_bundle
 from tests.mavsdk_peer import mavsdk_mission_server, wait_for
 from tests.udp_relay import LossyRelay
@@ -15,18 +19,13 @@ def _fields(i):
     return (i.seq, i.frame, i.command, i.autocontinue, i.x, i.y, i.mission_type)
 
 
-def _upload(port, items, timing):
-    with Link(f"udpout:127.0.0.1:{port}") as link:
-        v = link.find_vehicle(5.0)
-        up = Upload(items, 0, timing)
-        run_transfer(link, up, (v.system, v.component))
-    return up
-
-
 def test_paper_mission_arrives_item_for_item():
     items = list(paper_bundle("px4").mission)
     with mavsdk_mission_server() as (port, incoming):
-        up = _upload(port, items, Timing(0.5, 5))
+        with Link(f"udpout:127.0.0.1:{port}") as link:
+            v = link.find_vehicle(5.0, system=1)
+            up = Upload(items, 0, Timing(0.5, 5))
+            run_transfer(link, up, v)
         assert up.done and up.error is None
         assert wait_for(lambda: incoming)
     _, got = incoming[-1]
@@ -36,14 +35,42 @@ def test_paper_mission_arrives_item_for_item():
             assert a == pytest.approx(b, rel=1e-6)
 
 
-def test_1000_items_through_a_link_that_drops_5_percent_each_way():
-    # one seeded run: MAVSDK's server waits about half a second before asking again, so this takes a minute
-    seed = 0
-    items = [item(k, Cmd.NAV_WAYPOINT, x=473977420 + 10 * k, y=85455940 + 7 * k, z=3.0) for k in range(1000)]
-    with mavsdk_mission_server() as (port, incoming), LossyRelay(port, 0.05, seed) as relay:
-        up = _upload(relay.port, items, Timing(0.3, 30))
-        assert up.done and up.error is None
-        assert wait_for(lambda: incoming)
-        assert relay.dropped > 50, "the relay did drop datagrams"
-    _, got = incoming[-1]
-    assert [_fields(g) for g in got] == [_fields(i) for i in items]
+def test_cli_upload_of_a_waypoints_file_with_autopilot_generic_through_a_lossy_relay(tmp_path):
+    # the user's command against MAVSDK's server (MAV_AUTOPILOT_GENERIC), 5 % of datagrams dropped each
+    # way, verified by read-back; bench/upload.py --runs 20 measures the 1,000-item success rates
+    n = 60
+    rows = ["QGC WPL 110", "0\t1\t0\t16\t0\t0\t0\t0\t47.39774200\t8.54559400\t488\t1"]
+    rows += [
+        f"{k}\t0\t3\t16\t0\t0\t0\t0\t{47.397742 + k * 1e-6:.8f}\t{8.545594 + k * 7e-7:.8f}\t3\t1"
+        for k in range(1, n + 1)
+    ]
+    wp = tmp_path / "m.waypoints"
+    wp.write_text("\n".join(rows) + "\n")
+    with mavsdk_mission_server() as (port, incoming), LossyRelay(port, 0.05, 3) as relay:
+        r = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "gcs_planner",
+                "upload",
+                str(wp),
+                "--port",
+                f"udpout:127.0.0.1:{relay.port}",
+                "--autopilot",
+                "generic",
+                "--json",
+                "--timeout",
+                "0.2",
+                "--retries",
+                "20",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            cwd=ROOT,
+        )
+        assert r.returncode == 0, r.stdout + r.stderr[-2000:]
+        out = json.loads(r.stdout.strip().splitlines()[-1])
+        assert out["verified"] and out["untouched"] == ["fence", "rally"]
+        assert wait_for(lambda: incoming) and len(incoming[-1][1]) == n
+        assert relay.dropped > 0

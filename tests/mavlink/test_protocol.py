@@ -5,7 +5,7 @@ import random
 import pytest
 
 from gcs_planner.errors import LinkTimeout, MissionRejected
-from gcs_planner.mavlink.messages import Ack, ClearAll, Count, ItemInt, Request, RequestList, Result
+from gcs_planner.mavlink.messages import Ack, ClearAll, Count, ItemInt, MissionResult as Result, Request, RequestList
 from gcs_planner.mavlink.protocol import Clear, Download, Timing, Upload
 from gcs_planner.mavlink.sim.mission_server import MissionServer
 from gcs_planner.mission.items import Cmd, Frame, item
@@ -84,13 +84,62 @@ def test_upload_ack_arrives_too_early():
     assert up.done and isinstance(up.error, MissionRejected) and "1 of 3" in str(up.error)
 
 
-@pytest.mark.parametrize("code", [1, 2, 3, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14])
+@pytest.mark.parametrize("code", [1, 2, 3, 5, 6, 7, 8, 9, 10, 11, 12, 14, 15])
 def test_upload_nack_of_each_kind_is_a_specific_error(code):
     up = Upload(items(2), 0, T)
     up.start(0.0)
+    up.receive(Request(0, 0), 0.05)
     up.receive(Ack(code, 0), 0.1)
     assert isinstance(up.error, MissionRejected) and up.error.ack_code == code
     assert f"MISSION_ACK {code}" in str(up.error) and "rejected" in str(up.error)
+    # busy, cancelled or a generic error end this attempt only; a refusal of the items is final
+    assert up.retriable == (code in (1, 14, 15))
+    if not up.retriable:
+        assert "item 0 (MAV_CMD_NAV_WAYPOINT (16))" in str(up.error)
+
+
+def test_upload_invalid_sequence_mid_transfer_is_not_the_end():
+    # ArduPilot answers a duplicated item with INVALID_SEQUENCE and carries on asking
+    its = items(3)
+    up = Upload(its, 0, T)
+    up.start(0.0)
+    up.receive(Request(0, 0), 0.1)
+    up.receive(Ack(Result.INVALID_SEQUENCE, 0), 0.15)
+    assert not up.done
+    assert up.receive(Request(1, 0), 0.2) == [ItemInt(its[1])]
+
+
+def test_upload_error_after_the_resent_final_item_is_uncertain_not_a_refusal():
+    # ArduPilot: the transfer is over (its ACCEPTED was lost), a resent final item gets MISSION_ACK ERROR
+    its = items(2)
+    up = Upload(its, 0, T)
+    up.start(0.0)
+    up.receive(Request(0, 0), 0.1)
+    up.receive(Request(1, 0), 0.2)
+    assert up.tick(1.3) == [ItemInt(its[1])]
+    up.receive(Ack(Result.ERROR, 0), 1.4)
+    assert up.done and up.uncertain and up.retriable
+
+
+def test_unsupported_answer_to_the_count_names_the_mission_type_not_a_command():
+    up = Upload(items(2, mission_type=1), 1, T)
+    up.start(0.0)
+    up.receive(Ack(Result.UNSUPPORTED, 1), 0.1)
+    assert "does not support fence transfers" in str(up.error) and "command" not in str(up.error)
+    dl = Download(2, T)
+    dl.start(0.0)
+    dl.receive(Ack(Result.UNSUPPORTED, 2), 0.1)
+    assert "does not support rally transfers" in str(dl.error)
+
+
+def test_download_takes_float_mission_item_replies():
+    its = items(2)
+    dl = Download(0, T, legacy=True)
+    dl.start(0.0)
+    assert dl.receive(Count(2, 0), 0.1) == [Request(0, 0, legacy=True)]
+    assert dl.receive(ItemInt(its[0], as_float=True), 0.2) == [Request(1, 0, legacy=True)]
+    dl.receive(ItemInt(its[1], as_float=True), 0.3)
+    assert dl.done and dl.as_float and dl.items == its
 
 
 def test_upload_no_space_says_how_many_items_fit():
@@ -212,7 +261,9 @@ def test_two_state_machines_over_a_lossy_fake_link(profile, seed):
     its = items(200)
     up = Upload(its, 0, Timing(0.1, 50))
     _join(up, server, random.Random(seed), drop=0.2)
-    assert up.done and up.error is None
+    # done, or (ArduPilot, its ACCEPTED lost, the resent final item answered ERROR) uncertain: then
+    # the read-back decides, and what the server holds is what it would find
+    assert up.done and (up.error is None or (p.home_at_seq0 and up.uncertain))
     stored = server.stored[0]
     assert len(stored) == 200
     start = 1 if p.home_at_seq0 else 0  # ArduPilot keeps its own home as item 0

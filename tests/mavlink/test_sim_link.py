@@ -1,7 +1,9 @@
 """Real UDP on 127.0.0.1 against the project's simulated autopilot."""
 
 import contextlib
+import socket
 import time
+from dataclasses import replace
 
 import pytest
 
@@ -9,7 +11,8 @@ from gcs_planner.errors import LinkError, LinkTimeout, MissionRejected, VerifyMi
 from gcs_planner.mavlink.link import Link, signing_key
 from gcs_planner.mavlink.protocol import Timing
 from gcs_planner.mavlink.sim.runner import Faults, SimConfig, SimVehicle, free_udp_port
-from gcs_planner.mavlink.upload import compare_items, download_bundle, download_items, upload_bundle, upload_verified
+from gcs_planner.mavlink.readback import compare_items
+from gcs_planner.mavlink.upload import download_bundle, download_items, upload_bundle, upload_verified
 from gcs_planner.mission.items import Cmd, Frame, item
 from gcs_planner.mission.profiles import PROFILES
 from gcs_planner.pipeline import plan_mission
@@ -27,15 +30,13 @@ def sim_and_link(config=None, faults=None, key=None):
     sim = SimVehicle(f"udpin:127.0.0.1:{port}", config, faults).start()
     try:
         with Link(f"udpout:127.0.0.1:{port}", key=key) as link:
-            v = link.find_vehicle(5.0)
-            yield sim, link, (v.system, v.component), v
+            v = link.find_vehicle(5.0, system=config.system_id)
+            yield sim, link, v, v
     finally:
         sim.stop()
 
 
 def paper_bundle(autopilot="ardupilot"):
-    from dataclasses import replace
-
     from gcs_planner.mission.convert import SprayOutput
 
     spec = load_mission(MISSIONS / "paper_sec4.toml")
@@ -45,7 +46,16 @@ def paper_bundle(autopilot="ardupilot"):
             mission=replace(spec.mission, autopilot="px4"),
             vehicle=replace(spec.vehicle, spray=SprayOutput("servo", 9)),
         )
-    return plan_mission(spec).bundle
+    bundle = plan_mission(spec).bundle
+    if autopilot == "px4":  # PX4 switches outputs with DO_SET_ACTUATOR; the planner emits DO_SET_SERVO today
+        bundle = replace(bundle, mission=tuple(_actuator(i) for i in bundle.mission))
+    return bundle
+
+
+def _actuator(i):
+    if i.command != Cmd.DO_SET_SERVO:
+        return i
+    return replace(i, command=Cmd.DO_SET_ACTUATOR, param1=1.0 if i.param2 > 1500 else -1.0, param2=0.0)
 
 
 def synthetic(n):
@@ -60,7 +70,7 @@ def test_paper_mission_download_equals_upload(autopilot):
         assert v.autopilot == bundle.profile.autopilot_id
         reports = upload_bundle(link, target, bundle, timing=FAST)
         assert all(r.verified and r.attempts == 1 for r in reports)
-        back = download_bundle(link, target, bundle.profile, timing=FAST)
+        back, _ = download_bundle(link, target, bundle.profile, timing=FAST)
     for sent, got, t in (
         (bundle.mission, back.mission, 0),
         (bundle.fence, back.fence, 1),
@@ -71,10 +81,10 @@ def test_paper_mission_download_equals_upload(autopilot):
         assert all(g.frame == Frame.GLOBAL for s, g in zip(bundle.mission, back.mission) if s.frame == Frame.MISSION)
 
 
-@pytest.mark.parametrize("seed", range(20))
-def test_1000_items_with_20_percent_loss_duplicates_and_reordering(seed):
-    items = synthetic(1000)
-    faults = Faults(loss=0.2, duplicate=0.05, reorder=0.05, seed=seed)
+def test_300_items_with_20_percent_loss_duplicates_and_reordering():
+    # one real-UDP run; the seeded sweeps run on the fake clock (test_link_scenarios.py)
+    items = synthetic(300)
+    faults = Faults(loss=0.2, duplicate=0.05, reorder=0.05, seed=0)
     config = SimConfig(boot_s=0.0, timeout_s=0.002, retries=200, mission_capacity=2000)
     with sim_and_link(config, faults) as (sim, link, target, _):
         report = upload_verified(link, target, items, 0, PROFILES["ardupilot"], timing=Timing(0.005, 200))
@@ -88,12 +98,12 @@ def test_capacity_exceeded_is_no_space_and_keeps_the_previous_mission():
         with pytest.raises(MissionRejected) as info:
             upload_verified(link, target, synthetic(80), 0, PROFILES["ardupilot"], timing=FAST)
         assert info.value.capacity == 50 and "takes 50 mission items" in str(info.value)
-        still = download_items(link, target, 0, FAST)
+        still, _ = download_items(link, target, 0, FAST)
     assert compare_items(first, still, PROFILES["ardupilot"], 0) == []
 
 
 def test_ardupilot_refuses_uploads_just_after_boot_and_the_uploader_waits():
-    with sim_and_link(SimConfig(boot_s=1.5, timeout_s=0.05)) as (sim, link, target, _):
+    with sim_and_link(SimConfig(boot_s=0.6, timeout_s=0.05)) as (sim, link, target, _):
         report = upload_verified(link, target, synthetic(10), 0, PROFILES["ardupilot"], timing=FAST)
     assert report.verified and any("starting" in n for n in report.notes)
 
@@ -106,10 +116,10 @@ def test_signing_rejects_unsigned_and_wrong_keys_and_accepts_the_right_one():
         for wrong in (None, signing_key("another passphrase")):
             # unsigned: the vehicle ignores us (upload times out); wrong key: we cannot even read it
             with pytest.raises(LinkError), Link(f"udpout:127.0.0.1:{port}", key=wrong) as link:
-                v = link.find_vehicle(2.0)
+                v = link.find_vehicle(2.0, system=1)
                 upload_verified(
                     link,
-                    (v.system, v.component),
+                    v,
                     synthetic(5),
                     0,
                     PROFILES["ardupilot"],
@@ -118,10 +128,8 @@ def test_signing_rejects_unsigned_and_wrong_keys_and_accepts_the_right_one():
                 )
             assert sim.server.stored[0] == [sim.server.home], "nothing got through"
         with Link(f"udpout:127.0.0.1:{port}", key=key) as link:
-            v = link.find_vehicle(5.0)
-            assert upload_verified(
-                link, (v.system, v.component), synthetic(5), 0, PROFILES["ardupilot"], timing=FAST
-            ).verified
+            v = link.find_vehicle(5.0, system=1)
+            assert upload_verified(link, v, synthetic(5), 0, PROFILES["ardupilot"], timing=FAST).verified
         assert len(sim.server.stored[0]) == 5
     finally:
         sim.stop()
@@ -136,3 +144,31 @@ def test_reboot_mid_upload_is_a_clear_error_and_a_second_upload_succeeds():
         assert "no answer" in str(info.value) or "not verified" in str(info.value)
         time.sleep(1.5)  # the vehicle is back
         assert upload_verified(link, target, items, 0, PROFILES["ardupilot"], timing=FAST).verified
+
+
+def test_junk_from_another_sender_does_not_corrupt_the_vehicles_messages():
+    # we listen (udpin); the vehicle and a noisy neighbour both send to us. The neighbour's datagrams are
+    # the start of a MAVLink 2 frame: with one parser for all senders they would swallow the vehicle's next
+    port = free_udp_port()
+    with Link(f"udpin:127.0.0.1:{port}") as link:
+        sim = SimVehicle(f"udpout:127.0.0.1:{port}", SimConfig(boot_s=0.0, timeout_s=0.05)).start()
+        junk = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            stop = time.monotonic() + 30
+            v = None
+            while v is None and time.monotonic() < stop:
+                junk.sendto(bytes([0xFD, 0x30, 0, 0, 7]), ("127.0.0.1", port))
+                try:
+                    v = link.find_vehicle(0.5, system=1)
+                except LinkError:
+                    pass
+            assert v is not None
+
+            def noisy(*_a):
+                junk.sendto(bytes([0xFD, 0x30, 0, 0, 7]), ("127.0.0.1", port))
+
+            report = upload_verified(link, v, synthetic(150), 0, PROFILES["ardupilot"], timing=FAST, progress=noisy)
+            assert report.verified and report.attempts == 1 and not report.notes
+        finally:
+            junk.close()
+            sim.stop()

@@ -2,31 +2,91 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
-from ...mission.items import Frame, MissionItem
+from ...mission.items import Cmd, Frame, MissionItem, MissionType, has_location
 from ...mission.profiles import AutopilotProfile
-from ..messages import Ack, ClearAll, Count, ItemInt, Message, Request, RequestList, Result
+from ..messages import Ack, Capability, ClearAll, Count, ItemInt, Message, MissionResult, Request, RequestList
+from ..readback import PX4_KEPT_PARAMS
 
-__all__ = ["MissionServer"]
+__all__ = ["Habits", "HABITS", "MissionServer"]
+
+GCS = (255, 190)
+_ALL_CAPS = Capability.MISSION_FLOAT | Capability.MISSION_INT | Capability.MISSION_FENCE | Capability.MISSION_RALLY
+
+
+@dataclass(frozen=True, slots=True)
+class Habits:
+    """How one autopilot family runs the vehicle side of the mission protocol.
+
+    ArduPilot (libraries/GCS_MAVLink/MissionItemProtocol.cpp): asks with the legacy MISSION_REQUEST,
+    writes mission and rally items as they arrive after truncating at MISSION_COUNT (an aborted
+    upload leaves part new, part old; the fence is committed at the end), answers an item out of
+    sequence with INVALID_SEQUENCE and goes on, an item after the transfer with ERROR, a download or
+    another sender's upload during a transfer with DENIED, and cancels after 8 s of silence.
+    PX4 (src/modules/mavlink/mavlink_mission.cpp): asks in the mode the ground station uses, stores
+    into the inactive copy and switches at the end, ignores items out of sequence, re-acks a resent
+    final item, refuses commands its parser lacks with UNSUPPORTED, and drops the transfer silently
+    after its timeout.
+    """
+
+    legacy_requests: bool
+    stores_as_received: frozenset[int]  # mission types written item by item
+    readback: str  # "ardupilot" | "px4" | "exact"
+    wrong_seq_nack: bool
+    resent_final_reack: bool
+    other_sender_reply: int  # MISSION_ACK for another ground station during a transfer
+    cancel_ack_on_timeout: bool
+    refused_commands: frozenset[int] = frozenset()
+    types: frozenset[int] = frozenset(MissionType)  # the mission types it keeps
+    ignores_mission_type: bool = False  # ArduPilot 3.x: every transfer is the mission
+    capabilities: int | None = _ALL_CAPS  # None: it never answers AUTOPILOT_VERSION
+
+
+ARDUPILOT = Habits(
+    legacy_requests=True,
+    stores_as_received=frozenset({MissionType.MISSION, MissionType.RALLY}),
+    readback="ardupilot",
+    wrong_seq_nack=True,
+    resent_final_reack=False,
+    other_sender_reply=MissionResult.DENIED,
+    cancel_ack_on_timeout=True,
+)
+PX4 = Habits(
+    legacy_requests=False,
+    stores_as_received=frozenset(),
+    readback="px4",
+    wrong_seq_nack=False,
+    resent_final_reack=True,
+    other_sender_reply=MissionResult.ERROR,
+    cancel_ack_on_timeout=False,
+    refused_commands=frozenset({Cmd.DO_SET_SERVO, Cmd.DO_SET_RELAY, Cmd.DO_SPRAYER, Cmd.NAV_ARC_WAYPOINT}),
+)
+GENERIC = replace(PX4, readback="exact", refused_commands=frozenset(), capabilities=None)
+HABITS = {"ardupilot": ARDUPILOT, "px4": PX4, "generic": GENERIC}
+
+_TO_INT = {Frame.GLOBAL: Frame.GLOBAL_INT, Frame.GLOBAL_RELATIVE_ALT: Frame.GLOBAL_RELATIVE_ALT_INT}
+_TO_FLOAT = {v: k for k, v in _TO_INT.items()}
 
 
 @dataclass
 class _Receiving:
     count: int
+    partner: tuple[int, int]
     items: list[MissionItem] = field(default_factory=list)
-    deadline: float = 0.0
-    tries: int = 0
+    last_heard: float = 0.0
+    last_request: float = 0.0
 
 
 class MissionServer:
     """Mission, fence and rally storage with the server side of upload, download and clear.
 
-    ArduPilot habits (as seen on ArduCopter 4.7 SITL): it asks for items with the legacy
-    MISSION_REQUEST, refuses uploads with NO_SPACE ("Only 0 items are supported") until
-    ``ready_at``, keeps its own home as mission item 0, and reads back frame 6 as 3 and items
-    without a position in frame 0. An upload is committed only when complete: a failed one leaves
-    the previous mission as it was. ``statustext`` collects the texts to send.
+    Common to both (as seen on ArduCopter 4.7 SITL for ArduPilot): NO_SPACE ("Only N items are
+    supported") until ``ready_at``, ArduPilot's own home as mission item 0, its read-back of frame 6
+    as 3 and of items without a position in frame 0; PX4's read-back in INT mode of frame 3 as 6 and
+    0 as 5, keeping only the params it stores. ``statustext`` collects the texts to send; replies
+    from ``receive`` go to the sender, those from ``tick`` to ``partner``.
     """
 
     def __init__(
@@ -35,99 +95,185 @@ class MissionServer:
         home: MissionItem,
         capacities: dict[int, int],
         *,
+        habits: Habits | None = None,
         ready_at: float = 0.0,
         timeout_s: float = 1.5,
         retries: int = 5,
     ) -> None:
         self.profile = profile
+        self.habits = habits or HABITS.get(profile.name, GENERIC)
         self.home = home
         self.capacities = capacities
         self.ready_at = ready_at
-        self.timeout_s = timeout_s
-        self.retries = retries
+        self.timeout_s = timeout_s  # between repeated requests
+        self.give_up_s = timeout_s * (retries + 1)  # silence that ends a transfer (ArduPilot: 8 s)
         self.stored: dict[int, list[MissionItem]] = {0: [home] if profile.home_at_seq0 else [], 1: [], 2: []}
         self._rx: dict[int, _Receiving] = {}
+        self._last_done: dict[int, tuple[tuple[int, int], int]] = {}  # type -> (partner, count) of the last upload
         self.statustext: list[str] = []
+        self.partner = GCS
         self.changed = 0  # bumps whenever a stored list changes
 
-    def _request(self, seq: int, mission_type: int) -> Request:
-        return Request(seq, mission_type, legacy=self.profile.home_at_seq0)
+    # -- helpers ----------------------------------------------------------------------------------
+    def _type(self, mission_type: int) -> int:
+        return MissionType.MISSION if self.habits.ignores_mission_type else mission_type
 
-    def _readback(self, it: MissionItem) -> MissionItem:
-        if not self.profile.home_at_seq0:
-            return it
-        if it.frame == Frame.GLOBAL_RELATIVE_ALT_INT:
-            it = replace(it, frame=Frame.GLOBAL_RELATIVE_ALT)
-        if not it.has_position and it.frame == Frame.MISSION:
-            it = replace(it, frame=Frame.GLOBAL)
+    def _ack(self, result: int, mission_type: int) -> Ack:
+        return Ack(result, 0 if self.habits.ignores_mission_type else mission_type)
+
+    def _request(self, seq: int, mission_type: int) -> Request:
+        return Request(seq, 0 if self.habits.ignores_mission_type else mission_type, legacy=self.habits.legacy_requests)
+
+    def _readback(self, it: MissionItem, int_mode: bool) -> MissionItem:
+        h = self.habits.readback
+        located = has_location(it.command)
+        if h == "ardupilot":
+            frame = _TO_FLOAT.get(it.frame, it.frame)  # type: ignore[call-overload]
+            if not located and frame == Frame.MISSION:
+                frame = Frame.GLOBAL
+            return replace(it, frame=frame)
+        if h == "px4":
+            frame = it.frame
+            if located:
+                frame = (_TO_INT if int_mode else _TO_FLOAT).get(it.frame, it.frame)  # type: ignore[attr-defined]
+            kept = PX4_KEPT_PARAMS.get(it.command)
+            if kept is None:
+                return replace(it, frame=frame)
+            params = {f"param{k}": (getattr(it, f"param{k}") if k in kept else 0.0) for k in (1, 2, 3, 4)}
+            if 4 in kept and not math.isnan(params["param4"]):
+                params["param4"] = params["param4"] % 360.0
+            return replace(it, frame=frame, **params)
         return it
 
     def abort(self) -> None:
         """Drop unfinished uploads (a reboot)."""
         self._rx.clear()
 
-    def receive(self, msg: Message, now: float) -> list[Message]:
-        if isinstance(msg, Count):
-            t = msg.mission_type
-            cap = 0 if now < self.ready_at else self.capacities.get(t, 0)
-            if msg.count > cap:
-                self.statustext.append(f"Only {cap} items are supported")
-                return [Ack(Result.NO_SPACE, t)]
-            if msg.count == 0:
-                self._commit(t, [])
-                return [Ack(Result.ACCEPTED, t)]
-            self._rx[t] = _Receiving(msg.count, deadline=now + self.timeout_s)
-            return [self._request(0, t)]
+    def _busy_with_other(self, sender: tuple[int, int]) -> bool:
+        return any(rx.partner != sender for rx in self._rx.values())
+
+    # -- messages ---------------------------------------------------------------------------------
+    def receive(self, msg: Message, now: float, sender: tuple[int, int] = GCS) -> list[Message]:
+        mt = getattr(msg, "mission_type", None)
         if isinstance(msg, ItemInt):
-            t = msg.item.mission_type
-            rx = self._rx.get(t)
-            if rx is None:
-                stored = self.stored.get(t, [])
-                if stored and msg.item.seq == len(stored) - 1:
-                    return [Ack(Result.ACCEPTED, t)]  # the final item again: our ack was lost
-                return []
-            if msg.item.seq < len(rx.items):
-                return []  # a duplicate of an item we have
-            if msg.item.seq > len(rx.items):
-                return [self._request(len(rx.items), t)]  # ask again for the item we need
-            rx.items.append(msg.item)
-            rx.deadline, rx.tries = now + self.timeout_s, 0
-            if len(rx.items) < rx.count:
-                return [self._request(len(rx.items), t)]
-            del self._rx[t]
-            self._commit(t, rx.items)
-            return [Ack(Result.ACCEPTED, t)]
-        if isinstance(msg, RequestList):
-            return [Count(len(self.stored[msg.mission_type]), msg.mission_type)]
-        if isinstance(msg, Request):
-            items = self.stored.get(msg.mission_type, [])
+            mt = msg.item.mission_type
+        if mt is None:
+            return []
+        t = self._type(mt)
+        if t not in self.habits.types:
+            return [self._ack(MissionResult.UNSUPPORTED, mt)]
+        if isinstance(msg, Count):
+            return self._count(msg, t, now, sender)
+        if isinstance(msg, ItemInt):
+            return self._item(msg.item, t, now, sender)
+        if isinstance(msg, RequestList | Request):
+            if t in self._rx:  # ArduPilot: DENIED; PX4: busy, the request is dropped
+                return [self._ack(MissionResult.DENIED, mt)] if self.habits.wrong_seq_nack else []
+            if isinstance(msg, RequestList):
+                return [Count(len(self.stored[t]), mt)]
+            items = self.stored.get(t, [])
             if 0 <= msg.seq < len(items):
-                return [ItemInt(self._readback(items[msg.seq]))]
-            return [Ack(Result.INVALID_SEQUENCE, msg.mission_type)]
+                got = self._readback(items[msg.seq], int_mode=not msg.legacy)
+                return [ItemInt(replace(got, mission_type=mt), as_float=msg.legacy)]
+            return [self._ack(MissionResult.INVALID_SEQUENCE, mt)]
         if isinstance(msg, ClearAll):
-            self._rx.pop(msg.mission_type, None)
-            self._commit(msg.mission_type, [])
-            return [Ack(Result.ACCEPTED, msg.mission_type)]
-        if isinstance(msg, Ack) and msg.result == Result.OPERATION_CANCELLED:
-            self._rx.pop(msg.mission_type, None)
+            if t in self._rx:
+                return [self._ack(MissionResult.ERROR, mt)] if self.habits.wrong_seq_nack else []
+            self._commit(t, [])
+            return [self._ack(MissionResult.ACCEPTED, mt)]
+        if isinstance(msg, Ack) and msg.result == MissionResult.OPERATION_CANCELLED:
+            rx = self._rx.get(t)
+            if rx is not None and rx.partner == sender:
+                del self._rx[t]
         return []
 
-    def _commit(self, mission_type: int, items: list[MissionItem]) -> None:
-        if mission_type == 0 and self.profile.home_at_seq0:
-            items = [self.home] + [replace(i, target_system=0, target_component=0) for i in items[1:]]
-        self.stored[mission_type] = [replace(i, target_system=0, target_component=0, current=0) for i in items]
+    def _count(self, msg: Count, t: int, now: float, sender: tuple[int, int]) -> list[Message]:
+        rx = self._rx.get(t)
+        if rx is not None:
+            if rx.partner != sender:
+                return [self._ack(self.habits.other_sender_reply, msg.mission_type)]
+            if not self.habits.wrong_seq_nack and rx.items:  # PX4: busy mid-transfer
+                self.statustext.append("WPM: REJ. CMD: Busy")
+                return [self._ack(MissionResult.ERROR, msg.mission_type)]
+            del self._rx[t]  # ArduPilot lets the same sender restart
+        cap = 0 if now < self.ready_at else self.capacities.get(t, 0)
+        if msg.count > cap:
+            self.statustext.append(f"Only {cap} items are supported")
+            return [self._ack(MissionResult.NO_SPACE, msg.mission_type)]
+        if t in self.habits.stores_as_received:
+            keep = self.stored[t][: max(msg.count, 1 if self._has_home(t) else 0)]
+            if keep != self.stored[t]:
+                self.stored[t] = keep
+                self.changed += 1
+        if msg.count == 0:
+            self._commit(t, [])
+            self._last_done[t] = (sender, 0)
+            return [self._ack(MissionResult.ACCEPTED, msg.mission_type)]
+        self._rx[t] = _Receiving(msg.count, sender, last_heard=now, last_request=now)
+        self.partner = sender
+        return [self._request(0, t)]
+
+    def _has_home(self, t: int) -> bool:
+        return t == MissionType.MISSION and self.profile.home_at_seq0
+
+    def _item(self, it: MissionItem, t: int, now: float, sender: tuple[int, int]) -> list[Message]:
+        mt = it.mission_type
+        rx = self._rx.get(t)
+        if rx is None:
+            done = self._last_done.get(t)
+            if self.habits.resent_final_reack and done is not None and done[0] == sender and it.seq == done[1] - 1:
+                return [self._ack(MissionResult.ACCEPTED, mt)]  # PX4: the final item again, our ack was lost
+            return [self._ack(MissionResult.ERROR, mt)]
+        if rx.partner != sender:
+            return [self._ack(self.habits.other_sender_reply, mt)]
+        if it.seq != len(rx.items):
+            return [self._ack(MissionResult.INVALID_SEQUENCE, mt)] if self.habits.wrong_seq_nack else []
+        if it.command in self.habits.refused_commands:
+            del self._rx[t]
+            return [self._ack(MissionResult.UNSUPPORTED, mt)]
+        rx.items.append(it)
+        rx.last_heard = rx.last_request = now
+        if t in self.habits.stores_as_received:
+            self._store_one(t, it)
+        if len(rx.items) < rx.count:
+            return [self._request(len(rx.items), t)]
+        del self._rx[t]
+        self._commit(t, rx.items)
+        self._last_done[t] = (sender, rx.count)
+        return [self._ack(MissionResult.ACCEPTED, mt)]
+
+    def _clean(self, it: MissionItem, t: int) -> MissionItem:
+        return replace(it, target_system=0, target_component=0, current=0, mission_type=t)
+
+    def _store_one(self, t: int, it: MissionItem) -> None:
+        items = self.stored[t]
+        if self._has_home(t) and it.seq == 0:
+            return  # ArduPilot keeps its own home as item 0
+        if it.seq < len(items):
+            items[it.seq] = self._clean(it, t)
+        else:
+            items.append(self._clean(it, t))
+        self.changed += 1
+
+    def _commit(self, t: int, items: list[MissionItem]) -> None:
+        if self._has_home(t):
+            items = [self.home] + list(items[1:])
+        self.stored[t] = [self._clean(i, t) for i in items]
         self.changed += 1
 
     def tick(self, now: float) -> list[Message]:
         out: list[Message] = []
         for t, rx in list(self._rx.items()):
-            if now < rx.deadline:
+            if now - rx.last_heard > self.give_up_s:
+                del self._rx[t]  # give up; what was stored item by item stays
+                if self.habits.cancel_ack_on_timeout:
+                    self.partner = rx.partner
+                    out.append(self._ack(MissionResult.OPERATION_CANCELLED, t))
+                else:
+                    self.statustext.append("Operation timeout")
                 continue
-            if rx.tries >= self.retries:
-                del self._rx[t]  # give up; the previous mission stays
-                out.append(Ack(Result.ERROR, t))
-                continue
-            rx.tries += 1
-            rx.deadline = now + self.timeout_s
-            out.append(self._request(len(rx.items), t))
+            if now - rx.last_request >= self.timeout_s:
+                rx.last_request = now
+                self.partner = rx.partner
+                out.append(self._request(len(rx.items), t))
         return out

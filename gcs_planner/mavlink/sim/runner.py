@@ -22,10 +22,11 @@ from ...fileio import write_text_atomic
 from ...geo import LocalFrame
 from ...mission.items import Cmd, Frame, MissionType, item
 from ...mission.profiles import PROFILES
-from ..link import encode_message, to_message
-from ..messages import ItemInt
+from ..link import encode_message, to_received
+from ..messages import AutopilotVersion, CommandAck, CommandLong, Heartbeat, ItemInt, StatusText
 from .flight import FlightModel
-from .mission_server import MissionServer
+from .mission_server import HABITS, MissionServer
+from .vehicle import Outgoing, VehicleCore
 
 __all__ = ["Faults", "SimConfig", "SimVehicle", "free_udp_port"]
 
@@ -59,7 +60,7 @@ class SimConfig:
     mission_capacity: int | None = None  # None: the profile's
     speed_m_s: float = 5.0
     max_lateral_accel_m_s2: float = 12.5
-    boot_s: float = 2.0  # ArduPilot refuses uploads this long after boot
+    boot_s: float = 2.0  # ArduPilot refuses uploads this long after boot (gcs-plan sim --boot-delay)
     timeout_s: float = 1.5
     retries: int = 5
     speedup: float = 1.0
@@ -68,6 +69,21 @@ class SimConfig:
     system_id: int = 1
     spray_on_pwm: int = 1900
     pump_latency_s: float = 0.3
+    fence: bool = True  # keeps fence and rally (False: a vehicle without either)
+    mavlink1: str | None = None  # "port": it speaks MAVLink 1 (reads both); "only": it reads only MAVLink 1
+    ignores_mission_type: bool = False  # firmware before mission types (ArduPilot 3.x)
+
+
+def sim_habits(config: SimConfig) -> Any:
+    """The profile's mission habits with the configured departures (no fence, old firmware)."""
+    from dataclasses import replace
+
+    h = HABITS[config.autopilot]
+    if not config.fence:
+        h = replace(h, types=frozenset({MissionType.MISSION}), capabilities=(h.capabilities or 0) & ~(16384 | 32768))
+    if config.ignores_mission_type:
+        h = replace(h, ignores_mission_type=True, capabilities=(h.capabilities or 0) & ~(16384 | 32768))
+    return h
 
 
 class SimVehicle:
@@ -96,10 +112,12 @@ class SimVehicle:
             self.profile,
             home,
             caps,
+            habits=sim_habits(config),
             ready_at=now + (config.boot_s if self.profile.home_at_seq0 else 0.0),
             timeout_s=config.timeout_s,
             retries=config.retries,
         )
+        self.core = VehicleCore(self.server, config.system_id, 1, mavlink1=config.mavlink1)
         self.flight = FlightModel(
             self.frame,
             config.speed_m_s,
@@ -146,7 +164,7 @@ class SimVehicle:
 
     def _write(self, m: Any) -> None:
         try:
-            self.conn.mav.send(m)
+            self.conn.mav.send(m, force_mavlink1=self.cfg.mavlink1 is not None)
         except OSError:
             pass  # no ground station yet
 
@@ -195,9 +213,7 @@ class SimVehicle:
                 continue
             for m in self._incoming():
                 self._handle(m, now)
-            for out in self.server.tick(now):
-                self._emit(encode_message(self.conn, out, self._gcs), now)
-            self._texts(now)
+            self._send(self.core.tick(now), now)
             if now - last_beat >= 1.0:
                 self._heartbeat(now)
                 last_beat = now
@@ -230,14 +246,27 @@ class SimVehicle:
             pass
         time.sleep(timeout_s)
 
-    def _texts(self, now: float) -> None:
-        for text in self.server.statustext:
-            self._emit(self.conn.mav.statustext_encode(mav.MAV_SEVERITY_WARNING, text.encode()[:50]), now)
-        self.server.statustext.clear()
+    def _send(self, out: list[Outgoing], now: float) -> None:
+        for o in out:
+            m = o.msg
+            if isinstance(m, StatusText):
+                self._emit(self.conn.mav.statustext_encode(mav.MAV_SEVERITY_WARNING, m.text.encode()[:50]), now)
+            elif isinstance(m, AutopilotVersion):
+                self._emit(
+                    self.conn.mav.autopilot_version_encode(
+                        m.capabilities, 0, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 0
+                    ),
+                    now,
+                )
+            elif isinstance(m, CommandAck):
+                ts, tc = o.target or (0, 0)
+                self._emit(self.conn.mav.command_ack_encode(m.command, m.result, 0, 0, ts, tc), now)
+            elif not isinstance(m, Heartbeat):
+                self._emit(encode_message(self.conn, m, o.target or self._gcs), now)  # type: ignore[arg-type]
 
     def _heartbeat(self, now: float) -> None:
         base = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (mav.MAV_MODE_FLAG_SAFETY_ARMED if self.flight.armed else 0)
-        ap = mav.MAV_AUTOPILOT_ARDUPILOTMEGA if self.profile.home_at_seq0 else mav.MAV_AUTOPILOT_PX4
+        ap = self.profile.autopilot_id
         custom = (
             (ARDUPILOT_AUTO if self.profile.home_at_seq0 else (PX4_AUTO_MAIN << 16) | (PX4_AUTO_MISSION << 24))
             if self._mode_auto
@@ -267,26 +296,27 @@ class SimVehicle:
         )
 
     def _handle(self, m: Any, now: float) -> None:
-        if m.get_type() != "HEARTBEAT":
-            self._gcs = (m.get_srcSystem(), m.get_srcComponent())  # answer whoever asks
-        elif not self._heard_gcs:
-            self._heard_gcs = True  # a new ground station: tell it at once who we are
-            self._heartbeat(now)
-        if m.get_type() == "COMMAND_LONG":
-            return self._command(m, now)
-        msg = to_message(m)
-        if msg is None:
+        rx = to_received(m)
+        if rx is None or not self.core.addressed_to_me(rx):
+            return None  # meant for someone else
+        if isinstance(rx.msg, Heartbeat):
+            if not self._heard_gcs:
+                self._heard_gcs = True  # a new ground station: tell it at once who we are
+                self._heartbeat(now)
             return None
-        if isinstance(msg, ItemInt):
+        self._gcs = rx.src
+        if isinstance(rx.msg, CommandLong) and not self.core.handles_command(rx.msg):
+            if self.cfg.mavlink1 == "only" and not rx.mavlink1:
+                return None
+            return self._command(m, now)
+        if isinstance(rx.msg, ItemInt):
             self._items_seen += 1
             n = self.faults.reboot_after_items
             if n is not None and self._items_seen == n:
                 self._reboot(now)
                 return None
-        answers = self.server.receive(msg, now)
-        self._texts(now)  # ArduPilot explains a refusal in a STATUSTEXT before its MISSION_ACK
-        for out in answers:
-            self._emit(encode_message(self.conn, out, self._gcs), now)
+        # ArduPilot explains a refusal in a STATUSTEXT before its MISSION_ACK: the core keeps that order
+        self._send(self.core.receive(rx, now), now)
         return None
 
     def _reboot(self, now: float) -> None:
