@@ -164,7 +164,9 @@ class DatagramParsers:
 
     def __init__(self, key: bytes | None = None, dialect: Any = None) -> None:
         if dialect is None:
-            from pymavlink.dialects.v20 import ardupilotmega as dialect
+            from pymavlink.dialects.v20 import ardupilotmega
+
+            dialect = ardupilotmega
         self.dialect = dialect
         self.key = key
         self._parsers: dict[Any, Any] = {}

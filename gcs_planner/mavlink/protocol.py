@@ -22,7 +22,7 @@ from .messages import RESULT_TEXT, Ack, ClearAll, Count, ItemInt, Message, Missi
 
 __all__ = ["Timing", "Upload", "Download", "Clear", "TYPE_NAMES", "RETRIABLE", "command_name", "type_name"]
 
-TYPE_NAMES = {MissionType.MISSION: "mission", MissionType.FENCE: "fence", MissionType.RALLY: "rally"}
+TYPE_NAMES: dict[int, str] = {MissionType.MISSION: "mission", MissionType.FENCE: "fence", MissionType.RALLY: "rally"}
 
 # Answers that end one attempt but say nothing against the next (the vehicle was busy, timed out, or
 # saw a duplicate): a clean new attempt may succeed. Every other refusal is about the items.
@@ -37,7 +37,7 @@ RETRIABLE = frozenset(
 
 
 def type_name(mission_type: int) -> str:
-    return TYPE_NAMES.get(mission_type, f"mission type {mission_type}")  # type: ignore[call-overload]
+    return TYPE_NAMES.get(mission_type, f"mission type {mission_type}")
 
 
 def command_name(command: int) -> str:

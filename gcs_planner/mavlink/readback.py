@@ -56,18 +56,22 @@ def normalised(it: MissionItem, profile: AutopilotProfile, as_float: bool = Fals
         target_system=0,
         target_component=0,
         current=0,
-        frame=_SAME_FRAME.get(it.frame, it.frame),  # type: ignore[call-overload]
-        **{name: _f32(getattr(it, name)) for name in FLOAT_FIELDS},
+        frame=int(_SAME_FRAME.get(Frame(it.frame), it.frame)) if it.frame in Frame._value2member_map_ else it.frame,
+        param1=_f32(it.param1),
+        param2=_f32(it.param2),
+        param3=_f32(it.param3),
+        param4=_f32(it.param4),
+        z=_f32(it.z),
     )
     if profile.name == "ardupilot":
         if not out.has_position and out.frame == Frame.MISSION:
             out = replace(out, frame=Frame.GLOBAL)
     elif profile.name == "px4" and out.command in PX4_KEPT_PARAMS:
         kept = PX4_KEPT_PARAMS[out.command]
-        params = {f"param{k}": (getattr(out, f"param{k}") if k in kept else 0.0) for k in (1, 2, 3, 4)}
-        if 4 in kept and not math.isnan(params["param4"]):
-            params["param4"] = _f32(params["param4"] % 360.0)
-        out = replace(out, **params)
+        p = [getattr(out, f"param{k}") if k in kept else 0.0 for k in (1, 2, 3, 4)]
+        if 4 in kept and not math.isnan(p[3]):
+            p[3] = _f32(p[3] % 360.0)
+        out = replace(out, param1=p[0], param2=p[1], param3=p[2], param4=p[3])
     if as_float and out.has_position and out.frame != Frame.MISSION:
         out = replace(out, x=_deg_f32(out.x), y=_deg_f32(out.y))
     return out

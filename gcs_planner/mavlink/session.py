@@ -214,9 +214,9 @@ def run_transfer(link: Transport, machine: _Transfer, vehicle: Vehicle, progress
             link.send(m, vehicle.target, vehicle.mavlink1)
         if progress is not None:
             if isinstance(machine, Upload):
-                progress(TYPE_NAMES[machine.mission_type], len(machine.requested), total)  # type: ignore[index]
+                progress(TYPE_NAMES[machine.mission_type], len(machine.requested), total)
             elif isinstance(machine, Download) and machine.count:
-                progress(TYPE_NAMES[machine.mission_type], len(machine.items), machine.count)  # type: ignore[index]
+                progress(TYPE_NAMES[machine.mission_type], len(machine.items), machine.count)
     err = machine.error
     if isinstance(machine, Upload) and isinstance(err, MissionRejected) and err.ack_code == MissionResult.NO_SPACE:
         end = link.now() + 0.3  # the explaining STATUSTEXT may trail the ack: listen a moment

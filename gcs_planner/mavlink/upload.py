@@ -64,7 +64,7 @@ class VehicleAbilities:
                 f"the vehicle did not answer AUTOPILOT_VERSION, so it is not known to keep a {kind} apart "
                 f"from its mission (older firmware overwrites the mission with it)"
             )
-        if not self.capabilities & _TYPE_BIT[mission_type]:  # type: ignore[index]
+        if not self.capabilities & _TYPE_BIT[mission_type]:
             return f"the vehicle does not support {kind} transfers (no MISSION_{kind.upper()} in AUTOPILOT_VERSION)"
         return None
 

@@ -42,8 +42,9 @@ class Frame(IntEnum):
     GLOBAL_RELATIVE_ALT_INT = 6
 
 
-class MissionType(IntEnum):
-    """MAV_MISSION_TYPE values."""
+class MissionType:
+    """MAV_MISSION_TYPE values (plain ints, not an IntEnum: mission/validate.py keys a dict by them and
+    looks items' int mission_type up in it)."""
 
     MISSION = 0
     FENCE = 1

@@ -52,7 +52,6 @@ def test_mavlink1_frames_are_recognised():
     [
         (Cmd, "MAV_CMD_", "MAV_CMD"),
         (Frame, "MAV_FRAME_", "MAV_FRAME"),
-        (MissionType, "MAV_MISSION_TYPE_", "MAV_MISSION_TYPE"),
         (MissionResult, "MAV_MISSION_", "MAV_MISSION_RESULT"),
         (Capability, "MAV_PROTOCOL_CAPABILITY_", "MAV_PROTOCOL_CAPABILITY"),
     ],
@@ -61,6 +60,12 @@ def test_our_mavlink_numbers_are_the_dialects(enum, prefix, name):
     values = {e.name: n for n, e in dialect.enums[name].items()}
     for member in enum:
         assert values[prefix + member.name] == member.value, member
+
+
+def test_mission_types_are_the_dialects():
+    values = {e.name: n for n, e in dialect.enums["MAV_MISSION_TYPE"].items()}
+    for name in ("MISSION", "FENCE", "RALLY"):
+        assert values["MAV_MISSION_TYPE_" + name] == getattr(MissionType, name)
 
 
 def test_has_location_comes_from_the_dialect():

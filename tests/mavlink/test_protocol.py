@@ -5,7 +5,8 @@ import random
 import pytest
 
 from gcs_planner.errors import LinkTimeout, MissionRejected
-from gcs_planner.mavlink.messages import Ack, ClearAll, Count, ItemInt, MissionResult as Result, Request, RequestList
+from gcs_planner.mavlink.messages import Ack, ClearAll, Count, ItemInt, Request, RequestList
+from gcs_planner.mavlink.messages import MissionResult as Result
 from gcs_planner.mavlink.protocol import Clear, Download, Timing, Upload
 from gcs_planner.mavlink.sim.mission_server import MissionServer
 from gcs_planner.mission.items import Cmd, Frame, item

@@ -10,8 +10,8 @@ import pytest
 from gcs_planner.errors import LinkError, LinkTimeout, MissionRejected, VerifyMismatch
 from gcs_planner.mavlink.link import Link, signing_key
 from gcs_planner.mavlink.protocol import Timing
-from gcs_planner.mavlink.sim.runner import Faults, SimConfig, SimVehicle, free_udp_port
 from gcs_planner.mavlink.readback import compare_items
+from gcs_planner.mavlink.sim.runner import Faults, SimConfig, SimVehicle, free_udp_port
 from gcs_planner.mavlink.upload import download_bundle, download_items, upload_bundle, upload_verified
 from gcs_planner.mission.items import Cmd, Frame, item
 from gcs_planner.mission.profiles import PROFILES

@@ -39,7 +39,7 @@ class Habits:
     other_sender_reply: int  # MISSION_ACK for another ground station during a transfer
     cancel_ack_on_timeout: bool
     refused_commands: frozenset[int] = frozenset()
-    types: frozenset[int] = frozenset(MissionType)  # the mission types it keeps
+    types: frozenset[int] = frozenset({MissionType.MISSION, MissionType.FENCE, MissionType.RALLY})  # kept
     ignores_mission_type: bool = False  # ArduPilot 3.x: every transfer is the mission
     capabilities: int | None = _ALL_CAPS  # None: it never answers AUTOPILOT_VERSION
 
@@ -135,14 +135,21 @@ class MissionServer:
         if h == "px4":
             frame = it.frame
             if located:
-                frame = (_TO_INT if int_mode else _TO_FLOAT).get(it.frame, it.frame)  # type: ignore[attr-defined]
+                frame = int((_TO_INT if int_mode else _TO_FLOAT).get(Frame(it.frame), it.frame))
             kept = PX4_KEPT_PARAMS.get(it.command)
             if kept is None:
                 return replace(it, frame=frame)
             params = {f"param{k}": (getattr(it, f"param{k}") if k in kept else 0.0) for k in (1, 2, 3, 4)}
             if 4 in kept and not math.isnan(params["param4"]):
                 params["param4"] = params["param4"] % 360.0
-            return replace(it, frame=frame, **params)
+            return replace(
+                it,
+                frame=frame,
+                param1=params["param1"],
+                param2=params["param2"],
+                param3=params["param3"],
+                param4=params["param4"],
+            )
         return it
 
     def abort(self) -> None:

@@ -5,13 +5,19 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from ..messages import (
+    Ack,
     Autopilot,
     AutopilotVersion,
+    ClearAll,
     CommandAck,
     CommandLong,
+    Count,
     Heartbeat,
     Inbound,
+    ItemInt,
     Received,
+    Request,
+    RequestList,
     StatusText,
 )
 from .mission_server import MissionServer
@@ -33,10 +39,10 @@ class Outgoing:
 
 def strip_to_mavlink1(msg: Inbound) -> Inbound:
     """The message as MAVLink 1 carries it: without extension fields (mission_type reads as 0)."""
-    if hasattr(msg, "mission_type"):
-        return replace(msg, mission_type=0)  # type: ignore[type-var]
-    if hasattr(msg, "item"):
-        return replace(msg, item=replace(msg.item, mission_type=0))  # type: ignore[type-var, attr-defined]
+    if isinstance(msg, Count | Request | Ack | RequestList | ClearAll):
+        return replace(msg, mission_type=0)
+    if isinstance(msg, ItemInt):
+        return replace(msg, item=replace(msg.item, mission_type=0))
     return msg
 
 
