@@ -29,7 +29,7 @@ from gcs_planner.mavlink.link import Link  # noqa: E402
 from gcs_planner.mavlink.protocol import Timing, Upload  # noqa: E402
 from gcs_planner.mavlink.session import run_transfer  # noqa: E402
 from gcs_planner.mission.items import Cmd, item  # noqa: E402
-from tests.mavsdk_peer import mavsdk_mission_server, wait_for  # noqa: E402
+from tests.mavsdk_peer import mavsdk_mission_server, upload_command, wait_for, write_waypoints  # noqa: E402
 from tests.udp_relay import LossyRelay  # noqa: E402
 
 
@@ -100,39 +100,17 @@ def measure(which: str, n: int, loss: float, cap_s: float, seed: int) -> dict:
         return r
 
 
-def _waypoints(n: int, path: Path) -> None:
-    rows = ["QGC WPL 110", "0\t1\t0\t16\t0\t0\t0\t0\t47.39774200\t8.54559400\t488\t1"]
-    for i in _items(n):
-        rows.append(f"{i.seq + 1}\t0\t3\t16\t0\t0\t0\t0\t{i.x / 1e7:.8f}\t{i.y / 1e7:.8f}\t3\t1")
-    path.write_text("\n".join(rows) + "\n")
-
-
-def cli_run(n: int, loss: float, seed: int, cap_s: float, workdir: Path, args_timeout: str = "0.2") -> dict:
+def cli_run(n: int, loss: float, seed: int, cap_s: float, workdir: Path) -> dict:
     """One ``gcs-plan upload`` of n items through a lossy relay to MAVSDK's server, verified by read-back."""
     import subprocess
 
     wp = workdir / f"m{n}.waypoints"
     if not wp.exists():
-        _waypoints(n, wp)
+        write_waypoints(wp, n)
     with mavsdk_mission_server() as (port, incoming), LossyRelay(port, loss, seed) as relay:
         t0 = time.perf_counter()
         r = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "gcs_planner",
-                "upload",
-                str(wp),
-                "--port",
-                f"udpout:127.0.0.1:{relay.port}",
-                "--autopilot",
-                "generic",
-                "--json",
-                "--timeout",
-                "0.5",
-                "--retries",
-                "10",
-            ],
+            upload_command(wp, relay.port, timeout_s=0.5, retries=10),
             capture_output=True,
             text=True,
             timeout=cap_s,
@@ -162,13 +140,16 @@ def runs(args: argparse.Namespace) -> None:
                 mine = list(
                     pool.map(functools.partial(cli_run, n, loss, cap_s=args.cap_s, workdir=workdir), range(args.runs))
                 )
-            theirs_ = [measure("mavsdk", n, loss, args.cap_s, s) for s in range(args.runs)] if args.mavsdk else []
+            theirs_ = [
+                measure("mavsdk", n, loss, args.mavsdk_cap_s, s)
+                for s in range(args.runs if args.mavsdk_runs is None else args.mavsdk_runs)
+            ]
             good = [r["items_per_s"] for r in mine if r["ok"]]
             median = sorted(good)[len(good) // 2] if good else None
             print(
                 f"{n:>6} {loss:>5.2f} {sum(r['ok'] for r in mine):>9}/{args.runs:<4} "
                 f"{(f'{median:.0f}' if median else '-'):>13} "
-                f"{(str(sum(r['ok'] for r in theirs_)) + '/' + str(args.runs) if theirs_ else '-'):>10}"
+                f"{(str(sum(r['ok'] for r in theirs_)) + '/' + str(len(theirs_)) if theirs_ else '-'):>10}"
             )
             rows.append(
                 {
@@ -191,7 +172,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, help="seeded CLI runs per (size, loss): success rates")
     ap.add_argument("--jobs", type=int, default=2, help="parallel runs with --runs")
-    ap.add_argument("--no-mavsdk", dest="mavsdk", action="store_false", help="with --runs: skip MAVSDK's uploader")
+    ap.add_argument(
+        "--mavsdk-runs", type=int, help="with --runs: seeds for MAVSDK's uploader (default: --runs; 0 skips)"
+    )
+    ap.add_argument("--mavsdk-cap-s", type=float, default=120.0, help="give up on a MAVSDK run after this")
     ap.add_argument("--sizes", default="100,1000,5000")
     ap.add_argument("--loss", default="0,0.2")
     ap.add_argument("--cap-s", type=float, default=120.0, help="give up on a run after this many seconds")

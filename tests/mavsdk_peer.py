@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import socket
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -81,3 +82,19 @@ def wait_for(predicate, timeout_s: float = 10.0) -> bool:
             return True
         time.sleep(0.02)
     return False
+
+
+def write_waypoints(path, n: int) -> None:
+    """A QGC WPL 110 file: home, then ``n`` waypoints in frame 3, 1 m apart."""
+    rows = ["QGC WPL 110", "0\t1\t0\t16\t0\t0\t0\t0\t47.39774200\t8.54559400\t488\t1"]
+    for k in range(1, n + 1):
+        rows.append(f"{k}\t0\t3\t16\t0\t0\t0\t0\t{47.397742 + k * 1e-6:.8f}\t{8.545594 + k * 7e-7:.8f}\t3\t1")
+    path.write_text("\n".join(rows) + "\n")
+
+
+def upload_command(path, port: int, timeout_s: float = 0.5, retries: int = 10) -> list[str]:
+    """``gcs-plan upload FILE.waypoints --autopilot generic --json`` to 127.0.0.1:``port``."""
+    return [
+        sys.executable, "-m", "gcs_planner", "upload", str(path), "--port", f"udpout:127.0.0.1:{port}",
+        "--autopilot", "generic", "--json", "--timeout", str(timeout_s), "--retries", str(retries),
+    ]  # fmt: skip

@@ -2,7 +2,6 @@
 
 import json
 import subprocess
-import sys
 
 import pytest
 
@@ -11,7 +10,7 @@ from gcs_planner.mavlink.protocol import Timing, Upload
 from gcs_planner.mavlink.session import run_transfer
 from tests.conftest import ROOT
 from tests.mavlink.test_sim_link import paper_bundle
-from tests.mavsdk_peer import mavsdk_mission_server, wait_for
+from tests.mavsdk_peer import mavsdk_mission_server, upload_command, wait_for, write_waypoints
 from tests.udp_relay import LossyRelay
 
 
@@ -39,36 +38,11 @@ def test_cli_upload_of_a_waypoints_file_with_autopilot_generic_through_a_lossy_r
     # the user's command against MAVSDK's server (MAV_AUTOPILOT_GENERIC), 5 % of datagrams dropped each
     # way, verified by read-back; bench/upload.py --runs 20 measures the 1,000-item success rates
     n = 60
-    rows = ["QGC WPL 110", "0\t1\t0\t16\t0\t0\t0\t0\t47.39774200\t8.54559400\t488\t1"]
-    rows += [
-        f"{k}\t0\t3\t16\t0\t0\t0\t0\t{47.397742 + k * 1e-6:.8f}\t{8.545594 + k * 7e-7:.8f}\t3\t1"
-        for k in range(1, n + 1)
-    ]
     wp = tmp_path / "m.waypoints"
-    wp.write_text("\n".join(rows) + "\n")
+    write_waypoints(wp, n)
     with mavsdk_mission_server() as (port, incoming), LossyRelay(port, 0.05, 3) as relay:
-        r = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "gcs_planner",
-                "upload",
-                str(wp),
-                "--port",
-                f"udpout:127.0.0.1:{relay.port}",
-                "--autopilot",
-                "generic",
-                "--json",
-                "--timeout",
-                "0.2",
-                "--retries",
-                "20",
-            ],
-            capture_output=True,
-            text=True,
-            timeout=120,
-            cwd=ROOT,
-        )
+        cmd = upload_command(wp, relay.port, timeout_s=0.2, retries=20)
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=ROOT)
         assert r.returncode == 0, r.stdout + r.stderr[-2000:]
         out = json.loads(r.stdout.strip().splitlines()[-1])
         assert out["verified"] and out["untouched"] == ["fence", "rally"]
