@@ -135,9 +135,9 @@ def flown_clearance(xy: np.ndarray, t_s: np.ndarray, zones: Sequence[Zone]) -> l
 
 def zone_clearance(track: Track, spec: Any) -> list[ZoneClearance]:
     """Flown clearance from each of the mission's zones: obstacle radius + safety distance, *without*
-    the tracking margin, so that a clearance >= ``tracking_margin_m`` is the requirement."""
+    the tracking margin or the corner allowance, so that a clearance >= ``tracking_margin_m`` is the requirement."""
     frame = spec.frame()
     if frame is None or len(track.t_s) == 0:
         return []
-    bare = replace(spec, vehicle=replace(spec.vehicle, tracking_margin_m=0.0))
+    bare = replace(spec, vehicle=replace(spec.vehicle, tracking_margin_m=0.0, corner_allowance_m=0.0))
     return flown_clearance(frame.to_local(track.latlon), track.t_s, bare.zones())

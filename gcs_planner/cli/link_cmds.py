@@ -348,7 +348,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     from ..mavlink.sim.runner import SimConfig, SimVehicle, free_udp_port
     from ..pipeline import checks_for, plan_mission
     from ..spec import load_mission
-    from ..track import read_track, track_summary
+    from ..track import read_track, track_summary, zone_clearance
 
     spec = load_mission(args.mission)
     planned = plan_mission(spec)
@@ -394,7 +394,9 @@ def cmd_fly(args: argparse.Namespace) -> int:
         "items": {r.mission_type: r.items for r in reports},
     }
     if sim is not None and Path(track).exists():
-        summary.update(track_summary(read_track(track), spec))
+        flown = read_track(track)
+        summary.update(track_summary(flown, spec))
+        summary["zone_clearance"] = [c.to_json() for c in zone_clearance(flown, spec)]
         summary["track"] = track
     if args.json:
         print(json.dumps(summary))
@@ -414,6 +416,15 @@ def cmd_fly(args: argparse.Namespace) -> int:
             )
             if summary.get("coverage_pct") is not None:
                 print(f"coverage         {summary['coverage_pct']:.1f} % of the target (from the flown track)")
+            if summary.get("zone_clearance"):
+                margin = spec.vehicle.tracking_margin_m
+                print(f"flown clearance per zone (needs >= {margin:g} m, the tracking margin):")
+                for c in summary["zone_clearance"]:
+                    flag = "" if c["clearance_m"] >= margin else "  BELOW THE MARGIN"
+                    print(
+                        f"  {c['zone']:<8} {c['clearance_m']:+.3f} m at ({c['x_m']:.2f}, {c['y_m']:.2f}) "
+                        f"t={c['t_s']:.1f} s{flag}"
+                    )
             print(f"track            {track}")
     return EXIT_OK
 

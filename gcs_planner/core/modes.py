@@ -53,6 +53,7 @@ class Autopilot(StrEnum):
 
     ARDUPILOT = "ardupilot"
     PX4 = "px4"
+    GENERIC = "generic"  # a MAV_AUTOPILOT_GENERIC peer, e.g. MAVSDK's MissionRawServer
 
 
 class ArcMode(StrEnum):
