@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import heapq
 import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+import shapely
 from shapely.geometry import LineString, Point, Polygon
 
 from ..core.obstacles import Zone
@@ -71,20 +73,7 @@ def plan_fence(
     inclusion = _outer_polygon(flight_area, max_vertices)
     exclusions = tuple(_outer_polygon(h, max_vertices) for h in holes)
     budget = min(max_circles, fence_capacity - len(inclusion) - sum(len(p) for p in exclusions))
-    circles = [FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones]
-    route = LineString(route_xy) if len(route_xy) > 1 else None
-    while len(circles) > max(budget, 0):
-        best = None
-        for i in range(len(circles)):
-            for j in range(i + 1, len(circles)):
-                merged = _cover(circles[i], circles[j])
-                if best is None or merged.radius_m < best[0].radius_m:
-                    if route is None or route.distance(Point(merged.center)) >= merged.radius_m:
-                        best = (merged, i, j)
-        if best is None:
-            break
-        merged, i, j = best
-        circles = [c for k, c in enumerate(circles) if k not in (i, j)] + [merged]
+    circles = _merge_circles([FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones], route_xy, max(budget, 0))
     left_out: list[str] = []
     if len(circles) > max(budget, 0):
         circles.sort(key=lambda c: -c.radius_m)  # keep the biggest hazards in the fence
@@ -92,6 +81,81 @@ def plan_fence(
             left_out += list(c.zones)
         circles = circles[: max(budget, 0)]
     return FencePlan(inclusion, exclusions, tuple(circles), tuple(sorted(left_out)))
+
+
+def _merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int) -> list[FenceCircle]:
+    """Merge the pair with the smallest covering circle that stays clear of the route, until at
+    most ``budget`` circles are left or no pair can merge.
+
+    Pairs are taken in the order a scan of all pairs would pick them (covering radius, then
+    position of the first, of the second): the original pairs sorted once and checked against
+    the route in vectorised batches, the pairs of merged circles in a heap beside them.
+    """
+    if len(circles) <= budget:
+        return circles
+    route = LineString(route_xy) if len(route_xy) > 1 else None
+    if route is not None:
+        shapely.prepare(route)
+    alive: dict[int, FenceCircle] = dict(enumerate(circles))  # rank (list position order) -> circle
+    xy = np.array([c.center for c in circles])
+    r = np.array([c.radius_m for c in circles])
+    i, j = np.triu_indices(len(circles), 1)
+    d = np.hypot(xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1])
+    cover = np.maximum(np.maximum(r[i], r[j]), (d + r[i] + r[j]) / 2.0)
+    order = np.lexsort((j, i, cover))
+    cover, i, j, dist = cover[order], i[order], j[order], d[order]
+    ok = np.zeros(0, dtype=bool)  # clearance of the sorted pairs checked so far
+    head = 0
+    heap: list[tuple[float, int, int]] = []
+    rank = len(circles)
+
+    def clear(c: FenceCircle) -> bool:
+        return route is None or route.distance(Point(c.center)) >= c.radius_m
+
+    def clear_batch(lo: int, hi: int) -> np.ndarray:
+        a, b, dd, big = i[lo:hi], j[lo:hi], dist[lo:hi], cover[lo:hi]
+        t = ((big - r[a]) / np.where(dd > 0, dd, 1.0))[:, None]
+        centre = np.where(
+            (dd + r[b] <= r[a])[:, None],
+            xy[a],
+            np.where((dd + r[a] <= r[b])[:, None], xy[b], xy[a] + t * (xy[b] - xy[a])),
+        )
+        if route is None:
+            return np.ones(hi - lo, dtype=bool)
+        pts = shapely.points(centre)
+        out = ~shapely.dwithin(route, pts, big - 1e-9)  # surely not clear where the route is this close
+        maybe = np.flatnonzero(out)
+        out[maybe] = shapely.distance(route, pts[maybe]) >= big[maybe]  # exactly on the edge counts as clear
+        return out
+
+    while len(alive) > budget:
+        while head < len(i) and (int(i[head]) not in alive or int(j[head]) not in alive):
+            head += 1
+        if head < len(i) and head >= len(ok):
+            ok = np.concatenate([ok, clear_batch(len(ok), min(len(i), head + 4096))])
+        if head < len(i) and not ok[head]:
+            head += 1
+            continue
+        from_sorted = (float(cover[head]), int(i[head]), int(j[head])) if head < len(i) else None
+        while heap and (heap[0][1] not in alive or heap[0][2] not in alive):
+            heapq.heappop(heap)
+        if from_sorted is None and not heap:
+            break
+        if heap and (from_sorted is None or heap[0] < from_sorted):
+            _, a, b = heapq.heappop(heap)
+            merged = _cover(alive[a], alive[b])
+            if not clear(merged):
+                continue
+        else:
+            _, a, b = from_sorted  # type: ignore[misc]
+            head += 1
+            merged = _cover(alive[a], alive[b])
+        del alive[a], alive[b]
+        for k, other in alive.items():
+            heapq.heappush(heap, (_cover(other, merged).radius_m, k, rank))
+        alive[rank] = merged
+        rank += 1
+    return list(alive.values())
 
 
 def _cover(a: FenceCircle, b: FenceCircle) -> FenceCircle:

@@ -6,8 +6,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from shapely.geometry import LineString, Point, Polygon
-from shapely.prepared import prep
+import shapely
+from shapely.geometry import LineString, Polygon
 
 from ..core.vehicle import VehicleLimits
 from ..geo import LocalFrame
@@ -166,23 +166,43 @@ def _leg_line(a: tuple[float, float], b: tuple[float, float], arc_deg: float) ->
 
 
 def _legs(b: MissionBundle, checks: Checks) -> list[Finding]:
-    out: list[Finding] = []
+    """Legs against the zones, hole polygons and inclusion fence: all legs in bulk, an STRtree
+    of the legs picking the few each zone or polygon can reach."""
     pts = _flight_points(b, checks.frame)
-    inclusion = prep(checks.inclusion.buffer(LEG_TOLERANCE_M)) if checks.inclusion is not None else None
-    for (_, a, _), (it, c, arc) in zip(pts, pts[1:]):
-        leg = _leg_line(a, c, arc)
-        for name, centre, radius in checks.circles:
-            d = leg.distance(Point(centre))
-            if d < radius - LEG_TOLERANCE_M:
-                what = "waypoint is inside" if Point(c).distance(Point(centre)) < radius else "leg cuts through"
-                out.append(_f("zone", it, f"{what} zone {name!r}: {d:.2f} m from its centre, radius {radius:.2f} m"))
-        for k, poly in enumerate(checks.exclusion_polygons):
-            if leg.intersects(poly.buffer(-LEG_TOLERANCE_M)):
-                out.append(_f("zone", it, f"leg enters exclusion polygon {k + 1}"))
-        if inclusion is not None and not inclusion.contains(leg):
-            far = checks.inclusion.exterior.distance(Point(c)) if checks.inclusion is not None else 0.0
-            out.append(_f("fence", it, f"leg leaves the inclusion fence (waypoint {far:.2f} m from its edge)"))
-    return out
+    if len(pts) < 2:
+        return []
+    legs = np.array([_leg_line(a, c, arc) for (_, a, _), (_, c, arc) in zip(pts, pts[1:])], dtype=object)
+    items = [it for it, _, _ in pts[1:]]
+    ends = shapely.points([c for _, c, _ in pts[1:]])
+    tree = shapely.STRtree(legs)
+    found: list[tuple[int, int, Finding]] = []  # (leg, order within the leg, finding)
+    if checks.circles:
+        centres = shapely.points([c for _, c, _ in checks.circles])
+        reach = np.array([max(r - LEG_TOLERANCE_M, 0.0) for _, _, r in checks.circles])
+        zone, leg = tree.query(centres, predicate="dwithin", distance=reach)
+        d = shapely.distance(legs[leg], centres[zone])
+        for z, k, dist in zip(zone, leg, d):
+            name, centre, radius = checks.circles[z]
+            if dist < radius - LEG_TOLERANCE_M:
+                inside = shapely.distance(ends[k], centres[z]) < radius
+                what = "waypoint is inside" if inside else "leg cuts through"
+                msg = f"{what} zone {name!r}: {dist:.2f} m from its centre, radius {radius:.2f} m"
+                found.append((int(k), int(z), _f("zone", items[k], msg)))
+    if checks.exclusion_polygons:
+        shrunk = np.array([poly.buffer(-LEG_TOLERANCE_M) for poly in checks.exclusion_polygons], dtype=object)
+        poly_i, leg = tree.query(shrunk, predicate="intersects")
+        for q, k in zip(poly_i, leg):
+            found.append(
+                (int(k), len(checks.circles) + int(q), _f("zone", items[k], f"leg enters exclusion polygon {q + 1}"))
+            )
+    if checks.inclusion is not None:
+        inclusion = checks.inclusion.buffer(LEG_TOLERANCE_M)
+        shapely.prepare(inclusion)
+        for k in np.flatnonzero(~shapely.contains(inclusion, legs)):
+            far = checks.inclusion.exterior.distance(ends[k])
+            msg = f"leg leaves the inclusion fence (waypoint {far:.2f} m from its edge)"
+            found.append((int(k), len(checks.circles) + len(checks.exclusion_polygons), _f("fence", items[k], msg)))
+    return [f for _, _, f in sorted(found, key=lambda x: (x[0], x[1]))]
 
 
 def _deflection(a: tuple[float, float], m: tuple[float, float], c: tuple[float, float]) -> float:

@@ -125,3 +125,106 @@ def test_pump_commands_lead_the_spray_by_the_latency():
     cmd_starts = sorted(-s for s in starts if s < 0)
     lead = spec.vehicle.speed_m_s * spec.vehicle.pump_latency_s
     assert spray_starts and all(min(abs(c - (s - lead)) for c in cmd_starts) < 1e-6 for s in spray_starts)
+
+
+# --- the fast paths against the plain geometry they replace ---------------------------------
+
+from itertools import groupby  # noqa: E402
+
+import shapely  # noqa: E402
+
+from gcs_planner.core import spray  # noqa: E402
+from gcs_planner.core.coverage import LocalClip, footprints  # noqa: E402
+from gcs_planner.core.segments import points_along  # noqa: E402
+from gcs_planner.pipeline import Stages  # noqa: E402
+
+
+def test_slab_areas_match_the_overlay_of_each_slab():
+    # a field corner with a hole, cut into slabs along a slanted direction
+    geom = Polygon([(0, 0), (10, 1), (9, 8), (1, 9)], [[(3, 3), (5, 3), (4, 5)]])
+    u = np.array([math.cos(0.3), math.sin(0.3)])
+    origin = np.array([-1.0, -2.0])
+    cuts = np.linspace(0.0, 14.0, 23)
+    got = spray._slab_areas(geom, origin, u, cuts)
+    n = np.array([-u[1], u[0]])
+    want = []
+    for a, b in zip(cuts, cuts[1:]):
+        slab = Polygon(
+            [origin + a * u - 50 * n, origin + b * u - 50 * n, origin + b * u + 50 * n, origin + a * u + 50 * n]
+        )
+        want.append(slab.intersection(geom).area)
+    assert got == pytest.approx(want, abs=1e-9)
+    assert got.sum() == pytest.approx(geom.area, abs=1e-9)
+
+
+def test_points_along_follow_lines_and_arcs():
+    arc = Arc((4.0, 3.0), 3.0, math.pi, -1.0)  # a right turn from (1, 3)
+    segs = [Line((1.0, 0.0), (1.0, 3.0)), arc, Line(arc.end, (9.0, 9.0))]
+    d = np.array([0.0, 1.5, 3.0, 3.0 + 1.5, 6.0, 6.0 + segs[2].length_m])
+    pts = points_along(segs, d)
+    want = [(1, 0), (1, 1.5), (1, 3), arc.point_at_angle(math.pi - 0.5), arc.end, (9, 9)]
+    assert pts == pytest.approx(np.array(want, dtype=float), abs=1e-12)
+
+
+def test_local_clip_is_the_geometry_in_the_box():
+    field = Polygon([(0, 0), (100, 0), (100, 60), (0, 60)])
+    zones = [Zone(f"z{i}", (8.0 + 9 * i, 30.0 + (i % 3) * 9), 2.5 + (i % 2)) for i in range(10)]
+    target = target_area(field, zones)
+    clip = LocalClip(target)
+    for box in [(5, 20, 30, 45), (-10, -10, 5, 70), (40, 0, 60, 60), (200, 200, 210, 210)]:
+        assert clip.box(*box).symmetric_difference(target.intersection(shapely.box(*box))).area < 1e-9
+
+
+@pytest.mark.parametrize("name", ["paper_sec4", "farmyard", "twenty_ha"])
+def test_edge_steps_hold_every_step_not_wholly_on_new_target(name):
+    """Brute force: every step's thin swath tested against what remains to spray; the steps left
+    out of the exact search must all be wholly inside (on, nothing wasted)."""
+    stages = Stages(load_mission(MISSIONS / f"{name}.toml"))
+    route = stages.route()
+    r_p = stages.problem.spray_radius_m
+    blocks = [
+        [r.segment for r in g]
+        for _, g in groupby((r for r in route.segments if r.kind == "pass"), key=lambda r: r.pass_index)
+    ]
+    done = []
+    for segs in blocks[:12]:
+        total = sum(s.length_m for s in segs)
+        n = math.ceil(total / 0.25)
+        step = total / n
+        remaining = stages.target.difference(shapely.union_all(done)) if done else stages.target
+        found = set(spray._edge_steps(segs, n, step, remaining, r_p).tolist())
+        at = np.linspace(0.0, total, 4 * n + 1)
+        pts = points_along(segs, at[4 * np.arange(n)[:, None] + np.arange(5)].ravel()).reshape(-1, 5, 2)
+        thin = shapely.buffer(shapely.linestrings(pts), r_p - 1e-3, cap_style="flat", quad_segs=8)
+        outside = shapely.area(shapely.difference(thin, remaining)) > 1e-9
+        assert set(np.flatnonzero(outside).tolist()) <= found
+        done.append(shapely.union_all(footprints(segs, r_p)))
+
+
+def test_coverage_pictures_agree_with_the_figures():
+    stages = Stages(load_mission(MISSIONS / "pond.toml"))
+    _, cov = stages.sprayed(stages.route(), "section")
+    assert cov.skip.area == pytest.approx(cov.skip_area_m2, rel=1e-6, abs=1e-6)
+    assert 0.0 < cov.overlap.area <= cov.overlap_area_m2 + 1e-6
+
+
+def test_compare_plans_each_route_once_and_builds_no_mission(monkeypatch, capsys):
+    from gcs_planner import pipeline
+    from gcs_planner.cli import main
+
+    calls = {"route": 0, "build": 0, "spray": 0}
+
+    def counting(name, fn):
+        def wrapped(*a, **k):
+            calls[name] += 1
+            return fn(*a, **k)
+
+        return wrapped
+
+    monkeypatch.setattr(pipeline, "plan_route", counting("route", pipeline.plan_route))
+    monkeypatch.setattr(pipeline, "build_bundle", counting("build", pipeline.build_bundle))
+    monkeypatch.setattr(pipeline, "apply_spray_control", counting("spray", pipeline.apply_spray_control))
+    assert main(["compare", str(MISSIONS / "paper_sec4.toml"), "--json"]) == 0
+    # three turning strategies (their fastest is "auto") and the traditional detours
+    assert calls == {"route": 4, "build": 0, "spray": 4}
+    assert capsys.readouterr().out.startswith("{")

@@ -3,10 +3,11 @@
 import math
 
 import numpy as np
+import pytest
 from shapely.geometry import LineString, Point, Polygon
 
 from gcs_planner.core.obstacles import Zone
-from gcs_planner.mission.fence import plan_fence
+from gcs_planner.mission.fence import FenceCircle, _merge_circles, plan_fence
 
 
 def _zones(n, seed=2):
@@ -45,3 +46,36 @@ def test_zones_that_cannot_be_merged_are_named():
     fence = plan_fence(area, [], zones, route, fence_capacity=10, max_circles=42, max_vertices=69)
     assert len(fence.circles) == 10 - len(fence.inclusion)
     assert len(fence.left_out) == 10 - len(fence.circles)
+
+
+def _merge_by_scan(zones, route_xy, budget):
+    """The plain rule, pair by pair: merge the smallest covering circle clear of the route."""
+    from gcs_planner.mission.fence import FenceCircle, _cover
+
+    circles = [FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones]
+    line = LineString(route_xy)
+    while len(circles) > budget:
+        best = None
+        for i in range(len(circles)):
+            for j in range(i + 1, len(circles)):
+                m = _cover(circles[i], circles[j])
+                if (best is None or m.radius_m < best[0].radius_m) and line.distance(Point(m.center)) >= m.radius_m:
+                    best = (m, i, j)
+        if best is None:
+            break
+        m, i, j = best
+        circles = [c for k, c in enumerate(circles) if k not in (i, j)] + [m]
+    return circles
+
+
+def test_merging_picks_the_same_circles_as_a_scan_of_every_pair():
+    rng = np.random.default_rng(7)
+    zones = tuple(
+        Zone(f"Z{i}", (float(rng.uniform(0, 120)), float(rng.uniform(0, 120))), float(rng.uniform(0.5, 3.0)))
+        for i in range(40)
+    )
+    route = np.array([[0.0, 30.0], [120.0, 30.0], [120.0, 90.0], [0.0, 90.0]])
+    want = _merge_by_scan(zones, route, 12)
+    got = _merge_circles([FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones], route, 12)
+    assert 12 < len(want) < 40, "some pairs merge, others cannot: the route is in the way"
+    assert [(c.zones, c.radius_m) for c in got] == [(c.zones, pytest.approx(c.radius_m, abs=1e-12)) for c in want]
