@@ -123,7 +123,7 @@ def _merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int
         if route is None:
             return np.ones(hi - lo, dtype=bool)
         pts = shapely.points(centre)
-        out = ~shapely.dwithin(route, pts, big - 1e-9)  # surely not clear where the route is this close
+        out: np.ndarray = ~shapely.dwithin(route, pts, big - 1e-9)  # surely not clear where the route is this close
         maybe = np.flatnonzero(out)
         out[maybe] = shapely.distance(route, pts[maybe]) >= big[maybe]  # exactly on the edge counts as clear
         return out
