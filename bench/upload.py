@@ -5,7 +5,9 @@ Run: python bench/upload.py [--sizes 100,1000,5000] [--loss 0,0.2] [--cap-s 120]
 
 With ``--runs N`` each (size, loss) is uploaded N times, seeds 0..N-1, the way a user runs it:
 ``gcs-plan upload FILE.waypoints --port udpout:... --autopilot generic`` (verified by read-back),
-and MAVSDK's own uploader through the same relay and seed; it prints successes out of N and items/s.
+(``--timeout 0.2 --retries 20``, a loopback link) and MAVSDK's own uploader through the same relay
+and seed; it prints successes out of N and the median items/s (upload and read-back, process start
+and discovery included).
 
 The peer is MAVSDK's MissionRawServer (the autopilot side shipped in the mavsdk wheel). Between
 uploader and server sits a loopback relay that drops each datagram with the given probability in
@@ -100,7 +102,7 @@ def measure(which: str, n: int, loss: float, cap_s: float, seed: int) -> dict:
         return r
 
 
-def cli_run(n: int, loss: float, seed: int, cap_s: float, workdir: Path) -> dict:
+def cli_run(n: int, loss: float, seed: int, cap_s: float, workdir: Path, timeout_s: float = 0.2) -> dict:
     """One ``gcs-plan upload`` of n items through a lossy relay to MAVSDK's server, verified by read-back."""
     import subprocess
 
@@ -110,7 +112,7 @@ def cli_run(n: int, loss: float, seed: int, cap_s: float, workdir: Path) -> dict
     with mavsdk_mission_server() as (port, incoming), LossyRelay(port, loss, seed) as relay:
         t0 = time.perf_counter()
         r = subprocess.run(
-            upload_command(wp, relay.port, timeout_s=0.5, retries=10),
+            upload_command(wp, relay.port, timeout_s=timeout_s, retries=20),
             capture_output=True,
             text=True,
             timeout=cap_s,
@@ -138,7 +140,12 @@ def runs(args: argparse.Namespace) -> None:
         for n in (int(x) for x in args.sizes.split(",")):
             with ThreadPoolExecutor(args.jobs) as pool:
                 mine = list(
-                    pool.map(functools.partial(cli_run, n, loss, cap_s=args.cap_s, workdir=workdir), range(args.runs))
+                    pool.map(
+                        functools.partial(
+                            cli_run, n, loss, cap_s=args.cap_s, workdir=workdir, timeout_s=args.cli_timeout
+                        ),
+                        range(args.runs),
+                    )
                 )
             theirs_ = [
                 measure("mavsdk", n, loss, args.mavsdk_cap_s, s)
@@ -172,6 +179,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, help="seeded CLI runs per (size, loss): success rates")
     ap.add_argument("--jobs", type=int, default=2, help="parallel runs with --runs")
+    ap.add_argument("--cli-timeout", type=float, default=0.2, help="with --runs: gcs-plan upload --timeout (s)")
     ap.add_argument(
         "--mavsdk-runs", type=int, help="with --runs: seeds for MAVSDK's uploader (default: --runs; 0 skips)"
     )

@@ -220,7 +220,9 @@ def upload_bundle(
     for t, items in planned:
         why = can.refusal(t)
         if why:
-            raise VehicleStateError(f"{len(items)} {type_name(t)} items not uploaded, nor anything else: {why}")
+            others = ",".join(type_name(o) for o, _ in planned if o != t)
+            hint = f" (--types {others} uploads the rest)" if others else ""
+            raise VehicleStateError(f"{len(items)} {type_name(t)} items not uploaded, nor anything else: {why}{hint}")
     return [
         upload_verified(
             link,

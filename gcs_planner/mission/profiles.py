@@ -110,8 +110,21 @@ PX4 = AutopilotProfile(
 )
 
 # Any other MAVLink autopilot (MAV_AUTOPILOT_GENERIC, e.g. MAVSDK's MissionRawServer): no home item,
-# items read back exactly as sent, every command this project emits; PX4's limits as a cautious default.
-GENERIC = replace(PX4, name="generic", autopilot_id=0, commands=frozenset(Cmd), nan_yaw=False)
+# items read back exactly as sent, every command this project emits. Its limits are unknown here:
+# the protocol's (seq is a uint16), so the vehicle's own NO_SPACE decides; override them if known.
+_SEQ_MAX = 65535
+GENERIC = replace(
+    PX4,
+    name="generic",
+    autopilot_id=0,
+    commands=frozenset(Cmd),
+    nan_yaw=False,
+    mission_capacity=_SEQ_MAX,
+    fence_capacity=_SEQ_MAX,
+    max_fence_circles=_SEQ_MAX,
+    max_fence_vertices=_SEQ_MAX,
+    rally_capacity=_SEQ_MAX,
+)
 
 PROFILES = {p.name: p for p in (ARDUPILOT, PX4, GENERIC)}
 
