@@ -19,14 +19,21 @@ __all__ = ["SprayOutput", "MissionSettings", "route_to_mission", "waypoint_xy"]
 
 @dataclass(frozen=True, slots=True)
 class SprayOutput:
-    """How the pump is switched: DO_SPRAYER (ArduPilot), a servo PWM, or a relay."""
+    """How the pump is switched: DO_SPRAYER (ArduPilot), a servo PWM, a relay, or (PX4) an actuator."""
 
-    kind: str = "sprayer"  # sprayer | servo | relay
-    channel: int = 0  # servo or relay number
+    kind: str = "sprayer"  # sprayer | servo | relay | actuator
+    channel: int = 0  # servo, relay or actuator number
     on_pwm: int = 1900
     off_pwm: int = 1100
 
     def command(self, on: bool) -> tuple[int, tuple[float, float, float, float]]:
+        if self.kind == "actuator":
+            # MAV_CMD_DO_SET_ACTUATOR: params 1-4 are actuators 1-4 of set 0 (-1..1; NaN leaves one alone).
+            # Actuators 5 and 6 travel as the integer x, y of MISSION_ITEM_INT and cannot be NaN: they
+            # are sent as 0, so the pump must be on actuator 1-4 and 5-6 unused (see the README).
+            values = [math.nan] * 4
+            values[self.channel - 1] = 1.0 if on else -1.0
+            return Cmd.DO_SET_ACTUATOR, (values[0], values[1], values[2], values[3])
         if self.kind == "servo":
             return Cmd.DO_SET_SERVO, (float(self.channel), float(self.on_pwm if on else self.off_pwm), 0.0, 0.0)
         if self.kind == "relay":

@@ -80,8 +80,8 @@ ARDUPILOT = AutopilotProfile(
 # PX4: 500 mission items (dataman default). It has no DO_SPRAYER and no NAV_ARC_WAYPOINT; fence and
 # rally limits here are conservative assumptions, not measurements: override them if yours differ.
 # PX4's mission parser (src/modules/mavlink/mavlink_mission.cpp, parse_mavlink_mission_item) takes
-# DO_SET_ACTUATOR for outputs and refuses DO_SET_SERVO / DO_SET_RELAY with MAV_MISSION_UNSUPPORTED;
-# the two stay listed only until the planner can emit DO_SET_ACTUATOR for the pump (see the README).
+# DO_SET_ACTUATOR (in MAV_FRAME_MISSION) for outputs and refuses DO_SET_SERVO / DO_SET_RELAY with
+# MAV_MISSION_UNSUPPORTED, so the pump is an actuator (`spray_output = { actuator = N }`).
 PX4 = AutopilotProfile(
     name="px4",
     autopilot_id=12,
@@ -99,8 +99,6 @@ PX4 = AutopilotProfile(
             Cmd.NAV_TAKEOFF,
             Cmd.DO_JUMP,
             Cmd.DO_CHANGE_SPEED,
-            Cmd.DO_SET_RELAY,
-            Cmd.DO_SET_SERVO,
             Cmd.DO_SET_ACTUATOR,
             Cmd.NAV_RALLY_POINT,
         }

@@ -22,7 +22,7 @@ TURN_TOLERANCE = 0.05  # on top of the position noise below
 POSITION_NOISE_M = 0.006  # half a degE7 step of longitude (1.1 cm at the equator), rounded up
 _TYPE_NAMES = {MissionType.MISSION: "mission", MissionType.FENCE: "fence", MissionType.RALLY: "rally"}
 _NAV_FRAMES = {Frame.GLOBAL, Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_INT, Frame.GLOBAL_RELATIVE_ALT_INT}
-_SPRAY = {Cmd.DO_SPRAYER, Cmd.DO_SET_SERVO, Cmd.DO_SET_RELAY}
+_SPRAY = {Cmd.DO_SPRAYER, Cmd.DO_SET_SERVO, Cmd.DO_SET_RELAY, Cmd.DO_SET_ACTUATOR}
 
 
 @dataclass(frozen=True, slots=True)
@@ -277,6 +277,8 @@ def _speeds_and_turns(b: MissionBundle, checks: Checks) -> list[Finding]:
 def _spray_on(it: MissionItem, checks: Checks) -> bool:
     if it.command == Cmd.DO_SET_SERVO and checks.spray_pwm is not None:
         return int(it.param2) == checks.spray_pwm[0]
+    if it.command == Cmd.DO_SET_ACTUATOR:  # the pump's actuator is the one not left at NaN
+        return any(p > 0 for p in (it.param1, it.param2, it.param3, it.param4) if not math.isnan(p))
     return (
         it.param1 > 0
         if it.command == Cmd.DO_SPRAYER

@@ -60,9 +60,16 @@ def parse_mission(data: dict[str, Any], source: str = "<mission>", folder: Path 
     field, field_key, geo_obstacles, mission = _field(rd, top["field"], mission, folder or Path("."))
     obstacles = _obstacles(rd, top["obstacles"], geo_obstacles)
     planner = _planner(rd, top["planner"])
-    if mission.autopilot == Autopilot.PX4 and vehicle.spray.kind == "sprayer":
+    if mission.autopilot == Autopilot.PX4 and vehicle.spray.kind != "actuator":
         raise rd.fail(
-            "[vehicle] spray_output", "PX4 has no DO_SPRAYER: give { servo = N, on_pwm, off_pwm } or { relay = N }"
+            "[vehicle] spray_output",
+            "PX4 missions take neither DO_SPRAYER nor DO_SET_SERVO / DO_SET_RELAY: give { actuator = N } "
+            "(MAV_CMD_DO_SET_ACTUATOR, the pump on actuator 1-4)",
+        )
+    if mission.autopilot != Autopilot.PX4 and vehicle.spray.kind == "actuator":
+        raise rd.fail(
+            "[vehicle] spray_output.actuator",
+            "MAV_CMD_DO_SET_ACTUATOR is the PX4 way; for ArduPilot give servo, relay or nothing (DO_SPRAYER)",
         )
     spec = MissionSpec(source, field, vehicle, obstacles, planner, mission)
     check_plausible(spec, rd, field_key)
@@ -176,10 +183,13 @@ def _spray(rd: Reader, t: dict[str, Any]) -> SprayOutput:
     v = _values(rd, t, "vehicle.spray_output")
     if not t:
         return SprayOutput()
-    if "servo" in t and "relay" in t:
-        raise rd.fail("[vehicle] spray_output", "expected either servo or relay, not both")
+    given = [k for k in ("servo", "relay", "actuator") if k in t]
+    if len(given) > 1:
+        raise rd.fail("[vehicle] spray_output", f"expected one of servo, relay or actuator, got {' and '.join(given)}")
     if "relay" in t:
         return SprayOutput("relay", v["relay"])
+    if "actuator" in t:
+        return SprayOutput("actuator", v["actuator"])
     if "servo" not in t:
         raise rd.fail(key("vehicle.spray_output", "servo").where, "missing (expected a servo number, or relay = N)")
     return SprayOutput("servo", v["servo"], v["on_pwm"], v["off_pwm"])

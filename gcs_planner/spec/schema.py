@@ -272,7 +272,7 @@ KEYS: tuple[KeySpec, ...] = (
         "vehicle",
         "spray_output",
         Kind.TABLE,
-        "how the pump is switched: { servo, on_pwm, off_pwm } or { relay }",
+        "how the pump is switched: { servo, on_pwm, off_pwm }, { relay } or, for PX4, { actuator }",
         default_doc="DO_SPRAYER",
     ),
     KeySpec(
@@ -334,6 +334,15 @@ KEYS: tuple[KeySpec, ...] = (
         default_doc="none",
         low=0,
         high=15,
+    ),
+    KeySpec(
+        "vehicle.spray_output",
+        "actuator",
+        Kind.WHOLE,
+        "PX4 actuator 1-4 of set 0 (MAV_CMD_DO_SET_ACTUATOR: +1 on, -1 off; actuators 5-6 get 0)",
+        default_doc="none",
+        low=1,
+        high=4,
     ),
     # [[obstacles]]
     KeySpec("obstacles", "name", Kind.STRING, "unique name", default_doc="O1, O2, ..."),

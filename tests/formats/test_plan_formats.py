@@ -24,7 +24,7 @@ def _bundle(name="paper_sec4", autopilot=None):
         spec = replace(
             spec,
             mission=replace(spec.mission, autopilot="px4"),
-            vehicle=replace(spec.vehicle, spray=SprayOutput("servo", 9, 1900, 1100)),
+            vehicle=replace(spec.vehicle, spray=SprayOutput("actuator", 1)),
         )
     return plan_mission(spec).bundle
 

@@ -44,18 +44,11 @@ def paper_bundle(autopilot="ardupilot"):
         spec = replace(
             spec,
             mission=replace(spec.mission, autopilot="px4"),
-            vehicle=replace(spec.vehicle, spray=SprayOutput("servo", 9)),
+            vehicle=replace(spec.vehicle, spray=SprayOutput("actuator", 1)),
         )
     bundle = plan_mission(spec).bundle
-    if autopilot == "px4":  # PX4 switches outputs with DO_SET_ACTUATOR; the planner emits DO_SET_SERVO today
-        bundle = replace(bundle, mission=tuple(_actuator(i) for i in bundle.mission))
+    assert bundle is not None
     return bundle
-
-
-def _actuator(i):
-    if i.command != Cmd.DO_SET_SERVO:
-        return i
-    return replace(i, command=Cmd.DO_SET_ACTUATOR, param1=1.0 if i.param2 > 1500 else -1.0, param2=0.0)
 
 
 def synthetic(n):

@@ -84,16 +84,19 @@ def test_items_follow_the_route():
     assert all(i.frame == Frame.GLOBAL_RELATIVE_ALT for i in nav)
 
 
-def test_px4_profile_has_no_home_item_and_uses_the_servo():
+def test_px4_profile_has_no_home_item_and_switches_the_pump_with_do_set_actuator():
     spec, planned = _planned()
     route = planned.route
     items = route_to_mission(
-        route, spec.frame(), PROFILES["px4"], MissionSettings(3.0, spray=SprayOutput("servo", 9, 1900, 1100))
+        route, spec.frame(), PROFILES["px4"], MissionSettings(3.0, spray=SprayOutput("actuator", 2))
     )
     assert items[0].command == Cmd.NAV_TAKEOFF and math.isnan(items[0].param4)
-    servo = [(i.param1, i.param2) for i in items if i.command == Cmd.DO_SET_SERVO]
-    assert servo[:2] == [(9.0, 1900.0), (9.0, 1100.0)]
+    pump = [i for i in items if i.command == Cmd.DO_SET_ACTUATOR]
+    assert [i.param2 for i in pump[:2]] == [1.0, -1.0]  # actuator 2: on, then off
+    assert all(math.isnan(p) for i in pump for p in (i.param1, i.param3, i.param4))  # the others left alone
+    assert all(i.frame == Frame.MISSION for i in pump)  # PX4 parses DO_SET_ACTUATOR only in MAV_FRAME_MISSION
     assert all(i.command in PROFILES["px4"].commands for i in items)
+    assert Cmd.DO_SET_SERVO not in PROFILES["px4"].commands and Cmd.DO_SET_RELAY not in PROFILES["px4"].commands
 
 
 def test_arc_mode_emits_one_arc_waypoint_per_arc():
