@@ -71,12 +71,15 @@ def turn_speed_radius(limits: VehicleLimits, lateral_gap_m: float, may_slow: boo
     """(speed, radius) for a turn between lines ``lateral_gap_m`` apart.
 
     At cruise speed unless ``may_slow`` and a U-turn at r_z does not fit (gap < 2 r_z): then a
-    semicircle of radius gap / 2 at v' = sqrt(a_lat gap / 2).
+    semicircle of radius gap / 2 at v' = sqrt(a_lat gap / 2), unless v' is below the vehicle's
+    minimum speed (lines that close are turned between at cruise speed, as a bulb).
     """
     rz = limits.turn_radius_m
     if may_slow and 1e-9 < lateral_gap_m < 2.0 * rz - 1e-9:
         radius = lateral_gap_m / 2.0
-        return limits.speed_for_radius(radius), radius
+        speed = limits.speed_for_radius(radius)
+        if speed >= limits.min_speed_m_s - 1e-12:
+            return speed, radius
     return limits.speed_m_s, rz
 
 

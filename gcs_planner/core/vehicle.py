@@ -20,9 +20,10 @@ class VehicleLimits:
     turn_radius_m: float
     max_lateral_accel_m_s2: float
     max_accel_m_s2: float = 2.0
+    min_speed_m_s: float = 1.0  # no commanded speed below this (DO_CHANGE_SPEED); capped at cruise
 
     def __post_init__(self) -> None:
-        for name in ("speed_m_s", "turn_radius_m", "max_lateral_accel_m_s2", "max_accel_m_s2"):
+        for name in ("speed_m_s", "turn_radius_m", "max_lateral_accel_m_s2", "max_accel_m_s2", "min_speed_m_s"):
             value = getattr(self, name)
             if not (value > 0.0 and math.isfinite(value)):
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
@@ -34,11 +35,12 @@ class VehicleLimits:
         min_turn_radius_m: float,
         max_lateral_accel_m_s2: float | None = None,
         max_accel_m_s2: float = 2.0,
+        min_speed_m_s: float = 1.0,
     ) -> VehicleLimits:
         """Limits from the mission's speed, r_z and optional lateral acceleration."""
         a_lat = speed_m_s**2 / min_turn_radius_m if max_lateral_accel_m_s2 is None else max_lateral_accel_m_s2
         radius = max(min_turn_radius_m, speed_m_s**2 / a_lat)
-        return cls(speed_m_s, radius, a_lat, max_accel_m_s2)
+        return cls(speed_m_s, radius, a_lat, max_accel_m_s2, min(min_speed_m_s, speed_m_s))
 
     def radius_at(self, speed_m_s: float) -> float:
         """Tightest turn radius at ``speed_m_s`` (m)."""

@@ -248,6 +248,10 @@ def _speeds_and_turns(b: MissionBundle, checks: Checks) -> list[Finding]:
                 out.append(_f("speed", it, f"speed {it.param2:g} m/s, expected > 0"))
             elif lim is not None and it.param2 > lim.speed_m_s * 1.001:
                 out.append(_f("speed", it, f"speed {it.param2:g} m/s above the vehicle's {lim.speed_m_s:g} m/s"))
+            elif lim is not None and it.param2 < lim.min_speed_m_s * 0.999:
+                out.append(
+                    _f("speed", it, f"speed {it.param2:g} m/s below the vehicle's minimum {lim.min_speed_m_s:g} m/s")
+                )
             speed = it.param2 if it.param2 > 0 else speed
         speed_at[it.seq] = speed
     if lim is None:

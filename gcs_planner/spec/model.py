@@ -60,6 +60,7 @@ class VehicleSpec:
     altitude_m: float = default("vehicle", "altitude")
     max_lateral_accel_m_s2: float | None = default("vehicle", "max_lateral_accel")  # None: speed^2 / r_z
     max_accel_m_s2: float = default("vehicle", "max_accel")
+    min_speed_m_s: float = default("vehicle", "min_speed")
     tracking_margin_m: float = default("vehicle", "tracking_margin_m")
     corner_allowance_m: float = default("vehicle", "corner_allowance_m")
     max_altitude_m: float = default("vehicle", "max_altitude")
@@ -70,7 +71,11 @@ class VehicleSpec:
     def limits(self) -> VehicleLimits:
         """The limits every planning stage shares."""
         return VehicleLimits.from_cruise(
-            self.speed_m_s, self.min_turn_radius_m, self.max_lateral_accel_m_s2, self.max_accel_m_s2
+            self.speed_m_s,
+            self.min_turn_radius_m,
+            self.max_lateral_accel_m_s2,
+            self.max_accel_m_s2,
+            min(self.min_speed_m_s, self.speed_m_s),
         )
 
 

@@ -236,6 +236,18 @@ KEYS: tuple[KeySpec, ...] = (
     ),
     KeySpec(
         "vehicle",
+        "min_speed",
+        Kind.NUMBER,
+        "slowest commanded speed: a turn that would need less is flown at cruise speed instead",
+        "m/s",
+        default=1.0,
+        low=0,
+        low_open=True,
+        high=100,
+        attr="min_speed_m_s",
+    ),
+    KeySpec(
+        "vehicle",
         "tracking_margin_m",
         Kind.NUMBER,
         "added to every zone for the autopilot's tracking error",

@@ -9,7 +9,7 @@ import pytest
 from gcs_planner.core.route import plan_route
 from gcs_planner.core.scenarios import random_problem
 from gcs_planner.core.segments import Arc
-from gcs_planner.core.turns import line_order
+from gcs_planner.core.turns import line_order, turn_speed_radius
 from gcs_planner.core.vehicle import VehicleLimits
 from gcs_planner.errors import PlanningError
 from gcs_planner.spec import load_mission
@@ -162,3 +162,11 @@ def test_home_outside_the_flight_area_is_refused():
     with pytest.raises(PlanningError, match="home") as info:
         plan_route(spec.problem(), spec.vehicle.limits(), home=(100.0, 100.0))
     assert info.value.key == "[mission] home"
+
+
+def test_a_turn_that_would_need_less_than_the_minimum_speed_is_flown_at_cruise():
+    limits = VehicleLimits.from_cruise(4.0, 2.0, min_speed_m_s=1.5)
+    # gap 0.2 m: a slowed semicircle of 0.1 m would need sqrt(8 * 0.1) = 0.89 m/s < 1.5 m/s
+    assert turn_speed_radius(limits, 0.2, may_slow=True) == (4.0, 2.0)
+    speed, radius = turn_speed_radius(limits, 2.0, may_slow=True)  # 1 m at 2.83 m/s is fine
+    assert radius == 1.0 and speed == pytest.approx(math.sqrt(8.0))
