@@ -154,12 +154,15 @@ def _route(
     v, rz = limits.speed_m_s, limits.turn_radius_m
     line_pos = {line[0].line_index: k for k, line in enumerate(lines)}
     out: list[RouteSegment] = []
+    router = _Router(problem, rz)
     first = p.passes[0]
     start_xy = first.segments[0].start
     home_xy = start_xy if home is None else home
     if math.dist(home_xy, start_xy) > 1e-9:
         heading = math.atan2(start_xy[1] - home_xy[1], start_xy[0] - home_xy[0])
         path = turn_segments((*home_xy, heading), _pose(first.pass_, start_xy), rz)
+        if not router.clear(path):
+            path = router.connect((*home_xy, heading), _pose(first.pass_, start_xy), "transit")
         out += [RouteSegment(s, v, False, "transit") for s in path]
     for i, pp in enumerate(p.passes):
         out += [RouteSegment(s, v, True, "pass", pass_index=pp.pass_.index) for s in pp.segments]
@@ -171,10 +174,13 @@ def _route(
         k = order.order.index(line_pos[a.line_index])
         may_slow = k in order.slow_turns and a.line_index != b.line_index
         speed, radius = turn_speed_radius(limits, gap, may_slow)
-        path = turn_segments(_pose(a, pp.segments[-1].end), _pose(b, nxt.segments[0].start), radius)
+        a_pose, b_pose = _pose(a, pp.segments[-1].end), _pose(b, nxt.segments[0].start)
+        path = turn_segments(a_pose, b_pose, radius)
+        if not router.clear(path):  # e.g. across the notch of an L or U: round it inside the flight area
+            path, speed = router.connect(a_pose, b_pose, f"turn after pass {a.index}"), v
         out += [RouteSegment(s, speed, False, "turn") for s in path]
     last = p.passes[-1]
-    back = _return(last.segments[-1].end, last.pass_, home_xy, problem, rz)
+    back = router.home(last.segments[-1].end, last.pass_, home_xy)
     out += [RouteSegment(s, v, False, "return") for s in back]
     out = _brake_before_slow_pieces(out, limits)
     route = Route(strategy, p, tuple(out), tuple(pp.pass_.index for pp in p.passes), home_xy, limits)
@@ -216,45 +222,77 @@ def _lateral(xy: tuple[float, float], normal: tuple[float, float]) -> float:
     return xy[0] * normal[0] + xy[1] * normal[1]
 
 
-def _return(
-    from_xy: tuple[float, float], last: Pass, home: tuple[float, float], problem: Problem, rz: float
-) -> list[Segment]:
-    """Back home from the end of the last pass, clear of every zone and inside the flight area.
+class _Router:
+    """Connections between poses that clear every zone and stay in the flight area.
 
-    The shortest Dubins path (over arrival headings) when it is clear; otherwise through one or
-    two headland corners (the field's hull grown by half the margin), shortest first.
+    The shortest Dubins path when it is clear; otherwise through one or two via points (corners
+    of the field's hull and of the field shrunk by r_z, so a path can round the inside corner of
+    an L or U notch), shortest first, the straight polyline through them tried before any curve.
     """
-    if math.dist(from_xy, home) < 1e-9:
-        return []
-    checker = ClearanceChecker(problem.zones, problem.flight_area)
-    area = prep(problem.flight_area.buffer(1e-6))
 
-    def ok(segs: list[Segment]) -> bool:
-        return checker.zone_violation(segs) is None and area.contains(LineString(sample_path(segs, 0.05)))
+    _TRIES = 80
 
-    def leg(a: tuple[float, float, float], b: tuple[float, float]) -> list[Segment]:
-        arrive = [2 * math.pi * k / 36 for k in range(36)]
-        return min((dubins_shortest(a, (*b, h), rz) for h in arrive), key=lambda d: d.length_m).segments()
+    def __init__(self, problem: Problem, rz: float) -> None:
+        self.rz = rz
+        self.checker = ClearanceChecker(problem.zones, problem.flight_area)
+        self.area = prep(problem.flight_area.buffer(1e-6))
+        hull = problem.field.convex_hull.buffer(problem.margin_m / 2.0, join_style="mitre")
+        inner = problem.field.buffer(-rz, join_style="mitre")
+        points = [tuple(c) for c in np.asarray(hull.exterior.coords)[:-1]]
+        for part in getattr(inner, "geoms", [inner]):
+            if not part.is_empty:
+                points += [tuple(c) for c in np.asarray(part.exterior.coords)[:-1]]
+        self.vias = [(float(x), float(y)) for x, y in dict.fromkeys(points)]
 
-    start = _pose(last, from_xy)
-    direct = leg(start, home)
-    if ok(direct):
-        return direct
-    hull = problem.field.convex_hull.buffer(problem.margin_m / 2.0, join_style="mitre")
-    corners = [tuple(c) for c in np.asarray(hull.exterior.coords)[:-1]]
-    via: list[list[tuple[float, float]]] = [[c] for c in corners]
-    via += [[c, d] for c in corners for d in corners if c != d]
-    via.sort(key=lambda w: sum(math.dist(a, b) for a, b in zip([from_xy, *w], [*w, home])))
-    for waypoints in via[:60]:
-        segs: list[Segment] = []
-        pose = start
-        for w in [*waypoints, home]:
-            piece = leg(pose, w)
-            segs += piece
-            pose = (w[0], w[1], piece[-1].end_heading_rad) if piece else pose
-        if ok(segs):
-            return segs
-    raise _DoesNotFit("no clear way back home (set [mission] home elsewhere)")
+    def clear(self, segs: list[Segment]) -> bool:
+        return self.checker.zone_violation(segs) is None and self.area.contains(LineString(sample_path(segs, 0.05)))
+
+    def _leg(self, a: tuple[float, float, float], b: tuple[float, float], headings: int = 36) -> list[Segment]:
+        arrive = [2 * math.pi * k / headings for k in range(headings)]
+        return min((dubins_shortest(a, (*b, h), self.rz) for h in arrive), key=lambda d: d.length_m).segments()
+
+    def _via(
+        self, start: tuple[float, float, float], end: tuple[float, float, float] | tuple[float, float], what: str
+    ) -> list[Segment]:
+        goal = (end[0], end[1])
+        options: list[list[tuple[float, float]]] = [[c] for c in self.vias]
+        options += [[c, d] for c in self.vias for d in self.vias if c != d]
+        options.sort(key=lambda w: sum(math.dist(a, b) for a, b in zip([start[:2], *w], [*w, goal])))
+        tried = 0
+        for waypoints in options:
+            if tried >= self._TRIES:
+                break
+            if not self.area.contains(LineString([start[:2], *waypoints, goal])):
+                continue  # the straight way through these points already leaves the area
+            tried += 1
+            segs: list[Segment] = []
+            pose = start
+            for w in waypoints:
+                piece = self._leg(pose, w)
+                segs += piece
+                pose = (w[0], w[1], piece[-1].end_heading_rad) if piece else pose
+            segs += dubins_shortest(pose, end, self.rz).segments() if len(end) == 3 else self._leg(pose, goal)
+            if self.clear(segs):
+                return segs
+        raise _DoesNotFit(f"no clear way for the {what} (inside the flight area, clear of every zone)")
+
+    def connect(self, a: tuple[float, float, float], b: tuple[float, float, float], what: str) -> list[Segment]:
+        """From pose ``a`` to pose ``b``, clear, at r_z."""
+        direct = dubins_shortest(a, b, self.rz).segments()
+        return direct if self.clear(direct) else self._via(a, b, what)
+
+    def home(self, from_xy: tuple[float, float], last: Pass, home: tuple[float, float]) -> list[Segment]:
+        """Back home from the end of the last pass (any arrival heading)."""
+        if math.dist(from_xy, home) < 1e-9:
+            return []
+        start = _pose(last, from_xy)
+        direct = self._leg(start, home)
+        if self.clear(direct):
+            return direct
+        try:
+            return self._via(start, home, "way back home")
+        except _DoesNotFit:
+            raise _DoesNotFit("no clear way back home (set [mission] home elsewhere)") from None
 
 
 def _check_fits(route: Route, problem: Problem) -> None:

@@ -169,7 +169,9 @@ def test_compare_prints_the_turning_table(capsys):
     assert main(["compare", str(MISSIONS / "paper_rz3.toml"), "--json"]) == 0
     turning = {r["strategy"]: r for r in json.loads(capsys.readouterr().out)["turning"]}
     assert turning["paper"]["speed_changes"] == 2 and turning["slow-down"]["speed_changes"] == 8
-    assert turning["bulb"]["fits"] is False and "flight area" in turning["bulb"]["reason"]
+    # a bulb turn at r_z = 3 m bulges out of the flight area: it is routed round inside it, longer and slower
+    assert turning["bulb"]["fits"] is True
+    assert turning["bulb"]["flight_time_s"] > turning["slow-down"]["flight_time_s"]
     assert main(["compare", str(MISSIONS / "paper_rz3.toml")]) == 0
     text = capsys.readouterr().out
     assert "turning strategies" in text and "0 2 4 3 1" in text
