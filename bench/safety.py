@@ -12,6 +12,7 @@ import math
 import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict
 
 from gcs_planner.safety_check import Outcome, check_field
 
@@ -68,7 +69,7 @@ def main() -> None:
         if o.status == "violation":
             print(f"  VIOLATION seed {o.seed} ({o.kind}, {o.layout}): {o.detail[:200]}")
     with open(args.json, "w") as fh:
-        json.dump({"wall_s": wall, "rows": rows, "outcomes": [o.__dict__ for o in outcomes]}, fh, indent=1, default=str)
+        json.dump({"wall_s": wall, "rows": rows, "outcomes": [asdict(o) for o in outcomes]}, fh, indent=1, default=str)
 
 
 if __name__ == "__main__":

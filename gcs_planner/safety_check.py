@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import tempfile
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -47,7 +48,9 @@ def check_field(seed: int) -> Outcome:
         for name, text in rf.side_files.items():
             (Path(tmp) / name).write_text(text)
         try:
-            spec = load_mission(path)
+            with warnings.catch_warnings():  # implausible-input warnings: the corpus means them
+                warnings.simplefilter("ignore")
+                spec = load_mission(path)
             planned = plan_mission(spec)
         except GcsPlannerError as exc:
             return Outcome(seed, rf.kind, rf.layout, rf.obstacles, "refused", math.inf, math.inf, str(exc))

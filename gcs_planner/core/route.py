@@ -16,7 +16,7 @@ from .modes import Turning
 from .passes import Pass, fly_lines, generate_passes, lines_of, pass_axes
 from .planner import ClusterCache, Plan, Problem, plan
 from .search import Search
-from .segments import Segment, sample_path, split_segment
+from .segments import Segment, split_segment
 from .turns import STRATEGIES, line_order, turn_segments, turn_speed_radius
 from .vehicle import VehicleLimits
 
@@ -245,7 +245,7 @@ class _Router:
         self.vias = [(float(x), float(y)) for x, y in dict.fromkeys(points)]
 
     def clear(self, segs: list[Segment]) -> bool:
-        return self.checker.zone_violation(segs) is None and self.area.contains(LineString(sample_path(segs, 0.05)))
+        return self.checker.zone_violation(segs) is None and not self.checker.leaves_area(segs)
 
     def _leg(self, a: tuple[float, float, float], b: tuple[float, float], headings: int = 36) -> list[Segment]:
         arrive = [2 * math.pi * k / headings for k in range(headings)]
@@ -296,12 +296,11 @@ class _Router:
 
 
 def _check_fits(route: Route, problem: Problem) -> None:
-    area = prep(problem.flight_area.buffer(1e-6))
-    xy, _ = route.sampled(0.05)
-    if not area.contains(LineString(xy)):
-        outside = [r.kind for r in route.segments if not area.contains(LineString(sample_path([r.segment], 0.05)))]
-        raise _DoesNotFit(f"the {outside[0] if outside else 'route'} leaves the flight area (field + margin)")
+    # the checker samples arcs finely inside a slightly shrunk area: no arc bulges out between samples
     checker = ClearanceChecker(problem.zones, problem.flight_area)
+    outside = [r.kind for r in route.segments if checker.leaves_area([r.segment])]
+    if outside:
+        raise _DoesNotFit(f"the {outside[0]} leaves the flight area (field + margin)")
     for r in route.segments:
         if r.kind == "pass":
             continue  # the detours were checked when they were planned

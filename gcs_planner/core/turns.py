@@ -19,6 +19,9 @@ from .vehicle import VehicleLimits
 __all__ = ["STRATEGIES", "TurnPlan", "line_order", "turn_speed_radius", "turn_segments", "skip_step"]
 
 STRATEGIES = (Turning.PAPER, Turning.SLOW_DOWN, Turning.BULB)
+# Tighter than this, a semicircle's waypoint polygon has too few legs (at 0.3 m spacing) for its
+# curvature to survive degE7 rounding, and no spray drone turns so sharply.
+MIN_SLOW_TURN_RADIUS_M = 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,13 +75,14 @@ def turn_speed_radius(limits: VehicleLimits, lateral_gap_m: float, may_slow: boo
 
     At cruise speed unless ``may_slow`` and a U-turn at r_z does not fit (gap < 2 r_z): then a
     semicircle of radius gap / 2 at v' = sqrt(a_lat gap / 2), unless v' is below the vehicle's
-    minimum speed (lines that close are turned between at cruise speed, as a bulb).
+    minimum speed or the semicircle is tighter than ``MIN_SLOW_TURN_RADIUS_M`` (lines that close
+    are turned between at cruise speed, as a bulb).
     """
     rz = limits.turn_radius_m
     if may_slow and 1e-9 < lateral_gap_m < 2.0 * rz - 1e-9:
         radius = lateral_gap_m / 2.0
         speed = limits.speed_for_radius(radius)
-        if speed >= limits.min_speed_m_s - 1e-12:
+        if speed >= limits.min_speed_m_s - 1e-12 and radius >= MIN_SLOW_TURN_RADIUS_M:
             return speed, radius
     return limits.speed_m_s, rz
 
