@@ -67,3 +67,12 @@ def test_a_sixty_tree_hedgerow_along_the_pass_has_a_front():
             assert min(p.distance_to((b.s_m, b.t_m)) for p in c.segments) >= b.radius_m - 1e-9
         # the detour covers the whole row: it leaves the pass before the first tree and rejoins after the last
         assert c.segments[0].start[0] <= -1.0 and c.segments[-1].end[0] >= 4.0 * 59 + 1.0
+
+
+@pytest.mark.parametrize("start", [0, 20, 50])
+def test_hedgerow_sub_chains_equal_brute_force(start):
+    """missions/hedgerow.toml's row (0.6 m trees 4 m apart, +-0.3 m off the pass, safety 0.3, margins
+    0.5 + 0.1): any 7 consecutive trees give the brute-force front."""
+    r = 0.6 + 0.3 + 0.5 + 0.1
+    zones = [ChainZone(Blocker(4.0 * i, -0.3 if i % 2 == 0 else 0.3, r)) for i in range(start, start + 7)]
+    assert _key(pareto_front(zones, 2.0, _accept(zones))) == _key(brute_force_front(zones, 2.0, _accept(zones)))
