@@ -20,7 +20,7 @@ from .segments import Segment, split_segment
 from .turns import STRATEGIES, line_order, turn_segments, turn_speed_radius
 from .vehicle import VehicleLimits
 
-__all__ = ["RouteSegment", "Route", "plan_route", "TURNING", "STRATEGIES"]
+__all__ = ["RouteSegment", "Route", "plan_route", "way_home", "NoWayHome", "TURNING", "STRATEGIES"]
 
 TURNING = tuple(Turning)
 
@@ -126,6 +126,9 @@ def plan_route(
 
 class _DoesNotFit(Exception):
     pass
+
+
+NoWayHome = _DoesNotFit  # no clear way between two poses (the name sorties and other stages use)
 
 
 def _pose(p: Pass, point: tuple[float, float]) -> tuple[float, float, float]:
@@ -255,8 +258,9 @@ class _Router:
         self, start: tuple[float, float, float], end: tuple[float, float, float] | tuple[float, float], what: str
     ) -> list[Segment]:
         goal = (end[0], end[1])
-        options: list[list[tuple[float, float]]] = [[c] for c in self.vias]
-        options += [[c, d] for c in self.vias for d in self.vias if c != d]
+        vias = self.vias + self._round_zones(start, end)
+        options: list[list[tuple[float, float]]] = [[c] for c in vias]
+        options += [[c, d] for c in vias for d in vias if c != d]
         options.sort(key=lambda w: sum(math.dist(a, b) for a, b in zip([start[:2], *w], [*w, goal])))
         tried = 0
         for waypoints in options:
@@ -276,6 +280,23 @@ class _Router:
                 return segs
         raise _DoesNotFit(f"no clear way for the {what} (inside the flight area, clear of every zone)")
 
+    def _round_zones(
+        self, start: tuple[float, float, float], end: tuple[float, float, float] | tuple[float, float]
+    ) -> list[tuple[float, float]]:
+        """Points round the zones in the way of the direct connection (a tree at a pass end)."""
+        direct = (
+            dubins_shortest(start, end, self.rz).segments() if len(end) == 3 else self._leg(start, (end[0], end[1]))
+        )
+        hit = self.checker.zone_violation(direct)
+        if hit is None or hit.zone_index is None:
+            return []
+        z = self.checker.zones[hit.zone_index]
+        r = z.radius_m + 1.2 * self.rz
+        return [
+            (z.center[0] + r * math.cos(a), z.center[1] + r * math.sin(a))
+            for a in (2.0 * math.pi * k / 8 for k in range(8))
+        ]
+
     def connect(self, a: tuple[float, float, float], b: tuple[float, float, float], what: str) -> list[Segment]:
         """From pose ``a`` to pose ``b``, clear, at r_z."""
         direct = dubins_shortest(a, b, self.rz).segments()
@@ -293,6 +314,13 @@ class _Router:
             return self._via(start, home, "way back home")
         except _DoesNotFit:
             raise _DoesNotFit("no clear way back home (set [mission] home elsewhere)") from None
+
+
+def way_home(
+    from_xy: tuple[float, float], last: Pass, home: tuple[float, float], problem: Problem, rz: float
+) -> list[Segment]:
+    """A clear way from ``from_xy`` (heading along ``last``) to ``home``; raises NoWayHome."""
+    return _Router(problem, rz).home(from_xy, last, home)
 
 
 def _check_fits(route: Route, problem: Problem) -> None:
