@@ -12,14 +12,17 @@ from .core.coverage import Coverage, footprints, measure_coverage, target_area
 from .core.planner import Problem
 from .core.route import Route, plan_route
 from .core.segments import Line
+from .core.sorties import SortieJob, plan_sorties
 from .core.spray import apply_spray_control
 from .errors import InputError, PlanningError
 from .formats.qgc_plan import load_plan
 from .formats.waypoints import load_waypoints
 from .mission.build import build_bundle
 from .mission.bundle import MissionBundle
+from .mission.convert import route_to_mission
 from .mission.fence import FencePlan
 from .mission.profiles import PROFILES
+from .mission.sorties import SortieMission, sortie_missions
 from .mission.validate import Checks, checks_from_fence
 from .spec import MissionSpec, load_mission
 
@@ -144,6 +147,37 @@ class Stages:
         if built is None:
             return Planned(self.spec, route, coverage, None, None)
         return Planned(self.spec, route, coverage, *built)
+
+    def sorties(self, route: Route) -> SortieJob | None:
+        """The sprayed ``route`` split into sorties by tank, endurance and items; None when the
+        file sets neither ``tank_l`` nor ``flight_time_min`` (one mission, as before)."""
+        spec = self.spec
+        if not spec.split_into_sorties:
+            return None
+        frame = spec.frame()
+        profile, settings = spec.profile(), spec.mission_settings()
+
+        def count(r: Route) -> int:
+            assert frame is not None
+            return len(route_to_mission(r, frame, profile, settings))
+
+        refill = spec.mission.refill or route.home
+        try:
+            return plan_sorties(
+                route,
+                self.problem,
+                spec.sortie_limits(profile.mission_capacity if frame is not None else None),
+                refill=refill,
+                application=spec.application(),
+                count_items=count if frame is not None else None,
+            )
+        except PlanningError as exc:
+            raise InputError(spec.source, exc.key or "[vehicle]", str(exc)) from None
+
+    def sortie_missions(self, job: SortieJob) -> tuple[SortieMission, ...]:
+        """Each sortie's bundle, validated against the file's checks (none without an origin)."""
+        checks = checks_for(self.spec) if self.spec.frame() is not None else None
+        return sortie_missions(job, self.mission, checks)
 
 
 def plan_mission(

@@ -10,9 +10,21 @@ from .core.coverage import Coverage
 from .core.planner import Plan
 from .core.route import Route
 from .core.segments import Arc
+from .core.sorties import Application, SortieJob
+from .mission.sorties import SortieMission
 from .spec.reader import SpecWarning
 
-__all__ = ["PlanReport", "plan_report", "route_report", "coverage_report", "comparison_rows", "turning_rows"]
+__all__ = [
+    "PlanReport",
+    "plan_report",
+    "route_report",
+    "coverage_report",
+    "comparison_rows",
+    "turning_rows",
+    "litres_report",
+    "sortie_report",
+    "h_min",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -227,4 +239,61 @@ def coverage_report(cov: Coverage, route: Route, spray_control: str) -> dict[str
             for p in cov.passes
         ],
         "spray_switches": switches,
+    }
+
+
+def h_min(seconds: float) -> str:
+    """A duration as h:min (minutes rounded up: a reserve is never overstated)."""
+    minutes = math.ceil(seconds / 60.0 - 1e-9)
+    return f"{minutes // 60}:{minutes % 60:02d}"
+
+
+def litres_report(route: Route, app: Application) -> dict[str, Any]:
+    """Litres and hectares sprayed, per pass and in all (keys documented in the README)."""
+    per: dict[int, float] = {}
+    for r in route.segments:
+        if r.spraying:
+            per[r.pass_index or 0] = per.get(r.pass_index or 0, 0.0) + r.segment.length_m
+    sprayed = sum(per.values())
+    return {
+        "spray_rate_l_ha": app.rate_l_ha,
+        "flow_l_s": app.flow_l_s(route.limits.speed_m_s),
+        "litres_total": app.litres(sprayed),
+        "sprayed_ha": sprayed * app.swath_m / 10_000.0,
+        "flight_time_h_min": h_min(route.flight_time_s),
+        "litres_passes": [
+            {"index": k, "sprayed_m": m, "litres": app.litres(m), "sprayed_ha": m * app.swath_m / 10_000.0}
+            for k, m in per.items()
+        ],
+    }
+
+
+def sortie_report(job: SortieJob, missions: tuple[SortieMission, ...], app: Application | None) -> dict[str, Any]:
+    """The sorties: per sortie litres, hectares, flight time, items and transit (README)."""
+    rows = []
+    for m in missions:
+        s = m.sortie
+        rows.append(
+            {
+                "sortie": s.number,
+                "file": m.name,
+                "work_m": list(s.work_m),
+                "passes": list(s.route.pass_order),
+                "litres": None if app is None else app.litres(s.sprayed_m),
+                "sprayed_ha": None if app is None else s.sprayed_m * app.swath_m / 10_000.0,
+                "sprayed_m": s.sprayed_m,
+                "flight_time_s": s.flight_time_s,
+                "flight_time_h_min": h_min(s.flight_time_s),
+                "mission_items": None if m.bundle is None else len(m.bundle.mission),
+                "fence_items": None if m.bundle is None else len(m.bundle.fence),
+                "transit_m": s.transit_m,
+                "valid": m.valid,
+                "validation": [str(f) for f in m.findings],
+            }
+        )
+    return {
+        "sortie_count": len(job.sorties),
+        "sortie_lower_bound": job.lower_bound,
+        "refill": list(job.refill),
+        "sorties": rows,
     }

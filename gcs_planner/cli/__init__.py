@@ -60,6 +60,9 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--format", required=True, choices=plan_cmds.EXPORTS, help="file format")
     e.add_argument("-o", "--output", required=True, metavar="FILE", help="file to write")
     e.add_argument("--force", action="store_true", help="write the file even when the mission fails validation")
+    e.add_argument(
+        "--sortie", type=int, metavar="N", help="export sortie N (from 1) of a job split by tank_l / flight_time_min"
+    )
     e.set_defaults(run=plan_cmds.cmd_export)
     v = sub.add_parser("validate", help="dry-run checks of a mission (exit 0 valid, 1 findings, 2 unreadable)")
     v.add_argument("file", help="FILE.plan, FILE.waypoints or MISSION.toml")

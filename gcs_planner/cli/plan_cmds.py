@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 from ..core.route import STRATEGIES, Route
@@ -14,11 +14,12 @@ from ..fileio import write_text_atomic
 from ..formats.geojson import dump_geojson
 from ..formats.qgc_plan import dump_plan
 from ..formats.waypoints import dump_waypoints
+from ..mission.sorties import SortieMission
 from ..mission.validate import Finding, validate_bundle
 from ..pipeline import Planned, Stages, checks_for, load_bundle, plan_mission
-from ..report import PlanReport, comparison_rows, turning_rows
-from ..spec import load_mission
-from .render import comparison_table, coverage_table, plan_summary, turning_table
+from ..report import PlanReport, comparison_rows, litres_report, sortie_report, turning_rows
+from ..spec import MissionSpec, load_mission
+from .render import comparison_table, coverage_table, job_summary, plan_summary, turning_table
 
 __all__ = ["cmd_plan", "cmd_compare", "cmd_export", "cmd_validate", "EXPORTS"]
 
@@ -52,9 +53,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
     spec = load_mission(args.mission)
     method = args.method or spec.planner.method
     t0 = time.perf_counter()
-    planned = plan_mission(
-        spec, method=method, search=args.search, turning=args.turning, spray_control=args.spray_control
-    )
+    stages = Stages(spec)
+    planned = stages.plan(method, args.search, args.turning, args.spray_control)
+    job = stages.sorties(planned.route)
+    missions = stages.sortie_missions(job) if job is not None else ()
     elapsed = time.perf_counter() - t0
     optimal = None
     if args.check_optimal and method == "improved":
@@ -82,14 +84,25 @@ def cmd_plan(args: argparse.Namespace) -> int:
                 "validation": [asdict(f) for f in findings],
             }
         )
+    app = spec.application()
+    if app is not None:
+        report.update(litres_report(planned.route, app))
+    too_long = []
+    if job is not None:
+        report.update(sortie_report(job, missions, app))
+        # the whole job beyond the autopilot's capacity is what the sorties are for: not an error
+        too_long = [f for f in findings if f.check == "capacity" and f.mission_type == "mission"]
+        findings = [f for f in findings if f not in too_long]
+        report["whole_job_written"] = not too_long
     if args.plot:
         _picture(args.plot, planned, report)
     refused = bool(findings) and not args.force
-    if refused:
+    if refused or too_long:
         files = {}  # a mission its own checks reject is not handed out (report.json says why)
     if args.out:
         names = {"plan": "mission.plan", "waypoints": "mission.waypoints", "geojson": "plan.geojson"}
         out = {names[k]: v for k, v in files.items()}
+        out.update(_sortie_files(missions))
         out["report.json"] = json.dumps(report, indent=1) + "\n"
         _write_out(args.out, out)
         _picture(str(Path(args.out) / "plan.png"), planned, report)
@@ -99,15 +112,45 @@ def cmd_plan(args: argparse.Namespace) -> int:
         print(plan_summary(report, [o.name for o in spec.obstacles]))
         if planned.bundle is None:
             print("  mission files    none: the mission file has no [mission] origin")
+        if app is not None or job is not None:
+            print(job_summary(report))
+        for f in too_long:
+            print(f"  whole job        not written ({f.message}): fly the sorties")
         for f in findings:
             print(f"  {'finding' if refused else 'warning'}          {f}")
         if args.out:
             mission_files = ["mission.plan", "mission.waypoints", "plan.geojson"] if files else []
-            written = ["report.json", "plan.png", *mission_files]
+            sortie_files = [f"{m.name}.plan/.waypoints" for m in missions if m.valid]
+            if len(sortie_files) > 2:
+                sortie_files = [f"{sortie_files[0]} ... {sortie_files[-1]}"]
+            written = ["report.json", "plan.png", *mission_files, *sortie_files]
             print(f"  wrote            {args.out}/ ({', '.join(written)})")
     if refused:
         raise _rejected(spec.source, findings)
+    bad = [m for m in missions if m.bundle is not None and m.findings]
+    if bad:
+        raise _rejected(f"{spec.source} {bad[0].name}", list(bad[0].findings))
     return 0
+
+
+def _sortie_files(missions: tuple[SortieMission, ...]) -> dict[str, str]:
+    """Each sortie the validator accepts as .plan and .waypoints; a rejected one is never written."""
+    out = {}
+    for m in missions:
+        if m.valid and m.bundle is not None:
+            out[f"{m.name}.plan"] = dump_plan(m.bundle)
+            out[f"{m.name}.waypoints"] = dump_waypoints(m.bundle)
+    return out
+
+
+def _sortie(stages: Stages, planned: Planned, number: int) -> SortieMission:
+    """Sortie ``number`` (from 1) of the planned job; InputError when there is no such sortie."""
+    job = stages.sorties(planned.route)
+    if job is None:
+        raise InputError(stages.spec.source, "[vehicle] tank_l", "missing (--sortie needs tank_l or flight_time_min)")
+    if not 1 <= number <= len(job.sorties):
+        raise InputError(stages.spec.source, "--sortie", f"expected 1 to {len(job.sorties)}, got {number}")
+    return stages.sortie_missions(replace(job, sorties=(job.sorties[number - 1],)))[0]
 
 
 def _rejected(source: str, findings: list[Finding]) -> ValidationFailed:
@@ -184,6 +227,18 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_export(args: argparse.Namespace) -> int:
     spec = load_mission(args.mission)
+    if args.sortie is not None:
+        stages = Stages(spec)
+        m = _sortie(stages, stages.plan(), args.sortie)
+        if m.bundle is None:
+            raise InputError(spec.source, "[mission] origin", "missing (needed to export a mission in lat/lon)")
+        if m.findings:  # never handed out, --force or not
+            raise _rejected(f"{spec.source} {m.name}", list(m.findings))
+        if args.format == "geojson":
+            raise InputError(args.output, "--format", "expected plan or waypoints for a sortie")
+        write_text_atomic(args.output, (dump_plan if args.format == "plan" else dump_waypoints)(m.bundle))
+        print(f"wrote {args.output} ({m.name}, {len(m.bundle.mission)} mission items)")
+        return 0
     planned = plan_mission(spec)
     files = _mission_files(planned)
     if not files or planned.bundle is None:
@@ -196,7 +251,53 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _validate_sorties(args: argparse.Namespace, spec: MissionSpec) -> int:
+    """A split job: the whole job (its length over the item capacity is what the sorties are for)
+    and every sortie, each against the file's checks."""
+    stages = Stages(spec)
+    planned = stages.plan()
+    job = stages.sorties(planned.route)
+    if planned.bundle is None or job is None:
+        raise InputError(spec.source, "[mission] origin", "missing (needed to build the mission items)")
+    checks = checks_for(load_mission(args.mission)) if args.mission else checks_for(spec)
+    whole = [
+        f
+        for f in validate_bundle(planned.bundle, checks)
+        if not (f.check == "capacity" and f.mission_type == "mission")
+    ]
+    missions = stages.sortie_missions(job)
+    rows = [
+        (m.name, len(m.bundle.mission) if m.bundle else 0, [str(f) for f in m.findings] if m.bundle else ["no bundle"])
+        for m in missions
+    ]
+    valid = not whole and all(not r[2] for r in rows)
+    if args.json:
+        body = {
+            "file": args.file,
+            "valid": valid,
+            "whole_job": {"items": len(planned.bundle.mission), "findings": [asdict(f) for f in whole]},
+            "sorties": [{"sortie": n, "mission_items": k, "valid": not f, "findings": f} for n, k, f in rows],
+        }
+        print(json.dumps(body))
+        return 0 if valid else 1
+    status = "valid" if not whole else f"{len(whole)} finding(s)"
+    print(
+        f"{args.file}: whole job {status} ({len(planned.bundle.mission)} mission items, flown as {len(rows)} sorties)"
+    )
+    for f in whole:
+        print(f"  {f}")
+    for name, k, found in rows:
+        print(f"  {name}  {'valid' if not found else f'{len(found)} finding(s)'} ({k} mission items)")
+        for line in found:
+            print(f"    {line}")
+    return 0 if valid else 1
+
+
 def cmd_validate(args: argparse.Namespace) -> int:
+    if Path(args.file).suffix.lower() == ".toml":
+        spec = load_mission(args.file)
+        if spec.split_into_sorties:
+            return _validate_sorties(args, spec)
     bundle, checks, _ = load_bundle(args.file, args.autopilot)
     if args.mission:
         checks = checks_for(load_mission(args.mission))

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["table", "plan_summary", "comparison_table"]
+__all__ = ["table", "plan_summary", "comparison_table", "job_summary"]
 
 MAX_ROWS = 20  # a terminal summary is read in seconds; the full list is in the JSON report
 
@@ -172,3 +172,38 @@ def comparison_table(rows: Sequence[dict[str, Any]]) -> str:
     ]
     note = "S reduction: the paper's convention (S_trad - S) / S; S vs trad: (S - S_trad) / S_trad."
     return table(["method", "L (m)", "vs obstacle-free", "S (m^2)", "S reduction", "S vs trad"], body) + "\n" + note
+
+
+def job_summary(report: dict[str, Any]) -> str:
+    """Litres, hectares and time of the job, and its sorties one line each."""
+    lines = [""]
+    if "litres_total" in report:
+        lines.append(
+            f"  spray            {report['litres_total']:.1f} L on {report['sprayed_ha']:.2f} ha at "
+            f"{report['spray_rate_l_ha']:g} L/ha ({report['flow_l_s']:.3f} L/s while spraying), "
+            f"flight time {report['flight_time_h_min']} h:min in one go"
+        )
+    if "sorties" in report:
+        lines.append(
+            f"  sorties          {report['sortie_count']} (lower bound {report['sortie_lower_bound']}), "
+            f"refill at {_xy(report['refill'])}"
+        )
+        rows = [
+            [
+                str(s["sortie"]),
+                _num(s["litres"], ".1f"),
+                _num(s["sprayed_ha"], ".2f"),
+                s["flight_time_h_min"],
+                f"{s['flight_time_s'] / 60:.1f}",
+                "-" if s["mission_items"] is None else str(s["mission_items"]),
+                f"{s['transit_m']:.0f}",
+                "ok" if s["valid"] else ("no origin" if s["mission_items"] is None else "REJECTED"),
+            ]
+            for s in report["sorties"]
+        ]
+        lines += ["", table(["sortie", "litres", "ha", "h:min", "min", "items", "transit m", "valid"], rows)]
+    return "\n".join(lines)
+
+
+def _xy(p: Sequence[float]) -> str:
+    return f"({p[0]:.1f}, {p[1]:.1f}) m"

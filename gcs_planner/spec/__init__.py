@@ -1,6 +1,6 @@
 """Mission files (TOML) -> validated, frozen spec objects and the objects each stage needs."""
 
-from .model import FieldSpec, MissionSection, MissionSpec, ObstacleSpec, PlannerSpec, VehicleSpec
+from .model import FieldSpec, MissionSection, MissionSpec, ObstacleSpec, PlannerSpec, SpraySection, VehicleSpec
 from .parse import load_mission, parse_mission
 
 __all__ = [
@@ -9,6 +9,7 @@ __all__ = [
     "MissionSpec",
     "ObstacleSpec",
     "PlannerSpec",
+    "SpraySection",
     "VehicleSpec",
     "load_mission",
     "parse_mission",

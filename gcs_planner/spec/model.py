@@ -14,6 +14,7 @@ from ..core.objective import ArctanNormalization, Normalization, Objective, Rela
 from ..core.obstacles import Zone
 from ..core.planner import Problem
 from ..core.search import ExactSearch, GeneticSearch, Search
+from ..core.sorties import Application, SortieLimits
 from ..core.spray import SprayControl
 from ..core.vehicle import VehicleLimits
 from ..geo import LocalFrame
@@ -28,6 +29,7 @@ __all__ = [
     "ObstacleSpec",
     "PlannerSpec",
     "MissionSection",
+    "SpraySection",
     "MissionSpec",
     "NORMALIZATIONS",
     "SEARCHES",
@@ -66,6 +68,10 @@ class VehicleSpec:
     spray: SprayOutput = SprayOutput()
     pump_latency_s: float = default("vehicle", "pump_latency_s")
     min_spray_segment_m: float = default("vehicle", "min_spray_segment_m")
+    tank_l: float | None = default("vehicle", "tank_l")  # None: no tank limit
+    flight_time_min: float | None = default("vehicle", "flight_time_min")  # None: no endurance limit
+    reserve_l: float = default("vehicle", "reserve_l")
+    reserve_min: float = default("vehicle", "reserve_min")
 
     def limits(self) -> VehicleLimits:
         """The limits every planning stage shares."""
@@ -108,6 +114,12 @@ class MissionSection:
     arc_mode: str = default("mission", "arc_mode")
     end: str = default("mission", "end")
     limits: dict[str, int] = field(default_factory=dict)  # overrides of the profile's capacities
+    refill: tuple[float, float] | None = default("mission", "refill")  # None: home
+
+
+@dataclass(frozen=True, slots=True)
+class SpraySection:
+    rate_l_ha: float | None = default("spray", "rate_l_ha")  # None: no litres
 
 
 @dataclass(frozen=True, slots=True)
@@ -120,6 +132,7 @@ class MissionSpec:
     obstacles: tuple[ObstacleSpec, ...]
     planner: PlannerSpec
     mission: MissionSection = MissionSection()
+    spray: SpraySection = SpraySection()
     warnings: tuple[SpecWarning, ...] = ()  # implausible settings the plan went ahead with
 
     @property
@@ -176,6 +189,28 @@ class MissionSpec:
         return SprayControl(
             mode or self.planner.spray_control, self.vehicle.pump_latency_s, self.vehicle.min_spray_segment_m
         )
+
+    @property
+    def split_into_sorties(self) -> bool:
+        """True when a tank or an endurance limit splits the job into sorties."""
+        v = self.vehicle
+        return v.tank_l is not None or v.flight_time_min is not None
+
+    def sortie_limits(self, mission_capacity: int | None) -> SortieLimits:
+        """What one sortie may use: litres, seconds and mission items (None: unlimited)."""
+        v = self.vehicle
+        return SortieLimits(
+            litres=None if v.tank_l is None else v.tank_l - v.reserve_l,
+            flight_time_s=None if v.flight_time_min is None else 60.0 * (v.flight_time_min - v.reserve_min),
+            items=mission_capacity,
+            pump_lead_m=v.speed_m_s * v.pump_latency_s,
+            chord_tol_m=self.mission.chord_tolerance_m,
+        )
+
+    def application(self) -> Application | None:
+        """The application rate over this swath; None without ``[spray] rate_l_ha``."""
+        rate = self.spray.rate_l_ha
+        return None if rate is None else Application(rate, 2.0 * self.vehicle.spray_radius_m)
 
     def hole_polygons(self) -> list[Polygon]:
         return [Polygon(h) for h in self.field.holes]

@@ -18,7 +18,16 @@ from ..errors import InputError, InputWarning
 from ..formats.field_files import GeoField, load_geojson_field, load_kml_field
 from ..geo import LocalFrame
 from ..mission.convert import SprayOutput
-from .model import FieldSpec, MissionSection, MissionSpec, ObstacleSpec, PlannerSpec, VehicleSpec, enclosing_circle
+from .model import (
+    FieldSpec,
+    MissionSection,
+    MissionSpec,
+    ObstacleSpec,
+    PlannerSpec,
+    SpraySection,
+    VehicleSpec,
+    enclosing_circle,
+)
 from .plausible import check_origin_near, check_plausible
 from .reader import Reader
 from .schema import key, keys_of
@@ -60,11 +69,13 @@ def parse_mission(data: dict[str, Any], source: str = "<mission>", folder: Path 
     field, field_key, geo_obstacles, mission = _field(rd, top["field"], mission, folder or Path("."))
     obstacles = _obstacles(rd, top["obstacles"], geo_obstacles)
     planner = _planner(rd, top["planner"])
+    spray = SpraySection(**_attrs(_values(rd, top["spray"], "spray"), "spray"))
+    _check_sortie_keys(rd, vehicle, spray)
     if mission.autopilot == Autopilot.PX4 and vehicle.spray.kind == "sprayer":
         raise rd.fail(
             "[vehicle] spray_output", "PX4 has no DO_SPRAYER: give { servo = N, on_pwm, off_pwm } or { relay = N }"
         )
-    spec = MissionSpec(source, field, vehicle, obstacles, planner, mission)
+    spec = MissionSpec(source, field, vehicle, obstacles, planner, mission, spray)
     check_plausible(spec, rd, field_key)
     return replace(spec, warnings=tuple(rd.warnings))
 
@@ -170,6 +181,19 @@ def _geo_field(
 def _vehicle(rd: Reader, t: dict[str, Any]) -> VehicleSpec:
     v = _values(rd, t, "vehicle")
     return VehicleSpec(spray=_spray(rd, v["spray_output"]), **_attrs(v, "vehicle"))
+
+
+def _check_sortie_keys(rd: Reader, v: VehicleSpec, spray: SpraySection) -> None:
+    """A tank needs a rate to be emptied at; reserves must leave something to use."""
+    if v.tank_l is not None and spray.rate_l_ha is None:
+        raise rd.fail("[vehicle] tank_l", "needs [spray] rate_l_ha (expected the application rate in L/ha)")
+    if v.tank_l is not None and v.reserve_l >= v.tank_l:
+        raise rd.fail("[vehicle] reserve_l", f"expected less than tank_l ({v.tank_l:g} L), got {v.reserve_l:g}")
+    if v.flight_time_min is not None and v.reserve_min >= v.flight_time_min:
+        raise rd.fail(
+            "[vehicle] reserve_min",
+            f"expected less than flight_time_min ({v.flight_time_min:g} min), got {v.reserve_min:g}",
+        )
 
 
 def _spray(rd: Reader, t: dict[str, Any]) -> SprayOutput:

@@ -15,7 +15,7 @@ from gcs_planner.core.search import GeneticSearch
 from gcs_planner.errors import InputError
 from gcs_planner.mission.convert import SprayOutput
 from gcs_planner.mission.profiles import PROFILES
-from gcs_planner.spec import FieldSpec, MissionSection, PlannerSpec, VehicleSpec, parse_mission
+from gcs_planner.spec import FieldSpec, MissionSection, PlannerSpec, SpraySection, VehicleSpec, parse_mission
 from gcs_planner.spec.schema import KEYS, REQUIRED, Kind, key, keys_of, reference_table, sections
 from tests.conftest import ROOT
 
@@ -26,6 +26,7 @@ DATACLASSES = {
     "mission": MissionSection,
     "planner": PlannerSpec,
     "planner.weights": PlannerSpec,
+    "spray": SpraySection,
 }
 MINIMAL = {
     "field": {"polygon": [[0, 0], [20, 0], [20, 30], [0, 30]]},
@@ -127,3 +128,36 @@ def test_unknown_key_message_lists_the_sections_keys(section):
     assert err.value.key.endswith("no_such_key")
     listed = err.value.problem.split("expected one of: ")[1].rstrip(")").split(", ")
     assert listed == sorted(k.name for k in keys_of(section))
+
+
+def test_sortie_keys_fill_the_spec():
+    spec = parse_mission(
+        {
+            **MINIMAL,
+            "vehicle": {**MINIMAL["vehicle"], "tank_l": 20, "flight_time_min": 12, "reserve_l": 1, "reserve_min": 2},
+            "spray": {"rate_l_ha": 10},
+            "mission": {"refill": [1.0, 2.0]},
+        }
+    )
+    assert spec.split_into_sorties and spec.mission.refill == (1.0, 2.0)
+    limits = spec.sortie_limits(650)
+    assert limits.litres == 19.0 and limits.flight_time_s == 600.0 and limits.items == 650
+    assert spec.application().swath_m == 4.0 and spec.application().rate_l_ha == 10.0
+    assert not parse_mission(MINIMAL).split_into_sorties
+
+
+@pytest.mark.parametrize(
+    "vehicle, spray, where",
+    [
+        ({"tank_l": 20}, {}, "[vehicle] tank_l"),
+        ({"tank_l": 20, "reserve_l": 20}, {"rate_l_ha": 10}, "[vehicle] reserve_l"),
+        ({"flight_time_min": 10, "reserve_min": 12}, {}, "[vehicle] reserve_min"),
+        ({"tank_l": -1}, {"rate_l_ha": 10}, "[vehicle] tank_l"),
+        ({}, {"rate_l_ha": 0}, "[spray] rate_l_ha"),
+    ],
+)
+def test_bad_sortie_keys_name_the_key(vehicle, spray, where):
+    data = {**MINIMAL, "vehicle": {**MINIMAL["vehicle"], **vehicle}, "spray": spray}
+    with pytest.raises(InputError) as err:
+        parse_mission(data)
+    assert err.value.key == where

@@ -1,0 +1,535 @@
+"""A spray job split into sorties by tank, endurance and mission-item limits (pure: no I/O).
+
+The planned, spray-switched route is cut into consecutive pieces of work; each becomes a complete
+route of its own: from the refill point out to where its work starts, the work, and back. A
+sortie ends at a pass end where that costs no extra sortie, inside a pass where it must. A sortie
+that starts inside a pass re-enters it on its own line (the route's own straight piece before the
+breakpoint, flown with the spray off) so that it is at speed with the pump on at the breakpoint:
+the spray of one sortie stops, and the next one's starts, exactly there (no gap, no double dose).
+
+Transits are ``route``'s own clear way home (a Dubins path clear of every zone, inside the flight
+area, through headland corners when it must), flown backwards on the way out.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+from shapely.geometry import Point
+
+from ..errors import PlanningError
+from .passes import Pass
+from .planner import Problem
+from .route import Route, RouteSegment
+from .route import _DoesNotFit as _NoWayHome
+from .route import _return as _way_home
+from .segments import Arc, Line, Segment, arc_step_rad, points_along, split_segment
+
+__all__ = ["Application", "SortieLimits", "Sortie", "SortieJob", "plan_sorties", "spray_totals", "lower_bound"]
+
+_EPS = 1e-6
+_GRID_M = 1.0  # breakpoints inside passes are looked for every metre
+_OVERHEAD_ITEMS = 6  # home, take-off, speed, pump off, return and a spare, besides the legs
+_RETRIES = 8  # shrinking one sortie's budgets when its built route overshoots the estimate
+
+
+@dataclass(frozen=True, slots=True)
+class Application:
+    """An application rate over a swath: litres follow the sprayed length.
+
+    Flow while spraying is rate x swath x ground speed / 10,000 (L/s), so the litres of a
+    sprayed length are rate x swath x length / 10,000, whatever the speed.
+    """
+
+    rate_l_ha: float
+    swath_m: float
+
+    def __post_init__(self) -> None:
+        for name in ("rate_l_ha", "swath_m"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
+
+    def flow_l_s(self, speed_m_s: float) -> float:
+        """Litres per second while spraying at ``speed_m_s``."""
+        return self.rate_l_ha * self.swath_m * speed_m_s / 10_000.0
+
+    def litres(self, sprayed_m: float) -> float:
+        return self.rate_l_ha * self.swath_m * sprayed_m / 10_000.0
+
+
+@dataclass(frozen=True, slots=True)
+class SortieLimits:
+    """What one sortie may use (None: no limit): litres (tank less reserve), seconds
+    (endurance less reserve) and mission items (the autopilot's capacity)."""
+
+    litres: float | None = None
+    flight_time_s: float | None = None
+    items: int | None = None
+    pump_lead_m: float = 0.0  # the pump is commanded this far before the spray must start or stop
+    chord_tol_m: float = 0.1  # for estimating how many waypoints an arc becomes
+
+    def __post_init__(self) -> None:
+        for name in ("litres", "flight_time_s", "items"):
+            v = getattr(self, name)
+            if v is not None and not v > 0:
+                raise ValueError(f"{name} must be > 0 or None, got {v!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class Sortie:
+    """One sortie: a complete route from the refill point and back, and what it uses."""
+
+    number: int  # from 1
+    route: Route
+    work_m: tuple[float, float]  # the stretch of the whole route it sprays (route distances)
+    sprayed_m: float
+    flight_time_s: float
+    transit_m: float  # out and back, run-in included
+    items: int | None  # the converter's count (None without a counter)
+
+    @property
+    def spraying_pieces(self) -> list[tuple[int, Segment]]:
+        return [(r.pass_index or 0, r.segment) for r in self.route.segments if r.spraying]
+
+
+@dataclass(frozen=True, slots=True)
+class SortieJob:
+    sorties: tuple[Sortie, ...]
+    lower_bound: int  # no split can use fewer sorties (litres and work time over the usable tank and endurance)
+    refill: tuple[float, float]
+
+
+def spray_totals(route: Route) -> float:
+    """Metres of ``route`` along which spray reaches the ground."""
+    return sum(r.segment.length_m for r in route.segments if r.spraying)
+
+
+def lower_bound(work_time_s: float, litres: float | None, limits: SortieLimits) -> int:
+    """No sortie plan can be shorter: total litres / usable tank, work time / usable endurance."""
+    n = 1
+    if limits.litres is not None and litres is not None:
+        n = max(n, math.ceil(litres / limits.litres - 1e-9))
+    if limits.flight_time_s is not None:
+        n = max(n, math.ceil(work_time_s / limits.flight_time_s - 1e-9))
+    return n
+
+
+class _Work:
+    """The route between the first pass's start and the last pass's end, with prefix sums."""
+
+    def __init__(self, route: Route, limits: SortieLimits) -> None:
+        segs = route.segments
+        kinds = [r.kind for r in segs]
+        i0 = kinds.index("pass")
+        i1 = len(kinds) - kinds[::-1].index("pass")
+        self.pieces = [r for r in segs[i0:i1] if r.segment.length_m > 1e-9]
+        lengths = np.array([r.segment.length_m for r in self.pieces])
+        speeds = np.array([r.speed_m_s for r in self.pieces])
+        self.starts = np.concatenate(([0.0], np.cumsum(lengths)))
+        self.total_m = float(self.starts[-1])
+        spraying = np.array([r.spraying for r in self.pieces])
+        self.spray = np.concatenate(([0.0], np.cumsum(lengths * spraying)))
+        p = self.pieces
+        loss = [0.0] + [route.limits.speed_change_loss_s(a.speed_m_s, b.speed_m_s) for a, b in zip(p, p[1:])]
+        self.time = np.concatenate(([0.0], np.cumsum(lengths / speeds + np.array(loss))))
+        legs = np.array([_legs_estimate(r.segment, limits.chord_tol_m) for r in self.pieces], dtype=float)
+        changes = np.array(
+            [0.0]
+            + [
+                float(not math.isclose(a.speed_m_s, b.speed_m_s)) + float(a.pump != b.pump)
+                for a, b in zip(self.pieces, self.pieces[1:])
+            ]
+        )
+        self.items = np.concatenate(([0.0], np.cumsum(legs + changes)))
+        self.spraying = spraying
+        self.lengths = lengths
+        self.speed_m_s = route.limits.speed_m_s
+
+    def _at(self, prefix: np.ndarray, d: np.ndarray, linear: np.ndarray | None = None) -> np.ndarray:
+        """A prefix sum at route distances ``d`` (linear within a piece, or stepped where ``linear`` is 0)."""
+        k = np.clip(np.searchsorted(self.starts, d, side="right") - 1, 0, len(self.pieces) - 1)
+        frac = np.clip((d - self.starts[k]) / np.maximum(self.lengths[k], 1e-12), 0.0, 1.0)
+        step = prefix[k + 1] - prefix[k]
+        out: np.ndarray = prefix[k] + (frac if linear is None else frac * linear[k]) * step
+        return out
+
+    def sprayed(self, d: np.ndarray) -> np.ndarray:
+        return self._at(self.spray, d)
+
+    def seconds(self, d: np.ndarray) -> np.ndarray:
+        return self._at(self.time, d)
+
+    def legs(self, d: np.ndarray) -> np.ndarray:
+        return self._at(self.items, d, np.ones(len(self.pieces)))
+
+    def points(self, d: np.ndarray) -> np.ndarray:
+        return points_along([r.segment for r in self.pieces], d)
+
+    def cut(self, a: float, b: float) -> list[RouteSegment]:
+        """The pieces between route distances ``a`` and ``b``, split at both."""
+        out: list[RouteSegment] = []
+        for k, r in enumerate(self.pieces):
+            s0, s1 = float(self.starts[k]), float(self.starts[k + 1])
+            if s1 <= a + _EPS or s0 >= b - _EPS:
+                continue
+            seg = r.segment
+            if b < s1 - _EPS:
+                seg = split_segment(seg, b - s0)[0]
+            if a > s0 + _EPS:
+                seg = split_segment(seg, a - s0)[1]
+            out.append(replace(r, segment=seg))
+        return out
+
+
+def _legs_estimate(seg: Segment, chord_tol_m: float) -> int:
+    """Waypoints the converter makes of ``seg``: one for a line, about one per chord step for an arc."""
+    if isinstance(seg, Line):
+        return 1
+    return math.ceil(abs(seg.sweep_rad) / arc_step_rad(seg.radius_m, chord_tol_m)) + 1
+
+
+@dataclass(frozen=True, slots=True)
+class _Breaks:
+    """Where a sortie may end: route distance, where the next one starts, and whether it is a pass end."""
+
+    at: np.ndarray
+    next_at: np.ndarray
+    pass_end: np.ndarray
+    xy: np.ndarray
+    next_xy: np.ndarray
+    pass_of: np.ndarray  # index into Work.pieces of the pass piece the break is on (for its heading)
+    next_pass_of: np.ndarray
+
+
+def _breaks(work: _Work, run_in_m: float, passes: dict[int, Pass]) -> _Breaks:
+    """Every pass end, and points every metre along straight on-line stretches of passes that
+    leave ``run_in_m`` of the same straight stretch before them."""
+    at, nxt, end, on, next_on = [], [], [], [], []
+    pieces = work.pieces
+    pass_starts = [k for k, r in enumerate(pieces) if r.kind == "pass" and (k == 0 or pieces[k - 1].kind != "pass")]
+    for k, r in enumerate(pieces):
+        if r.kind == "pass" and (k + 1 == len(pieces) or pieces[k + 1].kind != "pass"):
+            later = [j for j in pass_starts if j > k]
+            at.append(float(work.starts[k + 1]))
+            nxt.append(float(work.starts[later[0]]) if later else work.total_m)
+            end.append(True)
+            on.append(k)
+            next_on.append(later[0] if later else k)
+    # straight runs on the pass line: consecutive collinear Line pieces of one pass
+    k = 0
+    while k < len(pieces):
+        if not _on_line(pieces[k], passes):
+            k += 1
+            continue
+        j = k
+        same = pieces[k].pass_index
+        while j + 1 < len(pieces) and _on_line(pieces[j + 1], passes) and pieces[j + 1].pass_index == same:
+            j += 1
+        lo, hi = float(work.starts[k]) + run_in_m, float(work.starts[j + 1]) - 0.5
+        grid = np.arange(math.ceil(lo / _GRID_M) * _GRID_M, hi, _GRID_M) if hi > lo else np.empty(0)
+        for d in grid:
+            p = int(np.searchsorted(work.starts, d, side="right") - 1)
+            at.append(float(d))
+            nxt.append(float(d))
+            end.append(False)
+            on.append(p)
+            next_on.append(p)
+        k = j + 1
+    order = np.argsort(np.array(at), kind="stable")
+    at_a, nxt_a = np.array(at)[order], np.array(nxt)[order]
+    return _Breaks(
+        at_a,
+        nxt_a,
+        np.array(end)[order],
+        work.points(at_a),
+        work.points(nxt_a),
+        np.array(on)[order],
+        np.array(next_on)[order],
+    )
+
+
+def _on_line(r: RouteSegment, passes: dict[int, Pass]) -> bool:
+    """A straight piece of a pass flown along the pass's own line (not a detour's tangent)."""
+    if r.kind != "pass" or not isinstance(r.segment, Line) or r.pass_index is None:
+        return False
+    p = passes[r.pass_index]
+    ux, uy = p.direction
+    (x0, y0), (x1, y1) = r.segment.start, r.segment.end
+    across = abs((x0 - p.start[0]) * uy - (y0 - p.start[1]) * ux) + abs((x1 - p.start[0]) * uy - (y1 - p.start[1]) * ux)
+    return across < 1e-6 and (x1 - x0) * ux + (y1 - y0) * uy > 0
+
+
+@dataclass
+class _Budget:
+    litres: float
+    seconds: float
+    items: float
+
+
+class _Splitter:
+    def __init__(
+        self,
+        route: Route,
+        problem: Problem,
+        refill: tuple[float, float],
+        limits: SortieLimits,
+        application: Application | None,
+        count_items: Callable[[Route], int] | None,
+    ) -> None:
+        self.route, self.problem, self.refill, self.limits = route, problem, refill, limits
+        self.app = application
+        self.count_items = count_items
+        self.work = _Work(route, limits)
+        v, a = route.limits.speed_m_s, route.limits.max_accel_m_s2
+        # on the line long enough to settle at cruise speed (as if from rest) with the pump's lead on top
+        self.run_in_m = v * v / (2.0 * a) + limits.pump_lead_m
+        self.passes = {pp.pass_.index: pp.pass_ for pp in route.plan.passes}
+        self.breaks = _breaks(self.work, self.run_in_m, self.passes)
+        self.turn_m = math.pi * route.limits.turn_radius_m
+        # two transits of about a half turn each way and a line (an estimate: the built sortie is counted)
+        half_turn = Arc((0.0, 0.0), route.limits.turn_radius_m, 0.0, math.pi)
+        self.transit_items = 2.0 * (_legs_estimate(half_turn, limits.chord_tol_m) + 2)
+
+    def full(self) -> _Budget:
+        lim = self.limits
+        return _Budget(
+            math.inf if lim.litres is None or self.app is None else lim.litres,
+            math.inf if lim.flight_time_s is None else lim.flight_time_s,
+            math.inf if lim.items is None or self.count_items is None else float(lim.items),
+        )
+
+    def _estimate_ok(self, s: float, s_xy: np.ndarray, mid: bool, budget: _Budget) -> np.ndarray:
+        """Which breaks after ``s`` a sortie starting at ``s`` could end at, by estimate."""
+        b, w = self.breaks, self.work
+        after = b.at > s + _EPS
+        ok = after.copy()
+        if math.isfinite(budget.litres):
+            assert self.app is not None
+            ok &= self.app.litres(w.sprayed(b.at) - w.sprayed(np.array([s]))) <= budget.litres
+        v = w.speed_m_s
+        out_m = float(np.hypot(*(s_xy - np.asarray(self.refill)))) + self.turn_m + (self.run_in_m if mid else 0.0)
+        back_m = np.hypot(b.xy[:, 0] - self.refill[0], b.xy[:, 1] - self.refill[1]) + self.turn_m
+        if math.isfinite(budget.seconds):
+            t = w.seconds(b.at) - w.seconds(np.array([s])) + (out_m + back_m) / v + v / self.route.limits.max_accel_m_s2
+            ok &= t <= budget.seconds
+        if math.isfinite(budget.items):
+            ok &= w.legs(b.at) - w.legs(np.array([s])) + _OVERHEAD_ITEMS + self.transit_items <= budget.items
+        return ok
+
+    def _furthest(self, s: float, s_xy: np.ndarray, mid: bool, budget: _Budget, pass_end: bool) -> int | None:
+        ok = self._estimate_ok(s, s_xy, mid, budget)
+        if pass_end:
+            ok &= self.breaks.pass_end
+        idx = np.flatnonzero(ok)
+        return int(idx[-1]) if len(idx) else None
+
+    def count_from(self, k: int) -> int:
+        """Sorties a plain furthest-first split needs after break ``k`` (estimates only)."""
+        n = 0
+        b = self.breaks
+        while b.at[k] < self.work.total_m - _EPS:
+            s = float(b.next_at[k])
+            if s >= self.work.total_m - _EPS:
+                break
+            j = self._furthest(s, b.next_xy[k], not bool(b.pass_end[k]), self.full(), False)
+            if j is None:
+                return 10**9
+            k, n = j, n + 1
+        return n
+
+    def choose(self, s: float, s_xy: np.ndarray, mid: bool, budget: _Budget) -> int:
+        """The break this sortie ends at: the last pass end it reaches unless that costs a sortie."""
+        any_k = self._furthest(s, s_xy, mid, budget, False)
+        if any_k is None:
+            raise PlanningError(
+                "a sortie cannot even reach the field and spray one metre within the tank, endurance and item "
+                "limits (raise tank_l / flight_time_min, lower the reserves, or move the refill point)",
+                key="[vehicle] flight_time_min",
+            )
+        if self.breaks.at[any_k] >= self.work.total_m - _EPS or self.breaks.pass_end[any_k]:
+            return any_k
+        end_k = self._furthest(s, s_xy, mid, budget, True)
+        if end_k is not None and self.count_from(end_k) <= self.count_from(any_k):
+            return end_k
+        return any_k
+
+    def build(self, number: int, s: float, s_on: int, mid: bool, k: int) -> Sortie:
+        """The complete sortie from ``s`` to break ``k``."""
+        b, w = self.breaks, self.work
+        e = float(b.at[k])
+        start_pass = self._pass(w.pieces[s_on])
+        entry_d = s - self.run_in_m if mid else s
+        run_in = [replace(r, spraying=False) for r in w.cut(entry_d, s)] if mid else []
+        body = w.cut(s, e)
+        out, lead_in = self._way_out(entry_d, start_pass)
+        back, run_out = self._way_back(e, self._pass(w.pieces[int(b.pass_of[k])]))
+        run_in = lead_in + run_in
+        v = self.route.limits.speed_m_s
+        pieces = [RouteSegment(sg, v, False, "transit") for sg in out]
+        pieces += run_in + body + run_out + [RouteSegment(sg, v, False, "return") for sg in back]
+        pieces = _with_pump_lead(pieces, self.limits.pump_lead_m)
+        order = tuple(dict.fromkeys(r.pass_index for r in body if r.pass_index is not None))
+        sortie_route = replace(self.route, segments=tuple(pieces), pass_order=order, home=self.refill)
+        transit = sum(sg.length_m for sg in out + back) + sum(r.segment.length_m for r in run_in + run_out)
+        return Sortie(
+            number=number,
+            route=sortie_route,
+            work_m=(s, e),
+            sprayed_m=spray_totals(sortie_route),
+            flight_time_s=sortie_route.flight_time_s,
+            transit_m=transit,
+            items=None if self.count_items is None else self.count_items(sortie_route),
+        )
+
+    def _pass_span(self, d: float) -> tuple[float, float]:
+        """Route distances where the pass at ``d`` starts and ends."""
+        w = self.work
+        k = int(np.clip(np.searchsorted(w.starts, d, side="right") - 1, 0, len(w.pieces) - 1))
+        idx = w.pieces[k].pass_index
+        lo = hi = k
+        while lo > 0 and w.pieces[lo - 1].kind == "pass" and w.pieces[lo - 1].pass_index == idx:
+            lo -= 1
+        while hi + 1 < len(w.pieces) and w.pieces[hi + 1].kind == "pass" and w.pieces[hi + 1].pass_index == idx:
+            hi += 1
+        return float(w.starts[lo]), float(w.starts[hi + 1])
+
+    def _dry(self, a: float, b: float) -> list[RouteSegment]:
+        """The route's own pieces from ``a`` to ``b``, flown with the spray off."""
+        return [replace(r, spraying=False) for r in self.work.cut(a, b)] if b > a + _EPS else []
+
+    def _xy(self, d: float) -> tuple[float, float]:
+        x, y = self.work.points(np.array([d]))[0]
+        return float(x), float(y)
+
+    def _way_out(self, d: float, p: Pass) -> tuple[list[Segment], list[RouteSegment]]:
+        """From the refill point to route distance ``d`` on pass ``p``, arriving along the pass: straight
+        there when clear, else to the pass's start and along the route's own pass (spray off)."""
+        try:
+            return _reverse(self._home(self._xy(d), p.reversed())), []
+        except PlanningError:
+            start = self._pass_span(d)[0]
+            return _reverse(self._home(self._xy(start), p.reversed())), self._dry(start, d)
+
+    def _way_back(self, d: float, p: Pass) -> tuple[list[Segment], list[RouteSegment]]:
+        """From route distance ``d`` on pass ``p`` to the refill point: straight when clear, else on
+        along the route's own pass (spray off) to its end first."""
+        try:
+            return self._home(self._xy(d), p), []
+        except PlanningError:
+            end = self._pass_span(d)[1]
+            return self._home(self._xy(end), p), self._dry(d, end)
+
+    def _pass(self, r: RouteSegment) -> Pass:
+        return self.passes[r.pass_index or 0]
+
+    def _home(self, xy: tuple[float, ...], heading_of: Pass) -> list[Segment]:
+        try:
+            return _way_home((xy[0], xy[1]), heading_of, self.refill, self.problem, self.route.limits.turn_radius_m)
+        except _NoWayHome as exc:
+            raise PlanningError(f"sortie transit: {exc}", key="[mission] refill") from None
+
+    def fits(self, sortie: Sortie) -> _Budget:
+        """How far over each limit the built sortie is (<= 0 everywhere: it fits)."""
+        full = self.full()
+        litres = 0.0 if self.app is None else self.app.litres(sortie.sprayed_m)
+        items = 0.0 if sortie.items is None else float(sortie.items)
+        return _Budget(litres - full.litres, sortie.flight_time_s - full.seconds, items - full.items)
+
+    def split(self) -> tuple[Sortie, ...]:
+        b, w = self.breaks, self.work
+        out: list[Sortie] = []
+        s, s_on, mid = 0.0, 0, False
+        s_xy = w.points(np.array([0.0]))[0]
+        while s < w.total_m - _EPS:
+            budget = self.full()
+            for _ in range(_RETRIES):
+                k = self.choose(s, s_xy, mid, budget)
+                sortie = self.build(len(out) + 1, s, s_on, mid, k)
+                over = self.fits(sortie)
+                if over.litres <= 1e-9 and over.seconds <= 1e-9 and over.items <= 0:
+                    break
+                budget = _Budget(
+                    budget.litres - max(0.0, over.litres) - 1e-6,
+                    budget.seconds - max(0.0, over.seconds) - 0.5,
+                    budget.items - max(0.0, over.items),
+                )
+            else:
+                raise PlanningError(
+                    f"sortie {len(out) + 1} does not fit its limits after {_RETRIES} tries "
+                    f"({sortie.flight_time_s:.0f} s, {sortie.items} items)",
+                    key="[vehicle]",
+                )
+            out.append(sortie)
+            s, s_on, mid = float(b.next_at[k]), int(b.next_pass_of[k]), not bool(b.pass_end[k])
+            s_xy = b.next_xy[k]
+            if bool(b.pass_end[k]) and b.at[k] >= w.total_m - _EPS:
+                break
+        return tuple(out)
+
+
+def _reverse(segs: list[Segment]) -> list[Segment]:
+    """The same path flown the other way."""
+    out: list[Segment] = []
+    for sg in reversed(segs):
+        if isinstance(sg, Line):
+            out.append(Line(sg.end, sg.start))
+        else:
+            out.append(Arc(sg.center, sg.radius_m, sg.start_angle_rad + sg.sweep_rad, -sg.sweep_rad))
+    return out
+
+
+def _with_pump_lead(pieces: list[RouteSegment], lead_m: float) -> list[RouteSegment]:
+    """``pump_on`` from the spray: each switch commanded ``lead_m`` before the spray switches."""
+    lengths = np.array([r.segment.length_m for r in pieces])
+    starts = np.concatenate(([0.0], np.cumsum(lengths)))
+    flags = [r.spraying for r in pieces]
+    switches = [(float(starts[i]), flags[i]) for i in range(len(pieces)) if flags[i] != (flags[i - 1] if i else False)]
+    commands = [(max(0.0, d - lead_m), on) for d, on in switches]
+    cuts = sorted({round(d, 9) for d, _ in commands if 0.0 < d < starts[-1]})
+    cut: list[RouteSegment] = []
+    for i, r in enumerate(pieces):
+        seg, at = r.segment, float(starts[i])
+        for c in (c for c in cuts if at + _EPS < c < starts[i + 1] - _EPS):
+            head, seg = split_segment(seg, c - at)
+            cut.append(replace(r, segment=head))
+            at = c
+        cut.append(replace(r, segment=seg))
+    out, pos, state, ci = [], 0.0, False, 0
+    for r in cut:
+        mid = pos + r.segment.length_m / 2
+        while ci < len(commands) and commands[ci][0] <= mid:
+            state = commands[ci][1]
+            ci += 1
+        out.append(replace(r, pump_on=state))
+        pos += r.segment.length_m
+    return out
+
+
+def plan_sorties(
+    route: Route,
+    problem: Problem,
+    limits: SortieLimits,
+    *,
+    refill: tuple[float, float] | None = None,
+    application: Application | None = None,
+    count_items: Callable[[Route], int] | None = None,
+) -> SortieJob:
+    """Split the spray-switched ``route`` into the fewest sorties within ``limits``.
+
+    ``refill``: where every sortie takes off and lands (default the route's home); it must lie in
+    the flight area. ``count_items``: the mission items a route becomes (the converter's count);
+    without it items are not limited. Raises PlanningError when no split fits.
+    """
+    refill = route.home if refill is None else refill
+    if not problem.flight_area.buffer(1e-9).contains(Point(refill)):
+        raise PlanningError(
+            f"refill point {list(refill)} is outside the flight area (the field grown by its margin)",
+            key="[mission] refill",
+        )
+    sp = _Splitter(route, problem, refill, limits, application, count_items)
+    sorties = sp.split()
+    litres = None if application is None else application.litres(float(sp.work.spray[-1]))
+    return SortieJob(sorties, lower_bound(float(sp.work.time[-1]), litres, limits), refill)

@@ -1,0 +1,61 @@
+"""plan / export / validate of a job split into sorties, as a user runs them."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from gcs_planner.cli import main
+from gcs_planner.formats.qgc_plan import load_plan
+from tests.conftest import ROOT
+
+
+@pytest.fixture()
+def job(tmp_path):
+    """pond.toml with a 1 L tank, 2 minutes per battery, 10 L/ha."""
+    text = (ROOT / "missions" / "pond.toml").read_text()
+    text = text.replace("[vehicle]\n", "[vehicle]\ntank_l = 1\nflight_time_min = 2\n") + "\n[spray]\nrate_l_ha = 10\n"
+    path = tmp_path / "job.toml"
+    path.write_text(text)
+    return path
+
+
+def test_plan_out_writes_each_sortie_beside_the_whole_job(job, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["plan", str(job), "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "sorties          4 (lower bound 4)" in text and "L/ha" in text
+    report = json.loads((out / "report.json").read_text())
+    assert report["sortie_count"] == len(report["sorties"]) == 4
+    assert report["litres_total"] == pytest.approx(sum(s["litres"] for s in report["sorties"]))
+    assert report["sprayed_ha"] == pytest.approx(report["litres_total"] / 10.0)
+    assert sum(p["litres"] for p in report["litres_passes"]) == pytest.approx(report["litres_total"])
+    for s in report["sorties"]:
+        assert s["valid"] and s["litres"] <= 1.0 + 1e-9 and s["flight_time_s"] <= 120.0
+        plan = load_plan((out / f"{s['file']}.plan").read_text(), s["file"])
+        assert len(plan.mission) == s["mission_items"] <= 650
+        assert (out / f"{s['file']}.waypoints").exists()
+    assert (out / "mission.plan").exists()  # the whole job fits 650 items here: written too
+
+
+def test_export_sortie_writes_that_sortie(job, tmp_path, capsys):
+    out = tmp_path / "s2.plan"
+    assert main(["export", str(job), "--sortie", "2", "--format", "plan", "-o", str(out)]) == 0
+    assert "sortie_02" in capsys.readouterr().out
+    assert load_plan(out.read_text(), str(out)).mission
+    assert main(["export", str(job), "--sortie", "9", "--format", "plan", "-o", str(out)]) == 2
+    assert "--sortie" in capsys.readouterr().err
+
+
+def test_validate_checks_every_sortie(job, capsys):
+    assert main(["validate", str(job), "--json"]) == 0
+    body = json.loads(capsys.readouterr().out)
+    assert body["valid"] and len(body["sorties"]) == 4
+    assert all(s["valid"] and s["mission_items"] > 0 for s in body["sorties"])
+
+
+def test_export_sortie_without_a_tank_is_an_input_error(tmp_path, capsys):
+    out = tmp_path / "s.plan"
+    assert main(["export", str(ROOT / "missions" / "pond.toml"), "--sortie", "1", "--format", "plan", "-o", str(out)])
+    assert "tank_l" in capsys.readouterr().err and not out.exists()
