@@ -59,3 +59,25 @@ def test_export_sortie_without_a_tank_is_an_input_error(tmp_path, capsys):
     out = tmp_path / "s.plan"
     assert main(["export", str(ROOT / "missions" / "pond.toml"), "--sortie", "1", "--format", "plan", "-o", str(out)])
     assert "tank_l" in capsys.readouterr().err and not out.exists()
+
+
+def test_a_sortie_the_validator_rejects_is_never_written(job, tmp_path, capsys, monkeypatch):
+    import gcs_planner.mission.sorties as sorties
+    from gcs_planner.mission.validate import Finding
+
+    real = sorties.validate_bundle
+    calls = []
+
+    def second_fails(bundle, checks):
+        calls.append(bundle)
+        found = real(bundle, checks)
+        return found + [Finding("test", None, "mission", "rejected on purpose")] if len(calls) == 2 else found
+
+    monkeypatch.setattr(sorties, "validate_bundle", second_fails)
+    out = tmp_path / "out"
+    assert main(["plan", str(job), "--out", str(out), "--force"]) == 1
+    assert "sortie_02" in capsys.readouterr().err
+    assert (out / "sortie_01.plan").exists() and not (out / "sortie_02.plan").exists()
+    assert not (out / "sortie_02.waypoints").exists()
+    report = json.loads((out / "report.json").read_text())
+    assert [s["valid"] for s in report["sorties"]] == [True, False, True, True]

@@ -62,15 +62,8 @@ def test_every_sortie_fits_tank_endurance_and_items_and_validates(job):
 def test_sortie_count_is_at_most_one_over_the_lower_bound(job):
     name, _, _, _, sorties, _ = job
     assert sorties.lower_bound <= len(sorties.sorties) <= sorties.lower_bound + 1, name
-
-
-def test_the_twenty_ha_job_needs_the_tank_bound():
-    data = job_data("twenty_ha.toml", *JOBS["twenty_ha.toml"])
-    spec = parse_mission(data, "twenty_ha.toml")
-    stages = Stages(spec)
-    job = stages.sorties(stages.plan().route)
-    assert job is not None and job.lower_bound == 11  # 202.9 L over 20 L usable
-    assert len(job.sorties) <= 12
+    if name == "twenty_ha.toml":
+        assert sorties.lower_bound == 11  # 202.9 L over a 20 L tank
 
 
 def test_no_strip_skipped_or_sprayed_twice_at_a_breakpoint(job):
