@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from shapely.geometry import LineString, Point
@@ -320,7 +321,13 @@ def way_home(
     from_xy: tuple[float, float], last: Pass, home: tuple[float, float], problem: Problem, rz: float
 ) -> list[Segment]:
     """A clear way from ``from_xy`` (heading along ``last``) to ``home``; raises NoWayHome."""
-    return _Router(problem, rz).home(from_xy, last, home)
+    if _last_router[0] is not problem or _last_router[1] != rz:  # callers ask many times for one field
+        _last_router[:] = [problem, rz, _Router(problem, rz)]
+    router: _Router = _last_router[2]
+    return router.home(from_xy, last, home)
+
+
+_last_router: list[Any] = [None, None, None]
 
 
 def _check_fits(route: Route, problem: Problem) -> None:
