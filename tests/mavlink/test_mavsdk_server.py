@@ -31,7 +31,7 @@ def test_paper_mission_arrives_item_for_item():
     assert [_fields(g) for g in got] == [_fields(i) for i in items]
     for g, i in zip(got, items):
         for a, b in ((g.param1, i.param1), (g.param2, i.param2), (g.z, i.z)):
-            assert a == pytest.approx(b, rel=1e-6)
+            assert a == pytest.approx(b, rel=1e-6, nan_ok=True)  # PX4 pump items leave other actuators NaN
 
 
 def test_cli_upload_of_a_waypoints_file_with_autopilot_generic_through_a_lossy_relay(tmp_path):
