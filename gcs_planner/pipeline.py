@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from shapely.geometry import Polygon
@@ -174,6 +174,15 @@ class Stages:
         except PlanningError as exc:
             raise InputError(spec.source, exc.key or "[vehicle]", str(exc)) from None
 
+    def sortie(self, number: int) -> SortieMission:
+        """Sortie ``number`` (from 1) of the planned job, built and validated; InputError when none."""
+        job = self.sorties(self.plan().route)
+        if job is None:
+            raise InputError(self.spec.source, "[vehicle] tank_l", "missing (--sortie needs tank_l or flight_time_min)")
+        if not 1 <= number <= len(job.sorties):
+            raise InputError(self.spec.source, "--sortie", f"expected 1 to {len(job.sorties)}, got {number}")
+        return self.sortie_missions(replace(job, sorties=(job.sorties[number - 1],)))[0]
+
     def sortie_missions(self, job: SortieJob) -> tuple[SortieMission, ...]:
         """Each sortie's bundle, validated against the file's checks (none without an origin)."""
         checks = checks_for(self.spec) if self.spec.frame() is not None else None
@@ -210,11 +219,21 @@ def checks_for(spec: MissionSpec) -> Checks:
     )
 
 
-def load_bundle(path: str, autopilot: str | None = None) -> tuple[MissionBundle, Checks, MissionSpec | None]:
-    """A bundle from a .plan, a .waypoints or a mission file, with the checks that file supports."""
+def load_bundle(
+    path: str, autopilot: str | None = None, sortie: int | None = None
+) -> tuple[MissionBundle, Checks, MissionSpec | None]:
+    """A bundle from a .plan, a .waypoints or a mission file (or one of its sorties), with the
+    checks that file supports."""
     suffix = Path(path).suffix.lower()
+    if sortie is not None and suffix != ".toml":
+        raise InputError(path, "--sortie", "expected a mission file (.toml) to take a sortie of")
     if suffix == ".toml":
         spec = load_mission(path)
+        if sortie is not None:
+            m = Stages(spec).sortie(sortie)
+            if m.bundle is None:
+                raise InputError(path, "[mission] origin", "missing (needed to build the mission items)")
+            return m.bundle, checks_for(spec), spec
         planned = plan_mission(spec)
         if planned.bundle is None:
             raise InputError(path, "[mission] origin", "missing (needed to build the mission items)")

@@ -147,3 +147,19 @@ def test_against_ardupilot_sitl():
         r = gcs("upload", PAPER, "--port", sitl.url, "--wait", "30", "--json", timeout=300)
         assert r.returncode == 0, r.stderr
         assert json.loads(r.stdout)["verified"]
+
+
+def test_upload_one_sortie_of_a_split_job(sim, tmp_path):
+    """``upload MISSION.toml --sortie N`` puts exactly sortie N on the vehicle (as ``export --sortie N`` writes it)."""
+    job = tmp_path / "job.toml"
+    text = (ROOT / "missions" / "paper_sec4.toml").read_text()
+    job.write_text(text.replace("[vehicle]\n", "[vehicle]\ntank_l = 0.3\n", 1) + "\n[spray]\nrate_l_ha = 10\n")
+    exported = tmp_path / "s2.waypoints"
+    assert gcs("export", str(job), "--sortie", "2", "--format", "waypoints", "-o", str(exported)).returncode == 0
+    up = gcs("upload", str(job), "--sortie", "2", "--port", sim.url, "--json")
+    assert up.returncode == 0, up.stderr
+    assert json.loads(up.stdout)["verified"]
+    back = tmp_path / "back.waypoints"
+    assert gcs("download", "--port", sim.url, "-o", str(back)).returncode == 0
+    assert len(back.read_text().splitlines()) == len(exported.read_text().splitlines())
+    assert gcs("upload", str(job), "--sortie", "9", "--port", sim.url).returncode == 2

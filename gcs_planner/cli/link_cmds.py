@@ -66,6 +66,7 @@ def add_link_commands(sub: Any) -> None:
     _link_args(u)
     u.add_argument("--attempts", type=int, default=3, help="whole uploads before giving up (default 3)")
     u.add_argument("--force", action="store_true", help="upload even when validation finds problems")
+    u.add_argument("--sortie", type=int, metavar="N", help="upload sortie N of a mission file split into sorties")
     u.add_argument(
         "--autopilot",
         choices=tuple(PROFILES),
@@ -232,7 +233,7 @@ def _validated(bundle: Any, checks: Any, name: str, force: bool) -> None:
 def cmd_upload(args: argparse.Namespace) -> int:
     from ..pipeline import load_bundle
 
-    bundle, checks, _ = load_bundle(args.file, args.autopilot)
+    bundle, checks, _ = load_bundle(args.file, args.autopilot, args.sortie)
     _validated(bundle, checks, args.file, args.force)
     with _on_vehicle(args) as (link, vehicle):
         reports = _upload(args, bundle, link, vehicle)

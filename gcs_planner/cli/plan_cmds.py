@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from dataclasses import asdict, replace
+from dataclasses import asdict
 from pathlib import Path
 
 from ..core.route import STRATEGIES, Route
@@ -143,16 +143,6 @@ def _sortie_files(missions: tuple[SortieMission, ...]) -> dict[str, str]:
     return out
 
 
-def _sortie(stages: Stages, planned: Planned, number: int) -> SortieMission:
-    """Sortie ``number`` (from 1) of the planned job; InputError when there is no such sortie."""
-    job = stages.sorties(planned.route)
-    if job is None:
-        raise InputError(stages.spec.source, "[vehicle] tank_l", "missing (--sortie needs tank_l or flight_time_min)")
-    if not 1 <= number <= len(job.sorties):
-        raise InputError(stages.spec.source, "--sortie", f"expected 1 to {len(job.sorties)}, got {number}")
-    return stages.sortie_missions(replace(job, sorties=(job.sorties[number - 1],)))[0]
-
-
 def _rejected(source: str, findings: list[Finding]) -> ValidationFailed:
     """The error for a mission that fails its own validation: no mission file is handed out."""
     return ValidationFailed(
@@ -229,7 +219,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     spec = load_mission(args.mission)
     if args.sortie is not None:
         stages = Stages(spec)
-        m = _sortie(stages, stages.plan(), args.sortie)
+        m = stages.sortie(args.sortie)
         if m.bundle is None:
             raise InputError(spec.source, "[mission] origin", "missing (needed to export a mission in lat/lon)")
         if m.findings:  # never handed out, --force or not
