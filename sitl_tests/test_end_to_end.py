@@ -27,7 +27,17 @@ class SimProcess:
     def __init__(self, *extra: str) -> None:
         self.port = free_udp_port()
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "gcs_planner", "sim", "--port", f"udpin:127.0.0.1:{self.port}", *extra],
+            [
+                sys.executable,
+                "-m",
+                "gcs_planner",
+                "sim",
+                "--port",
+                f"udpin:127.0.0.1:{self.port}",
+                "--boot-delay",
+                "0",
+                *extra,
+            ],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
