@@ -383,9 +383,10 @@ def cmd_fly(args: argparse.Namespace) -> int:
             reports = _upload(args, bundle, link, vehicle)
             start_mission(link, vehicle)
             # wall time to wait: the planned flight (faster in the simulator), with room for climb,
-            # landing and a tracking slower than planned
+            # landing and ArduCopter's pace on densified arcs (each short leg starts and ends near
+            # rest: the paper mission flies in 4.4 times its planned time on SITL)
             pace = args.speedup if sim is not None else 1.0
-            wait_mission_end(link, vehicle, timeout_s=60.0 + 3.0 * planned.route.flight_time_s / pace)
+            wait_mission_end(link, vehicle, timeout_s=60.0 + 8.0 * planned.route.flight_time_s / pace)
     finally:
         if sim is not None:
             sim.stop()
