@@ -11,9 +11,6 @@ from pathlib import Path
 from ..core.route import STRATEGIES, Route
 from ..errors import InputError, ValidationFailed
 from ..fileio import write_text_atomic
-from ..formats.geojson import dump_geojson
-from ..formats.qgc_plan import dump_plan
-from ..formats.waypoints import dump_waypoints
 from ..mission.validate import Finding, validate_bundle
 from ..pipeline import Planned, Stages, checks_for, load_bundle, plan_mission
 from ..report import PlanReport, comparison_rows, turning_rows
@@ -25,18 +22,23 @@ __all__ = ["cmd_plan", "cmd_compare", "cmd_export", "cmd_validate", "EXPORTS"]
 EXPORTS = ("plan", "waypoints", "geojson")
 
 
-def _mission_files(planned: Planned) -> dict[str, str]:
-    """The mission in every export format (empty without an origin)."""
+def _mission_files(planned: Planned, formats: tuple[str, ...] = EXPORTS) -> dict[str, str]:
+    """The mission in each of ``formats`` (empty without an origin)."""
     b, spec = planned.bundle, planned.spec
     frame = spec.frame()
     if b is None or frame is None:
         return {}
+    from ..formats.geojson import dump_geojson  # the writers load only when a file is written
+    from ..formats.qgc_plan import dump_plan
+    from ..formats.waypoints import dump_waypoints
+
     problem = spec.problem()
-    return {
-        "plan": dump_plan(b),
-        "waypoints": dump_waypoints(b),
-        "geojson": dump_geojson(planned.route, frame, b, problem.field, problem.flight_area),
+    dumps = {
+        "plan": lambda: dump_plan(b),
+        "waypoints": lambda: dump_waypoints(b),
+        "geojson": lambda: dump_geojson(planned.route, frame, b, problem.field, problem.flight_area),
     }
+    return {name: dumps[name]() for name in formats}
 
 
 def _write_out(out_dir: str, files: dict[str, str]) -> None:
@@ -69,7 +71,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
         optimal=optimal,
         warnings=spec.warnings,
     ).to_json()
-    files = _mission_files(planned)
     findings = []
     if planned.bundle is not None and planned.fence is not None:
         findings = validate_bundle(planned.bundle, checks_for(spec))
@@ -85,8 +86,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.plot:
         _picture(args.plot, planned, report)
     refused = bool(findings) and not args.force
-    if refused:
-        files = {}  # a mission its own checks reject is not handed out (report.json says why)
+    # the mission files are written only with --out, and not at all for a mission its own checks
+    # reject (report.json says why)
+    files = _mission_files(planned) if args.out and not refused else {}
     if args.out:
         names = {"plan": "mission.plan", "waypoints": "mission.waypoints", "geojson": "plan.geojson"}
         out = {names[k]: v for k, v in files.items()}
@@ -185,7 +187,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def cmd_export(args: argparse.Namespace) -> int:
     spec = load_mission(args.mission)
     planned = plan_mission(spec)
-    files = _mission_files(planned)
+    files = _mission_files(planned, (args.format,))
     if not files or planned.bundle is None:
         raise InputError(spec.source, "[mission] origin", "missing (needed to export a mission in lat/lon)")
     findings = validate_bundle(planned.bundle, checks_for(spec))

@@ -24,6 +24,9 @@ __all__ = [
 ]
 
 
+_TWO_PI = 2 * math.pi
+
+
 @dataclass(frozen=True, slots=True)
 class Line:
     """A straight segment from ``start`` to ``end`` (metres)."""
@@ -134,12 +137,17 @@ class Arc:
 
     def distance_to(self, p: tuple[float, float]) -> float:
         """Euclidean distance from ``p`` to the closest point of the arc."""
-        dx, dy = p[0] - self.center[0], p[1] - self.center[1]
+        # contains_angle inlined: route conversion asks this for every arc and zone
+        px, py = p
+        dx, dy = px - self.center[0], py - self.center[1]
         dc = math.hypot(dx, dy)
-        if dc > 0.0 and self.contains_angle(math.atan2(dy, dx)):
-            return abs(dc - self.radius_m)
+        if dc > 0.0:
+            sweep = self.sweep_rad
+            rel = (math.atan2(dy, dx) - self.start_angle_rad) * (1 if sweep >= 0.0 else -1)
+            if rel % _TWO_PI <= abs(sweep) + 1e-12:
+                return abs(dc - self.radius_m)
         s, e = self.start, self.end
-        return min(math.hypot(p[0] - s[0], p[1] - s[1]), math.hypot(p[0] - e[0], p[1] - e[1]))
+        return min(math.hypot(px - s[0], py - s[1]), math.hypot(px - e[0], py - e[1]))
 
     def transformed(self, origin: tuple[float, float], u: tuple[float, float]) -> Arc:
         """This arc mapped from a frame with axis ``u`` at ``origin`` to the parent frame."""

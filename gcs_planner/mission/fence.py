@@ -83,6 +83,43 @@ def plan_fence(
     return FencePlan(inclusion, exclusions, tuple(circles), tuple(sorted(left_out)))
 
 
+class _VertexGrid:
+    """Counts of the route's vertices on a grid, with prefix sums: whether a circle surely holds one.
+
+    A vertex in a cell wholly inside the square inscribed in a circle lies within the circle, so
+    the route comes that close; the exact distance is needed only for circles where no such cell
+    holds a vertex (near a route that passes every few metres, few do).
+    """
+
+    def __init__(self, xy: np.ndarray, max_cells: int = 4_000_000) -> None:
+        self.lo = xy.min(axis=0)
+        span = np.maximum(xy.max(axis=0) - self.lo, 1e-9)
+        self.cell = max(0.25, float(math.sqrt(span[0] * span[1] / max_cells)), float(max(span) / 20_000))
+        self.shape = (np.floor(span / self.cell).astype(int) + 1)[::-1]  # rows (y), columns (x)
+        ix, iy = np.floor((xy - self.lo) / self.cell).astype(int).T
+        counts = np.bincount(iy * self.shape[1] + ix, minlength=int(self.shape[0] * self.shape[1]))
+        self.sums = np.zeros((self.shape[0] + 1, self.shape[1] + 1), dtype=np.int64)
+        self.sums[1:, 1:] = counts.reshape(self.shape).cumsum(axis=0).cumsum(axis=1)
+
+    def holds_vertex(self, centre: np.ndarray, radius: np.ndarray) -> np.ndarray:
+        """True where a route vertex lies surely within ``radius`` of ``centre`` (rows)."""
+        half = 0.999 * radius / math.sqrt(2.0)  # the inscribed square, a little smaller
+        rel = (centre - self.lo) / self.cell
+        h = (half / self.cell)[:, None]
+        first = np.clip(np.ceil(rel - h), 0, self.shape[::-1]).astype(int)  # first whole cell (x, y)
+        stop = np.clip(np.floor(rel + h), 0, self.shape[::-1]).astype(int)  # one past the last
+        stop = np.maximum(stop, first)
+        s = self.sums
+        n: np.ndarray = (
+            s[stop[:, 1], stop[:, 0]]
+            - s[first[:, 1], stop[:, 0]]
+            - s[stop[:, 1], first[:, 0]]
+            + s[first[:, 1], first[:, 0]]
+        )
+        held: np.ndarray = n > 0
+        return held
+
+
 def _merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int) -> list[FenceCircle]:
     """Merge the pair with the smallest covering circle that stays clear of the route, until at
     most ``budget`` circles are left or no pair can merge.
@@ -96,6 +133,7 @@ def _merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int
     route = LineString(route_xy) if len(route_xy) > 1 else None
     if route is not None:
         shapely.prepare(route)
+    grid = _VertexGrid(route_xy) if route is not None else None
     alive: dict[int, FenceCircle] = dict(enumerate(circles))  # rank (list position order) -> circle
     xy = np.array([c.center for c in circles])
     r = np.array([c.radius_m for c in circles])
@@ -120,12 +158,14 @@ def _merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int
             xy[a],
             np.where((dd + r[a] <= r[b])[:, None], xy[b], xy[a] + t * (xy[b] - xy[a])),
         )
-        if route is None:
+        if route is None or grid is None:
             return np.ones(hi - lo, dtype=bool)
-        pts = shapely.points(centre)
-        out: np.ndarray = ~shapely.dwithin(route, pts, big - 1e-9)  # surely not clear where the route is this close
-        maybe = np.flatnonzero(out)
-        out[maybe] = shapely.distance(route, pts[maybe]) >= big[maybe]  # exactly on the edge counts as clear
+        out = ~grid.holds_vertex(centre, big)  # a vertex well inside: surely not clear
+        left = np.flatnonzero(out)
+        pts = shapely.points(centre[left])
+        out[left] = ~shapely.dwithin(route, pts, big[left] - 1e-9)  # surely not clear where the route is this close
+        maybe = left[out[left]]
+        out[maybe] = shapely.distance(route, shapely.points(centre[maybe])) >= big[maybe]  # on the edge: clear
         return out
 
     while len(alive) > budget:

@@ -134,18 +134,24 @@ def _positions(items: tuple[MissionItem, ...], checks: Checks) -> list[Finding]:
 
 def _flight_points(b: MissionBundle, frame: LocalFrame) -> list[tuple[MissionItem, tuple[float, float], float]]:
     """(item, local position, arc angle deg or 0) of every item the vehicle flies to, home first."""
-    home = frame.to_local(np.array([[b.home_lat_deg, b.home_lon_deg]]))[0]
-    pts: list[tuple[MissionItem, tuple[float, float], float]] = []
     start = 1 if b.profile.home_at_seq0 else 0
-    for it in b.mission[start:]:
-        if it.command in (Cmd.NAV_WAYPOINT, Cmd.NAV_ARC_WAYPOINT, Cmd.NAV_LAND, Cmd.NAV_TAKEOFF):
-            xy = frame.to_local(np.array([[it.lat_deg, it.lon_deg]]))[0]
-            pts.append((it, (float(xy[0]), float(xy[1])), it.param1 if it.command == Cmd.NAV_ARC_WAYPOINT else 0.0))
-        elif it.command == Cmd.NAV_RETURN_TO_LAUNCH:
-            pts.append((it, (float(home[0]), float(home[1])), 0.0))
+    flies = (Cmd.NAV_WAYPOINT, Cmd.NAV_ARC_WAYPOINT, Cmd.NAV_LAND, Cmd.NAV_TAKEOFF, Cmd.NAV_RETURN_TO_LAUNCH)
+    flown = [it for it in b.mission[start:] if it.command in flies]
+    # home and every position in one projection call (each point is projected on its own either way)
+    latlon = [(b.home_lat_deg, b.home_lon_deg)] + [
+        (it.lat_deg, it.lon_deg) for it in flown if it.command != Cmd.NAV_RETURN_TO_LAUNCH
+    ]
+    local = [(float(x), float(y)) for x, y in frame.to_local(np.array(latlon))]
+    home, at = local[0], iter(local[1:])
+    pts: list[tuple[MissionItem, tuple[float, float], float]] = []
+    for it in flown:
+        if it.command == Cmd.NAV_RETURN_TO_LAUNCH:
+            pts.append((it, home, 0.0))
+        else:
+            pts.append((it, next(at), it.param1 if it.command == Cmd.NAV_ARC_WAYPOINT else 0.0))
     if not b.mission:
         return []
-    return [(b.mission[0], (float(home[0]), float(home[1])), 0.0), *pts]
+    return [(b.mission[0], home, 0.0), *pts]
 
 
 def _leg_line(a: tuple[float, float], b: tuple[float, float], arc_deg: float) -> LineString:

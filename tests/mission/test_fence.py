@@ -79,3 +79,38 @@ def test_merging_picks_the_same_circles_as_a_scan_of_every_pair():
     got = _merge_circles([FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones], route, 12)
     assert 12 < len(want) < 40, "some pairs merge, others cannot: the route is in the way"
     assert [(c.zones, c.radius_m) for c in got] == [(c.zones, pytest.approx(c.radius_m, abs=1e-12)) for c in want]
+
+
+def _dense(corners, step_m=0.05):
+    """A polyline through ``corners`` sampled every ``step_m``, as a route's points are."""
+    pts = [
+        np.linspace(a, b, max(2, int(math.dist(a, b) / step_m)), endpoint=False) for a, b in zip(corners, corners[1:])
+    ]
+    return np.vstack([*pts, [corners[-1]]])
+
+
+def test_vertex_grid_claims_a_vertex_only_where_one_lies_within_the_radius():
+    from gcs_planner.mission.fence import _VertexGrid
+
+    rng = np.random.default_rng(3)
+    xy = rng.uniform(0, 50, (400, 2))
+    grid = _VertexGrid(xy)
+    centre = rng.uniform(-10, 60, (3000, 2))
+    radius = rng.uniform(0.01, 8.0, 3000)
+    nearest = np.min(np.hypot(*(centre[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)), axis=1)
+    held = grid.holds_vertex(centre, radius)
+    assert not np.any(held & (nearest > radius)), "a claimed vertex is always truly within the radius"
+    assert held.sum() > 0.5 * (nearest < 0.5 * radius).sum(), "and most circles well around a vertex are caught"
+
+
+def test_merging_along_a_densely_sampled_route_matches_the_scan():
+    rng = np.random.default_rng(11)
+    zones = tuple(
+        Zone(f"Z{i}", (float(rng.uniform(0, 120)), float(rng.uniform(0, 120))), float(rng.uniform(0.5, 3.0)))
+        for i in range(40)
+    )
+    route = _dense([(0.0, 30.0), (120.0, 30.0), (120.0, 90.0), (0.0, 90.0)])
+    want = _merge_by_scan(zones, route, 12)
+    got = _merge_circles([FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones], route, 12)
+    assert 12 < len(want) < 40
+    assert [(c.zones, c.radius_m) for c in got] == [(c.zones, pytest.approx(c.radius_m, abs=1e-12)) for c in want]
