@@ -14,8 +14,6 @@ from .core.route import Route, plan_route
 from .core.segments import Line
 from .core.spray import apply_spray_control
 from .errors import InputError, PlanningError
-from .formats.qgc_plan import load_plan
-from .formats.waypoints import load_waypoints
 from .mission.build import build_bundle
 from .mission.bundle import MissionBundle
 from .mission.fence import FencePlan
@@ -189,6 +187,9 @@ def load_bundle(path: str, autopilot: str | None = None) -> tuple[MissionBundle,
         text = Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(path, "file", f"cannot read ({getattr(exc, 'strerror', None) or exc})") from None
+    from .formats.qgc_plan import load_plan  # the readers load only when a file is read
+    from .formats.waypoints import load_waypoints
+
     if suffix == ".plan":
         bundle = load_plan(text, path, PROFILES[autopilot] if autopilot else None)
     elif suffix == ".waypoints":

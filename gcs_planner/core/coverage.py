@@ -9,7 +9,7 @@ arc tighter than r_p sweeps its inner side more than once; that self-overlap is 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from dataclasses import field as _field
 
@@ -30,6 +30,7 @@ __all__ = [
     "LocalClip",
     "target_area",
     "measure_coverage",
+    "skip_area",
 ]
 
 _GROUP = 16  # polygons intersected with one local cut of a large geometry
@@ -187,6 +188,46 @@ def areas_within(polys: np.ndarray, geom: BaseGeometry, inner: np.ndarray | None
     return out
 
 
+class _NewCover:
+    """The spraying pieces pass by pass in flight order, and what each pass newly covers.
+
+    What a pass newly covers is its swath on the target less the earlier swaths it meets (an
+    STRtree finds them), so no step works on the whole field's union at once.
+    """
+
+    def __init__(self, target: BaseGeometry, pieces: Sequence[tuple[int, Segment]], spray_radius_m: float) -> None:
+        kept = [(k, seg) for k, seg in pieces if seg.length_m > 1e-9]
+        self.polys = footprints([seg for _, seg in kept], spray_radius_m)
+        self.by_pass: dict[int, list[int]] = {}
+        for i, (k, _) in enumerate(kept):
+            self.by_pass.setdefault(k, []).append(i)
+        self.order = list(self.by_pass)
+        self.mines = np.array([shapely.union_all(self.polys[self.by_pass[k]]) for k in self.order], dtype=object)
+        self.tree = shapely.STRtree(self.mines) if len(self.mines) else None
+        self.target = LocalClip(target)
+
+    def each(self) -> Iterator[tuple[int, BaseGeometry, BaseGeometry, BaseGeometry, BaseGeometry | None, float]]:
+        """Per pass: (pass index, its swath, the target in its box, its swath on the target, the
+        union of the earlier swaths it meets or None, the area of the latter two in common)."""
+        for j, k in enumerate(self.order):
+            mine = self.mines[j]
+            t_here = self.target.box(*mine.bounds)
+            mine_t = shapely.intersection(mine, t_here)
+            hits = self.tree.query(mine, predicate="intersects") if self.tree is not None else []
+            earlier = [i for i in hits if i < j]
+            prior = shapely.union_all(self.mines[earlier]) if earlier else None
+            again = shapely.intersection(mine_t, prior).area if prior is not None else 0.0
+            yield k, mine, t_here, mine_t, prior, again
+
+
+def skip_area(target: BaseGeometry, pieces: Sequence[tuple[int, Segment]], spray_radius_m: float) -> float:
+    """The ``skip_area_m2`` of ``measure_coverage`` alone (the same sums, nothing else)."""
+    covered = 0.0
+    for _, _, _, mine_t, _, again in _NewCover(target, pieces, spray_radius_m).each():
+        covered += mine_t.area - again
+    return max(0.0, float(target.area) - covered)
+
+
 def measure_coverage(
     field: Polygon,
     target: BaseGeometry,
@@ -199,35 +240,22 @@ def measure_coverage(
     ``strips``: each pass's nominal swath (its pre-planned line buffered by r_p), to tell per pass
     what it left unsprayed.
 
-    Every figure is an exact area of swath polygons, summed pass by pass in flight order: what a
-    pass newly covers is its swath on the target less the earlier swaths it meets (an STRtree
-    finds them), so no step works on the whole field's union at once.
+    Every figure is an exact area of swath polygons, summed pass by pass in flight order (see
+    ``_NewCover``).
     """
-    kept = [(k, seg) for k, seg in pieces if seg.length_m > 1e-9]
-    polys = footprints([seg for _, seg in kept], spray_radius_m)
-    by_pass: dict[int, list[int]] = {}
-    for i, (k, _) in enumerate(kept):
-        by_pass.setdefault(k, []).append(i)
-    order = list(by_pass)
-    mines = np.array([shapely.union_all(polys[by_pass[k]]) for k in order], dtype=object)
-    tree = shapely.STRtree(mines) if len(mines) else None
-    local_target, local_field = LocalClip(target), LocalClip(field)
+    cover = _NewCover(target, pieces, spray_radius_m)
+    polys, by_pass, mines, tree = cover.polys, cover.by_pass, cover.mines, cover.tree
+    local_target, local_field = cover.target, LocalClip(field)
     layers = covered = outside_total = 0.0
     per_pass = []
-    for j, k in enumerate(order):
-        mine = mines[j]
+    for k, mine, t_here, mine_t, prior, again in cover.each():
         box = mine.bounds
-        t_here = local_target.box(*box)
         area_layers = float(areas_within(polys[by_pass[k]], t_here).sum())
-        mine_t = shapely.intersection(mine, t_here)
-        earlier = [i for i in (tree.query(mine, predicate="intersects") if tree is not None else []) if i < j]
-        prior = shapely.union_all(mines[earlier]) if earlier else Polygon()
-        again = shapely.intersection(mine_t, prior).area if earlier else 0.0
         out_here = shapely.difference(mine, local_field.box(*box))
         per_pass.append([k, mine_t.area, area_layers - mine_t.area + again, out_here.area])
         layers += area_layers
         covered += mine_t.area - again
-        outside_total += out_here.area - (shapely.intersection(out_here, prior).area if earlier else 0.0)
+        outside_total += out_here.area - (shapely.intersection(out_here, prior).area if prior is not None else 0.0)
     total = float(target.area)
     passes = []
     for k, sprayed, ov, out in per_pass:

@@ -27,7 +27,7 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from .coverage import LocalClip, areas_within, footprints, measure_coverage
+from .coverage import LocalClip, areas_within, footprints, skip_area
 from .modes import SprayMode
 from .route import Route, RouteSegment
 from .segments import Arc, Segment, bounds, points_along, split_segment
@@ -127,7 +127,7 @@ def apply_spray_control(
             if pass_skip_m2 is not None:
                 return pass_skip_m2
             spraying = [(r.pass_index or 0, r.segment) for r in pieces if r.kind == "pass"]
-            return measure_coverage(field, target, spraying, spray_radius_m).skip_area_m2
+            return skip_area(target, spraying, spray_radius_m)
 
         section = _Section(field, target, spray_radius_m, control, pass_skip)
     for b0, b1 in blocks:
@@ -307,12 +307,12 @@ class _Section:
         box = (x0 - pad, y0 - pad, x1 + pad, y1 + pad)
         target, field = self.target.box(*box), self.field.box(*box)
         # only neighbouring passes can have sprayed under this one's boom
-        reach = shapely.union_all(footprints(segs, pad))
-        shapely.prepare(reach)
+        # (the pieces' padded swaths each: one of them meets a swath exactly when their union does)
+        reach = footprints(segs, pad)
         earlier = [
             g
             for g, (a, b, c, d) in zip(self.done, self.done_bounds)
-            if a <= box[2] and c >= box[0] and b <= box[3] and d >= box[1] and reach.intersects(g)
+            if a <= box[2] and c >= box[0] and b <= box[3] and d >= box[1] and shapely.intersects(reach, g).any()
         ]
         remaining = target.difference(shapely.union_all(earlier)) if earlier else target
         cell = 2 * r_p * step
