@@ -1,12 +1,14 @@
 """Benchmark: every stage of `gcs-plan plan` from the paper's field to a 5 km² one.
 
-Run: python bench/pipeline.py [--cases paper,20ha,km,km1000,5km2] [--json FILE]
+Run: python bench/pipeline.py [--cases paper,20ha,km,km1000,5km2] [--repeat N] [--json FILE]
 
 Each case runs in its own process (so that its peak memory is its own) and times, once the
 mission file is parsed: the route, spray control, coverage, the mission build (items, fence,
 rally) and validation, and the whole (route to validation). Beside them the route of the same
 field without obstacles, timed in the same process: ``ratio`` is whole / that route. Peak memory
 is the process's peak resident set (ru_maxrss: interpreter, numpy, shapely and GEOS included).
+Times are wall clock (perf_counter); ``cpu`` is the whole's process CPU time (process_time), the
+steadier figure on a machine shared with other work. ``--repeat N`` keeps each time's minimum.
 Growth exponents come from the bare squares (20 ha, 1 km², 5 km², same vehicle) and from the
 1 km² square with 250 and 1,000 trees: log(t2 / t1) / log(x2 / x1).
 
@@ -89,14 +91,15 @@ def run_case(name: str) -> dict[str, Any]:
     spec = parse_mission(data, name, ROOT / "missions")
     bare = parse_mission({**data, "obstacles": []}, name, ROOT / "missions")
     t: dict[str, float] = {}
+    cpu: dict[str, float] = {}
 
     def timed(key: str, fn: Any, *args: Any) -> Any:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn(*args)
-        t[key] = time.perf_counter() - t0
+        t[key], cpu[key] = time.perf_counter() - t0, time.process_time() - c0
         return out
 
-    t_all = time.perf_counter()
+    t_all, c_all = time.perf_counter(), time.process_time()
     stages = Stages(spec)
     route = timed("route", stages.route)
     p = stages.problem
@@ -105,7 +108,7 @@ def run_case(name: str) -> dict[str, Any]:
     cov = timed("coverage", coverage_of, spec, sprayed, stages.target, p)
     built = timed("mission", stages.mission, sprayed)
     findings = timed("validate", validate_bundle, built[0], checks_for(spec)) if built else []
-    whole = time.perf_counter() - t_all
+    whole, whole_cpu = time.perf_counter() - t_all, time.process_time() - c_all
     t0 = time.perf_counter()
     Stages(bare).route()
     bare_s = time.perf_counter() - t0
@@ -120,12 +123,27 @@ def run_case(name: str) -> dict[str, Any]:
         "mission_items": len(built[0].mission) if built else 0,
         "findings": len(findings),
         "stages_s": t,
+        "stages_cpu_s": cpu,
         "whole_s": whole,
+        "whole_cpu_s": whole_cpu,
         "bare_route_s": bare_s,
         "ratio": whole / bare_s,
         "f2c": whole / F2C_BARE_KM2_S if name == "km" else None,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }
+
+
+def _fastest(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """One row from repeated runs of a case: each time (stage, whole, bare route) its minimum."""
+    row = dict(runs[0])
+    for key in ("stages_s", "stages_cpu_s"):
+        row[key] = {s: min(r[key][s] for r in runs) for s in runs[0][key]}
+    for key in ("whole_s", "whole_cpu_s", "bare_route_s"):
+        row[key] = min(r[key] for r in runs)
+    row["ratio"] = row["whole_s"] / row["bare_route_s"]
+    row["f2c"] = row["whole_s"] / F2C_BARE_KM2_S if row["case"] == "km" else None
+    row["runs"] = len(runs)
+    return row
 
 
 def _exponent(rows: dict[str, dict[str, Any]], a: str, b: str, x: str) -> float | None:
@@ -140,6 +158,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default=",".join(CASES), help="comma-separated: " + ", ".join(CASES))
     ap.add_argument("--json", help="also write the results to this file")
+    ap.add_argument("--repeat", type=int, default=1, help="run each case N times, keep each time's minimum")
     ap.add_argument("--one", help=argparse.SUPPRESS)  # child process: one case, JSON on stdout
     args = ap.parse_args()
     if args.one:
@@ -147,16 +166,21 @@ def main() -> int:
         return 0
     rows: dict[str, dict[str, Any]] = {}
     head = f"{'case':8} {'ha':>7} {'obst':>5} " + " ".join(f"{s:>8}" for s in STAGES)
-    print(head + f" {'whole':>8} {'bare rt':>8} {'ratio':>6} {'MB':>6}")
+    print(head + f" {'whole':>8} {'cpu':>8} {'bare rt':>8} {'ratio':>6} {'MB':>6}")
     for name in args.cases.split(","):
-        out = subprocess.run(
-            [sys.executable, __file__, "--one", name], capture_output=True, text=True, check=True
-        ).stdout
-        r = rows[name] = json.loads(out)
+        runs = [
+            json.loads(
+                subprocess.run(
+                    [sys.executable, __file__, "--one", name], capture_output=True, text=True, check=True
+                ).stdout
+            )
+            for _ in range(args.repeat)
+        ]
+        r = rows[name] = _fastest(runs)
         cells = " ".join(f"{r['stages_s'].get(s, 0.0):8.3f}" for s in STAGES)
         print(
             f"{name:8} {r['area_m2'] / 1e4:7.1f} {r['obstacles']:5d} {cells} {r['whole_s']:8.3f} "
-            f"{r['bare_route_s']:8.3f} {r['ratio']:6.2f} {r['peak_rss_mb']:6.0f}"
+            f"{r['whole_cpu_s']:8.3f} {r['bare_route_s']:8.3f} {r['ratio']:6.2f} {r['peak_rss_mb']:6.0f}"
         )
     growth = {
         "area_20ha_to_1km2": _exponent(rows, "sq20ha", "km", "area_m2"),

@@ -10,13 +10,35 @@ from shapely.geometry import LineString, Polygon, box
 from shapely.prepared import prep
 
 from .obstacles import Zone
-from .segments import Segment, bounds, sample_path
+from .segments import Arc, Line, Segment, bounds, sample_path
 
 __all__ = ["ClearanceChecker", "Violation"]
 
 # Arcs are sampled this finely for the containment test; the area is shrunk by the same amount,
 # so a bulge between samples cannot poke outside unnoticed.
 _CONTAIN_TOL_M = 0.01
+# a zone is passed over when a lower bound of its distance clears it by this much more (far above
+# the rounding of either figure): only zones that cannot be violated are skipped
+_BOUND_SLACK_M = 1e-7
+
+
+def _lower_bound(segments: Sequence[Segment], points: np.ndarray) -> np.ndarray:
+    """A lower bound of each point's distance to ``segments``, in bulk: exact to the lines, and to
+    each arc's whole circle."""
+    lines = np.array([(*s.start, *s.end) for s in segments if isinstance(s, Line)], dtype=float).reshape(-1, 4)
+    arcs = np.array([(*s.center, s.radius_m) for s in segments if isinstance(s, Arc)], dtype=float).reshape(-1, 3)
+    px, py = points[:, 0:1], points[:, 1:2]
+    best = np.full(len(points), np.inf)
+    if len(lines):
+        x0, y0, x1, y1 = lines.T
+        dx, dy = x1 - x0, y1 - y0
+        den = dx * dx + dy * dy
+        t = np.clip(((px - x0) * dx + (py - y0) * dy) / np.where(den > 0.0, den, 1.0), 0.0, 1.0)
+        best = np.minimum(best, np.hypot(x0 + t * dx - px, y0 + t * dy - py).min(axis=1))
+    if len(arcs):
+        cx, cy, r = arcs.T
+        best = np.minimum(best, np.abs(np.hypot(px - cx, py - cy) - r).min(axis=1))
+    return best
 
 
 @dataclass(frozen=True, slots=True)
@@ -46,6 +68,8 @@ class ClearanceChecker:
         m = self._max_r
         cx, cy = self._centers[:, 0], self._centers[:, 1]
         near = np.flatnonzero((cx >= x0 - m) & (cx <= x1 + m) & (cy >= y0 - m) & (cy <= y1 + m))
+        if len(near) > 1:
+            near = near[_lower_bound(segments, self._centers[near]) < self._radii[near] - self._tol + _BOUND_SLACK_M]
         for i in near:
             if i == skip:
                 continue

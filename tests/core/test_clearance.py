@@ -1,0 +1,49 @@
+"""Clearance checks: the bulk lower bound never hides a zone the exact check would find."""
+
+import numpy as np
+from shapely.geometry import box
+
+from gcs_planner.core.clearance import ClearanceChecker, _lower_bound
+from gcs_planner.core.obstacles import Zone
+from gcs_planner.core.segments import Arc, Line
+
+
+def _path(rng):
+    """Random lines and arcs, some of them degenerate (a zero-length line)."""
+    out = []
+    for _ in range(6):
+        if rng.uniform() < 0.5:
+            a = tuple(rng.uniform(0, 40, 2))
+            out.append(Line(a, a if rng.uniform() < 0.1 else tuple(rng.uniform(0, 40, 2))))
+        else:
+            out.append(Arc(tuple(rng.uniform(0, 40, 2)), rng.uniform(0.5, 8), rng.uniform(-3, 3), rng.uniform(-6, 6)))
+    return out
+
+
+def test_lower_bound_is_at_most_the_exact_distance():
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        segs = _path(rng)
+        pts = rng.uniform(-10, 50, (200, 2))
+        exact = np.array([min(s.distance_to((float(x), float(y))) for s in segs) for x, y in pts])
+        assert np.all(_lower_bound(segs, pts) <= exact + 1e-12)
+
+
+def test_zone_violation_matches_a_check_of_every_zone():
+    rng = np.random.default_rng(6)
+    outcomes = set()
+    for _ in range(50):
+        segs = _path(rng)
+        zones = [Zone(f"Z{i}", tuple(rng.uniform(0, 40, 2)), float(rng.uniform(0.2, 1.5))) for i in range(6)]
+        got = ClearanceChecker(zones, box(-100, -100, 100, 100)).zone_violation(segs)
+        want = next(
+            (
+                (i, d - z.radius_m)
+                for i, z in enumerate(zones)
+                if (d := min(s.distance_to(z.center) for s in segs)) < z.radius_m - 1e-9
+            ),
+            None,
+        )
+        assert (got.zone_index, got.clearance_m) == want if want else got is None
+        outcomes.add(got is None)
+    assert outcomes == {True, False}, "paths that enter a zone and paths that clear them all"
