@@ -91,15 +91,18 @@ class _VertexGrid:
     holds a vertex (near a route that passes every few metres, few do).
     """
 
-    def __init__(self, xy: np.ndarray, max_cells: int = 4_000_000) -> None:
+    def __init__(self, xy: np.ndarray, max_cells: int = 1_000_000, every: int = 4) -> None:
+        # every few vertices are enough (the route is sampled every few centimetres): any vertex
+        # counted is one of the route's, so a circle found to hold one surely does
+        xy = xy[::every]
         self.lo = xy.min(axis=0)
         span = np.maximum(xy.max(axis=0) - self.lo, 1e-9)
-        self.cell = max(0.25, float(math.sqrt(span[0] * span[1] / max_cells)), float(max(span) / 20_000))
+        self.cell = max(0.25, float(math.sqrt(span[0] * span[1] / max_cells)), float(max(span) / 10_000))
         self.shape = (np.floor(span / self.cell).astype(int) + 1)[::-1]  # rows (y), columns (x)
-        ix, iy = np.floor((xy - self.lo) / self.cell).astype(int).T
-        counts = np.bincount(iy * self.shape[1] + ix, minlength=int(self.shape[0] * self.shape[1]))
-        self.sums = np.zeros((self.shape[0] + 1, self.shape[1] + 1), dtype=np.int64)
-        self.sums[1:, 1:] = counts.reshape(self.shape).cumsum(axis=0).cumsum(axis=1)
+        cells = np.floor((xy - self.lo) / self.cell).astype(np.int64)
+        counts = np.bincount(cells[:, 1] * self.shape[1] + cells[:, 0], minlength=int(self.shape[0] * self.shape[1]))
+        self.sums = np.zeros((self.shape[0] + 1, self.shape[1] + 1), dtype=np.int32)
+        self.sums[1:, 1:] = counts.reshape(self.shape).cumsum(axis=0, dtype=np.int32).cumsum(axis=1, dtype=np.int32)
 
     def holds_vertex(self, centre: np.ndarray, radius: np.ndarray) -> np.ndarray:
         """True where a route vertex lies surely within ``radius`` of ``centre`` (rows)."""
