@@ -228,3 +228,17 @@ def test_compare_plans_each_route_once_and_builds_no_mission(monkeypatch, capsys
     # three turning strategies (their fastest is "auto") and the traditional detours
     assert calls == {"route": 4, "build": 0, "spray": 4}
     assert capsys.readouterr().out.startswith("{")
+
+
+@pytest.mark.parametrize("name", ["farmyard", "twenty_ha"])
+def test_skip_area_is_the_coverage_skip_exactly(name):
+    """Section control's skip budget comes from ``skip_area``: the same sums as the full coverage."""
+    from gcs_planner.core.coverage import skip_area
+
+    stages = Stages(load_mission(MISSIONS / f"{name}.toml"))
+    route = stages.route()
+    pieces = [(r.pass_index or 0, r.segment) for r in route.segments if r.kind == "pass"]
+    r_p = stages.problem.spray_radius_m
+    full = measure_coverage(stages.problem.field, stages.target, pieces, r_p)
+    assert full.skip_area_m2 > 0.0
+    assert skip_area(stages.target, pieces, r_p) == full.skip_area_m2
