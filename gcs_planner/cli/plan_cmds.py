@@ -11,9 +11,6 @@ from pathlib import Path
 from ..core.route import STRATEGIES, Route
 from ..errors import InputError, ValidationFailed
 from ..fileio import write_text_atomic
-from ..formats.geojson import dump_geojson
-from ..formats.qgc_plan import dump_plan
-from ..formats.waypoints import dump_waypoints
 from ..mission.sorties import SortieMission
 from ..mission.validate import Finding, validate_bundle
 from ..pipeline import Planned, Stages, checks_for, load_bundle, plan_mission
@@ -26,18 +23,23 @@ __all__ = ["cmd_plan", "cmd_compare", "cmd_export", "cmd_validate", "EXPORTS"]
 EXPORTS = ("plan", "waypoints", "geojson")
 
 
-def _mission_files(planned: Planned) -> dict[str, str]:
-    """The mission in every export format (empty without an origin)."""
+def _mission_files(planned: Planned, formats: tuple[str, ...] = EXPORTS) -> dict[str, str]:
+    """The mission in each of ``formats`` (empty without an origin)."""
     b, spec = planned.bundle, planned.spec
     frame = spec.frame()
     if b is None or frame is None:
         return {}
+    from ..formats.geojson import dump_geojson  # the writers load only when a file is written
+    from ..formats.qgc_plan import dump_plan
+    from ..formats.waypoints import dump_waypoints
+
     problem = spec.problem()
-    return {
-        "plan": dump_plan(b),
-        "waypoints": dump_waypoints(b),
-        "geojson": dump_geojson(planned.route, frame, b, problem.field, problem.flight_area),
+    dumps = {
+        "plan": lambda: dump_plan(b),
+        "waypoints": lambda: dump_waypoints(b),
+        "geojson": lambda: dump_geojson(planned.route, frame, b, problem.field, problem.flight_area),
     }
+    return {name: dumps[name]() for name in formats}
 
 
 def _write_out(out_dir: str, files: dict[str, str]) -> None:
@@ -71,7 +73,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
         optimal=optimal,
         warnings=spec.warnings,
     ).to_json()
-    files = _mission_files(planned)
     findings = []
     if planned.bundle is not None and planned.fence is not None:
         findings = validate_bundle(planned.bundle, checks_for(spec))
@@ -97,8 +98,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.plot:
         _picture(args.plot, planned, report)
     refused = bool(findings) and not args.force
-    if refused or too_long:
-        files = {}  # a mission its own checks reject is not handed out (report.json says why)
+    # the mission files are written only with --out, and not at all for a mission its own checks
+    # reject or one beyond the autopilot's capacity (report.json says why; the sorties fly it)
+    files = _mission_files(planned) if args.out and not (refused or too_long) else {}
     if args.out:
         names = {"plan": "mission.plan", "waypoints": "mission.waypoints", "geojson": "plan.geojson"}
         out = {names[k]: v for k, v in files.items()}
@@ -135,6 +137,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 def _sortie_files(missions: tuple[SortieMission, ...]) -> dict[str, str]:
     """Each sortie the validator accepts as .plan and .waypoints; a rejected one is never written."""
+    from ..formats.qgc_plan import dump_plan
+    from ..formats.waypoints import dump_waypoints
+
     out = {}
     for m in missions:
         if m.valid and m.bundle is not None:
@@ -226,11 +231,14 @@ def cmd_export(args: argparse.Namespace) -> int:
             raise _rejected(f"{spec.source} {m.name}", list(m.findings))
         if args.format == "geojson":
             raise InputError(args.output, "--format", "expected plan or waypoints for a sortie")
+        from ..formats.qgc_plan import dump_plan
+        from ..formats.waypoints import dump_waypoints
+
         write_text_atomic(args.output, (dump_plan if args.format == "plan" else dump_waypoints)(m.bundle))
         print(f"wrote {args.output} ({m.name}, {len(m.bundle.mission)} mission items)")
         return 0
     planned = plan_mission(spec)
-    files = _mission_files(planned)
+    files = _mission_files(planned, (args.format,))
     if not files or planned.bundle is None:
         raise InputError(spec.source, "[mission] origin", "missing (needed to export a mission in lat/lon)")
     findings = validate_bundle(planned.bundle, checks_for(spec))
