@@ -76,7 +76,10 @@ def route_to_mission(
     home_ll = frame.to_geo(np.array([route.home]))[0]
     hx, hy = _deg_e7(home_ll[0]), _deg_e7(home_ll[1])
     out: list[MissionItem] = []
-    zones = [(z.center, z.radius_m) for z in route.plan.zones]
+    zones = (
+        np.array([z.center for z in route.plan.zones], dtype=float).reshape(-1, 2),
+        np.array([z.radius_m for z in route.plan.zones], dtype=float),
+    )
 
     def add(command: int, **kw: object) -> None:
         out.append(item(len(out), command, **kw))  # type: ignore[arg-type]
@@ -118,12 +121,10 @@ def route_to_mission(
     return out
 
 
-def _arc_points(
-    arc: Arc, zones: list[tuple[tuple[float, float], float]], settings: MissionSettings
-) -> list[tuple[float, float]]:
+def _arc_points(arc: Arc, zones: tuple[np.ndarray, np.ndarray], settings: MissionSettings) -> list[tuple[float, float]]:
     """An arc's waypoints, touching it where a zone outside it comes close (see ``densify``)."""
     tol = settings.chord_tolerance_m
-    touch = touch_angles(arc, zones, 2.0 * tol)
+    touch = touch_angles(arc, zones[0], zones[1], 2.0 * tol)
     return arc_waypoints(arc, tol, settings.min_waypoint_spacing_m, touch)
 
 

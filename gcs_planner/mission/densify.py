@@ -68,10 +68,18 @@ def arc_waypoints(
     return out
 
 
-def touch_angles(arc: Arc, zones: Sequence[tuple[tuple[float, float], float]], reach_m: float) -> list[float]:
-    """Angles (on the arc's circle) where zones outside it, within ``reach_m`` of the arc, come closest."""
-    out = []
-    for c, radius in zones:
+def touch_angles(arc: Arc, centers: np.ndarray, radii: np.ndarray, reach_m: float) -> list[float]:
+    """Angles (on the arc's circle) where zones outside it, within ``reach_m`` of the arc, come closest.
+
+    ``centers`` (N, 2) and ``radii`` (N,) are the zones; the distance to the arc's whole circle, a
+    lower bound of the distance to the arc, sets the few aside that need the exact test.
+    """
+    out: list[float] = []
+    if len(radii) == 0:
+        return out
+    d = np.hypot(centers[:, 0] - arc.center[0], centers[:, 1] - arc.center[1])
+    for k in np.flatnonzero(np.abs(d - arc.radius_m) - radii <= reach_m):
+        c, radius = (float(centers[k, 0]), float(centers[k, 1])), float(radii[k])
         if arc.distance_to(c) - radius > reach_m:
             continue
         dx, dy = c[0] - arc.center[0], c[1] - arc.center[1]
