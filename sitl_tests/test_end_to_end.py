@@ -111,6 +111,19 @@ def test_fly_with_the_built_in_simulator_reports_the_flight():
     assert 140 < s["sprayed_length_m"] < 165  # L = 152.8 m
 
 
+def test_fly_flies_every_sortie_of_a_split_job_in_turn(tmp_path):
+    job = tmp_path / "job.toml"
+    text = (ROOT / "missions" / "paper_sec4_flight.toml").read_text()
+    job.write_text(text.replace("[vehicle]\n", "[vehicle]\ntank_l = 0.3\n", 1) + "\n[spray]\nrate_l_ha = 10\n")
+    r = gcs("fly", str(job), "--port", "sim", "--json", "--speedup", "50")
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s["verified"] and s["flown"] == ["sortie_01", "sortie_02"]
+    # both sorties together spray the passes once: as much as the single mission (L = 154.4 m)
+    assert 140 < s["sprayed_length_m"] < 170
+    assert all(c["clearance_m"] >= 0.5 for c in s["zone_clearance"])
+
+
 def test_invalid_mission_is_not_uploaded_without_force(sim, tmp_path):
     broken = ROOT / "tests" / "fixtures" / "plans" / "leg_through_zone.plan"
     r = gcs("upload", str(broken), "--port", sim.url)

@@ -347,16 +347,26 @@ def cmd_sim(args: argparse.Namespace) -> int:
 def cmd_fly(args: argparse.Namespace) -> int:
     from ..mavlink.commands import start_mission, wait_mission_end
     from ..mavlink.sim.runner import SimConfig, SimVehicle, free_udp_port
-    from ..pipeline import checks_for, plan_mission
+    from ..pipeline import Stages, checks_for
     from ..spec import load_mission
     from ..track import read_track, track_summary, zone_clearance
 
     spec = load_mission(args.mission)
-    planned = plan_mission(spec)
+    stages = Stages(spec)
+    planned = stages.plan()
     if planned.bundle is None:
         raise InputError(spec.source, "[mission] origin", "missing (needed to build the mission items)")
-    bundle, checks = planned.bundle, checks_for(spec)
-    _validated(bundle, checks, args.mission, args.force)
+    checks = checks_for(spec)
+    job = stages.sorties(planned.route)
+    # a job split into sorties flies every sortie in turn (refilled at the refill point between)
+    flights = (
+        [(m.name, m.bundle, m.sortie.flight_time_s) for m in stages.sortie_missions(job) if m.bundle is not None]
+        if job is not None
+        else [("mission", planned.bundle, planned.route.flight_time_s)]
+    )
+    for name, b, _ in flights:
+        _validated(b, checks, f"{args.mission} {name}" if job is not None else args.mission, args.force)
+    bundle = flights[0][1]
     sim = None
     track = args.track or str(Path(tempfile.mkdtemp(prefix="gcs-plan-")) / "track.csv")
     if args.port == "sim":
@@ -377,23 +387,29 @@ def cmd_fly(args: argparse.Namespace) -> int:
         args = replace_ns(args, port=f"udpout:127.0.0.1:{port}", attempts=3)
     else:
         args = replace_ns(args, attempts=3)
+    sorties_flown: list[str] = []
+    verified = True
     try:
         with _on_vehicle(args) as (link, vehicle):
             _check_at_home(link, vehicle, bundle)
-            reports = _upload(args, bundle, link, vehicle)
-            start_mission(link, vehicle)
-            # wall time to wait: the planned flight (faster in the simulator), with room for climb,
-            # landing and ArduCopter's pace on densified arcs (each short leg starts and ends near
-            # rest: the paper mission flies in 4.4 times its planned time on SITL)
-            pace = args.speedup if sim is not None else 1.0
-            wait_mission_end(link, vehicle, timeout_s=60.0 + 8.0 * planned.route.flight_time_s / pace)
+            for name, b, flight_time_s in flights:
+                reports = _upload(args, b, link, vehicle)
+                verified = verified and all(r.verified for r in reports)
+                start_mission(link, vehicle)
+                # wall time to wait: the planned flight (faster in the simulator), with room for climb,
+                # landing and ArduCopter's pace on densified arcs (each short leg starts and ends near
+                # rest: the paper mission flies in 4.4 times its planned time on SITL)
+                pace = args.speedup if sim is not None else 1.0
+                wait_mission_end(link, vehicle, timeout_s=60.0 + 8.0 * flight_time_s / pace)
+                sorties_flown.append(name)
     finally:
         if sim is not None:
             sim.stop()
     summary: dict[str, Any] = {
         "ok": True,
-        "verified": all(r.verified for r in reports),
-        "items": {r.mission_type: r.items for r in reports},
+        "verified": verified,
+        "items": {r.mission_type: r.items for r in reports},  # of the last mission flown
+        "flown": sorties_flown,
     }
     if sim is not None and Path(track).exists():
         flown = read_track(track)
@@ -411,6 +427,11 @@ def cmd_fly(args: argparse.Namespace) -> int:
             f"coverage {planned.coverage.coverage_pct:.1f} %"
         )
         print(f"uploaded and verified: {', '.join(f'{k} {v}' for k, v in summary['items'].items())} items")
+        if len(sorties_flown) > 1:
+            print(
+                f"sorties          {len(sorties_flown)} flown in turn, each uploaded and verified "
+                f"({sorties_flown[0]} ... {sorties_flown[-1]})"
+            )
         if "flown_length_m" in summary:
             print(
                 f"flown            {summary['flown_length_m']:.1f} m in {summary['flight_time_s']:.1f} s "
