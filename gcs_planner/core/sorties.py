@@ -27,6 +27,7 @@ from .route import NoWayHome as _NoWayHome
 from .route import Route, RouteSegment
 from .route import way_home as _way_home
 from .segments import Arc, Line, Segment, arc_step_rad, points_along, split_segment
+from .spray import stamp_pump
 
 __all__ = ["Application", "SortieLimits", "Sortie", "SortieJob", "plan_sorties", "spray_totals", "lower_bound"]
 
@@ -483,29 +484,10 @@ def _reverse(segs: list[Segment]) -> list[Segment]:
 
 def _with_pump_lead(pieces: list[RouteSegment], lead_m: float) -> list[RouteSegment]:
     """``pump_on`` from the spray: each switch commanded ``lead_m`` before the spray switches."""
-    lengths = np.array([r.segment.length_m for r in pieces])
-    starts = np.concatenate(([0.0], np.cumsum(lengths)))
+    starts = np.concatenate(([0.0], np.cumsum([r.segment.length_m for r in pieces])))
     flags = [r.spraying for r in pieces]
     switches = [(float(starts[i]), flags[i]) for i in range(len(pieces)) if flags[i] != (flags[i - 1] if i else False)]
-    commands = [(max(0.0, d - lead_m), on) for d, on in switches]
-    cuts = sorted({round(d, 9) for d, _ in commands if 0.0 < d < starts[-1]})
-    cut: list[RouteSegment] = []
-    for i, r in enumerate(pieces):
-        seg, at = r.segment, float(starts[i])
-        for c in (c for c in cuts if at + _EPS < c < starts[i + 1] - _EPS):
-            head, seg = split_segment(seg, c - at)
-            cut.append(replace(r, segment=head))
-            at = c
-        cut.append(replace(r, segment=seg))
-    out, pos, state, ci = [], 0.0, False, 0
-    for r in cut:
-        mid = pos + r.segment.length_m / 2
-        while ci < len(commands) and commands[ci][0] <= mid:
-            state = commands[ci][1]
-            ci += 1
-        out.append(replace(r, pump_on=state))
-        pos += r.segment.length_m
-    return out
+    return stamp_pump(pieces, [(max(0.0, d - lead_m), on) for d, on in switches])
 
 
 def plan_sorties(

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -32,7 +32,7 @@ from .modes import SprayMode
 from .route import Route, RouteSegment
 from .segments import Arc, Segment, bounds, points_along, split_segment
 
-__all__ = ["SprayControl", "apply_spray_control"]
+__all__ = ["SprayControl", "apply_spray_control", "stamp_pump"]
 
 _THIN_M = 1e-3  # neighbouring swaths share their edges exactly: containment is tested a millimetre narrower
 _EPS_M = 1e-6
@@ -140,22 +140,34 @@ def apply_spray_control(
     commands = sorted(
         [(max(0.0, a - lead), True) for a, _ in physical] + [(max(0.0, b - lead), False) for _, b in physical]
     )
-    cuts = sorted({round(d, 9) for a, b in physical for d in (a, b)} | {round(d, 9) for d, _ in commands})
-    cut = _split_at(pieces, [c for c in cuts if 0.0 < c < starts[-1]])
+    stamped = stamp_pump(pieces, commands, [d for a, b in physical for d in (a, b)])
     on_from = [a for a, _ in physical]
     out = []
     pos = 0.0
-    state = False
-    ci = 0
-    for r in cut:
+    for r in stamped:
+        mid = pos + r.segment.length_m / 2
+        out.append(replace(r, spraying=r.kind == "pass" and _within(physical, on_from, mid)))
+        pos += r.segment.length_m
+    return replace(route, segments=tuple(out))
+
+
+def stamp_pump(
+    pieces: list[RouteSegment], commands: list[tuple[float, bool]], extra_cuts: Sequence[float] = ()
+) -> list[RouteSegment]:
+    """``pieces`` cut where the pump commands ((route distance, on), sorted) and ``extra_cuts``
+    fall, each piece carrying the pump state in force over it (``pump_on``)."""
+    total = sum(r.segment.length_m for r in pieces)
+    cuts = sorted({round(d, 9) for d, _ in commands} | {round(d, 9) for d in extra_cuts})
+    out = []
+    pos, state, ci = 0.0, False, 0
+    for r in _split_at(pieces, [c for c in cuts if 0.0 < c < total]):
         mid = pos + r.segment.length_m / 2
         while ci < len(commands) and commands[ci][0] <= mid:
             state = commands[ci][1]
             ci += 1
-        on = r.kind == "pass" and _within(physical, on_from, mid)
-        out.append(replace(r, spraying=on, pump_on=state))
+        out.append(replace(r, pump_on=state))
         pos += r.segment.length_m
-    return replace(route, segments=tuple(out))
+    return out
 
 
 def _within(runs: list[tuple[float, float]], run_starts: list[float], d: float) -> bool:
