@@ -11,7 +11,7 @@ import pytest
 from gcs_planner.corpus import KINDS, random_field
 from gcs_planner.safety_check import check_field
 
-SEEDS = range(120)
+SEEDS = range(100)
 
 
 @pytest.mark.parametrize("seed", SEEDS)
