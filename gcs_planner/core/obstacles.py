@@ -14,11 +14,17 @@ __all__ = ["Zone", "Blockage", "find_blockages", "hugged_circle", "is_small"]
 
 @dataclass(frozen=True, slots=True)
 class Zone:
-    """An obstacle zone: radius = obstacle radius r_d + safety distance r_1 (metres)."""
+    """An obstacle zone: radius = obstacle radius r_d + safety distance r_1 (metres).
+
+    ``outline`` is set for a polygon obstacle or hole: the keep-out polygon (local metres, already
+    grown by the same distances as the radius). ``center`` and ``radius_m`` are then its enclosing
+    circle, a conservative bound for code that only handles circles.
+    """
 
     name: str
     center: tuple[float, float]
     radius_m: float
+    outline: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         if not self.radius_m > 0.0:
