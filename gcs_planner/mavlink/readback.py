@@ -12,7 +12,15 @@ from ..mission.items import Cmd, Frame, MissionItem, MissionType
 from ..mission.profiles import AutopilotProfile
 from .protocol import type_name
 
-__all__ = ["normalised", "compare_items", "describe_holdings", "PX4_KEPT_PARAMS", "FLOAT_FIELDS"]
+__all__ = [
+    "normalised",
+    "compare_items",
+    "describe_holdings",
+    "PX4_KEPT_PARAMS",
+    "ARDUPILOT_KEPT_PARAMS",
+    "ardupilot_stored",
+    "FLOAT_FIELDS",
+]
 
 FLOAT_FIELDS = ("param1", "param2", "param3", "param4", "z")
 _COMPARED = ("seq", "frame", "command", "autocontinue", *FLOAT_FIELDS[:4], "x", "y", "z", "mission_type")
@@ -35,6 +43,28 @@ PX4_KEPT_PARAMS: dict[int, tuple[int, ...]] = {
 }
 
 
+# ArduPilot's AP_Mission keeps a Mission_Command, not the MAVLink item: for the copter nav commands
+# we send, only param1 survives (mavlink_int_to_mission_cmd / mission_cmd_to_mavlink_int), and
+# NAV_LAND's param4 comes back as the sign of what was sent (+1 for 0 or NaN: the deepstall yaw
+# direction flag). Other commands keep their params.
+ARDUPILOT_KEPT_PARAMS: dict[int, tuple[int, ...]] = {
+    Cmd.NAV_WAYPOINT: (1,),
+    Cmd.NAV_TAKEOFF: (1,),
+    Cmd.NAV_LAND: (1,),
+}
+
+
+def ardupilot_stored(it: MissionItem) -> MissionItem:
+    """``it`` as ArduCopter stores it and reads it back (params it does not keep become 0)."""
+    kept = ARDUPILOT_KEPT_PARAMS.get(it.command)
+    if kept is None:
+        return it
+    p = [getattr(it, f"param{k}") if k in kept else 0.0 for k in (1, 2, 3, 4)]
+    if it.command == Cmd.NAV_LAND:
+        p[3] = -1.0 if it.param4 < 0.0 else 1.0  # NaN < 0 is False: +1, as AP_Mission's default
+    return replace(it, param1=p[0], param2=p[1], param3=p[2], param4=p[3])
+
+
 def _f32(v: float) -> float:
     return float(np.float32(v))
 
@@ -48,7 +78,8 @@ def normalised(it: MissionItem, profile: AutopilotProfile, as_float: bool = Fals
     """An item as the comparison sees it: floats as float32 (the wire format), target ids and frame
     spelling dropped, and the autopilot's documented read-back changes applied.
 
-    ArduPilot: items without a position come back in frame 0. PX4: only the params it keeps (the
+    ArduPilot: items without a position come back in frame 0, nav commands keep only the params
+    AP_Mission stores (``ardupilot_stored``). PX4: only the params it keeps (the
     rest are 0), yaw wrapped to [0, 360). ``as_float``: positions as the float MISSION_ITEM carries them.
     """
     out = replace(
@@ -66,6 +97,8 @@ def normalised(it: MissionItem, profile: AutopilotProfile, as_float: bool = Fals
     if profile.name == "ardupilot":
         if not out.has_position and out.frame == Frame.MISSION:
             out = replace(out, frame=Frame.GLOBAL)
+        if out.mission_type == MissionType.MISSION:
+            out = ardupilot_stored(out)
     elif profile.name == "px4" and out.command in PX4_KEPT_PARAMS:
         kept = PX4_KEPT_PARAMS[out.command]
         p = [getattr(out, f"param{k}") if k in kept else 0.0 for k in (1, 2, 3, 4)]

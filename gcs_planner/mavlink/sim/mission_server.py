@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 from ...mission.items import Cmd, Frame, MissionItem, MissionType, has_location
 from ...mission.profiles import AutopilotProfile
 from ..messages import Ack, Capability, ClearAll, Count, ItemInt, Message, MissionResult, Request, RequestList
-from ..readback import PX4_KEPT_PARAMS
+from ..readback import PX4_KEPT_PARAMS, ardupilot_stored
 
 __all__ = ["Habits", "HABITS", "MissionServer"]
 
@@ -131,6 +131,8 @@ class MissionServer:
             frame = _TO_FLOAT.get(it.frame, it.frame)  # type: ignore[call-overload]
             if not located and frame == Frame.MISSION:
                 frame = Frame.GLOBAL
+            if it.mission_type == MissionType.MISSION:
+                it = ardupilot_stored(it)
             return replace(it, frame=frame)
         if h == "px4":
             frame = it.frame
