@@ -37,3 +37,17 @@ def test_paper_mission_flown_on_arducopter_keeps_the_tracking_margin():
     margin = spec.vehicle.tracking_margin_m
     report = ", ".join(f"{c.zone} {c.clearance_m:.3f} m" for c in flown)
     assert all(c.clearance_m >= margin for c in flown), f"flown clearance below {margin} m: {report}"
+
+
+def test_a_landing_mission_verifies_on_arducopter(tmp_path):
+    # AP_Mission keeps only NAV_LAND's param1 and reads param4 back as +-1: the read-back must know it
+    text = (ROOT / "missions" / "paper_sec4_flight.toml").read_text()
+    mission = tmp_path / "landing.toml"
+    mission.write_text(text.replace("[mission]\n", '[mission]\nend = "land"\n', 1))
+    bundle = plan_mission(load_mission(mission)).bundle
+    assert bundle is not None and bundle.mission[-1].command == 21  # MAV_CMD_NAV_LAND
+    home = (bundle.home_lat_deg, bundle.home_lon_deg, bundle.home_alt_m)
+    with run_sitl(os.environ["ARDUPILOT_SITL"], home, speedup=10) as sitl:
+        up = gcs("upload", str(mission), "--port", sitl.url, "--wait", "60", "--json")
+    assert up.returncode == 0, up.stderr
+    assert json.loads(up.stdout)["verified"]
