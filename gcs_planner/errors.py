@@ -17,6 +17,7 @@ __all__ = [
     "CommandRefused",
     "VehicleStateError",
     "VerifyMismatch",
+    "ParamRejected",
     "InputWarning",
 ]
 
@@ -105,6 +106,16 @@ class VerifyMismatch(GcsPlannerError):
     """What the vehicle holds differs from what was uploaded (exit 1)."""
 
     exit_code = EXIT_FAIL
+
+
+class ParamRejected(GcsPlannerError):
+    """The vehicle refused a parameter, or holds another value than the one set (exit 1)."""
+
+    exit_code = EXIT_FAIL
+
+    def __init__(self, message: str, name: str) -> None:
+        self.name = name
+        super().__init__(message)
 
 
 class InputWarning(UserWarning):

@@ -21,10 +21,11 @@ from .mission.convert import route_to_mission
 from .mission.fence import FencePlan
 from .mission.profiles import PROFILES
 from .mission.sorties import SortieMission, sortie_missions
+from .mission.sprayer import SprayerParams, sprayer_params
 from .mission.validate import Checks, checks_from_fence
 from .spec import MissionSpec, load_mission
 
-__all__ = ["Planned", "Stages", "plan_mission", "coverage_of", "checks_for", "load_bundle"]
+__all__ = ["Planned", "Stages", "plan_mission", "coverage_of", "checks_for", "load_bundle", "load_job", "sprayer_for"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -199,6 +200,29 @@ def plan_mission(
     return Stages(spec).plan(method, search, turning, spray_control)
 
 
+def sprayer_for(spec: MissionSpec, route: Route) -> SprayerParams | None:
+    """ArduPilot's AC_Sprayer values for the planned rate at the route's spraying speeds; None
+    without ``[spray] pump_max_l_min`` or when the pump is not switched by DO_SPRAYER."""
+    sp = spec.spray
+    if sp.pump_max_l_min is None:
+        return None
+    if sp.rate_l_ha is None:
+        raise InputError(spec.source, "[spray] pump_max_l_min", "needs [spray] rate_l_ha (the rate in L/ha)")
+    if spec.mission.autopilot != "ardupilot" or spec.vehicle.spray.kind != "sprayer":
+        return None
+    speeds = [r.speed_m_s for r in route.segments if r.spraying and r.segment.length_m > 0]
+    cruise = route.limits.speed_m_s
+    slow, fast = (min(speeds), max(speeds)) if speeds else (cruise, cruise)
+    return sprayer_params(
+        sp.rate_l_ha,
+        2.0 * spec.vehicle.spray_radius_m,
+        sp.pump_max_l_min,
+        (min(slow, cruise), cruise, max(fast, cruise)),
+        sp.pump_min_pct,
+        sp.spinner_pwm,
+    )
+
+
 def checks_for(spec: MissionSpec) -> Checks:
     """Checks from a mission file: its zones, holes, flight area and vehicle limits."""
     frame = spec.frame()
@@ -222,20 +246,25 @@ def load_bundle(
 ) -> tuple[MissionBundle, Checks, MissionSpec | None]:
     """A bundle from a .plan, a .waypoints or a mission file (or one of its sorties), with the
     checks that file supports."""
+    bundle, checks, spec, _ = load_job(path, autopilot, sortie)
+    return bundle, checks, spec
+
+
+def load_job(
+    path: str, autopilot: str | None = None, sortie: int | None = None
+) -> tuple[MissionBundle, Checks, MissionSpec | None, Route | None]:
+    """``load_bundle``, and for a mission file also the whole job's sprayed route."""
     suffix = Path(path).suffix.lower()
     if sortie is not None and suffix != ".toml":
         raise InputError(path, "--sortie", "expected a mission file (.toml) to take a sortie of")
     if suffix == ".toml":
         spec = load_mission(path)
-        if sortie is not None:
-            m = Stages(spec).sortie(sortie)
-            if m.bundle is None:
-                raise InputError(path, "[mission] origin", "missing (needed to build the mission items)")
-            return m.bundle, checks_for(spec), spec
-        planned = plan_mission(spec)
-        if planned.bundle is None:
+        stages = Stages(spec)
+        planned = stages.plan()
+        bundle = stages.sortie(sortie).bundle if sortie is not None else planned.bundle
+        if bundle is None:
             raise InputError(path, "[mission] origin", "missing (needed to build the mission items)")
-        return planned.bundle, checks_for(spec), spec
+        return bundle, checks_for(spec), spec, planned.route
     try:
         text = Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -249,4 +278,4 @@ def load_bundle(
         bundle = load_waypoints(text, PROFILES[autopilot or "ardupilot"], path)
     else:
         raise InputError(path, "file", "expected a .plan, .waypoints or .toml file")
-    return bundle, checks_from_fence(bundle), None
+    return bundle, checks_from_fence(bundle), None, None

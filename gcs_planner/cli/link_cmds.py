@@ -75,6 +75,11 @@ def add_link_commands(sub: Any) -> None:
     u.add_argument("--types", type=_types, help="only these of the file's types (e.g. mission)")
     u.add_argument("--clear-fence", action="store_true", help="also clear the vehicle's fence (the file has none)")
     u.add_argument("--clear-rally", action="store_true", help="also clear the vehicle's rally points")
+    u.add_argument(
+        "--set-params",
+        action="store_true",
+        help="also set ArduPilot's sprayer parameters (SPRAY_*) for [spray] rate_l_ha, each read back",
+    )
     u.set_defaults(run=cmd_upload)
     d = sub.add_parser("download", help="read the vehicle's mission, fence and rally into a file")
     _link_args(d)
@@ -231,11 +236,14 @@ def _validated(bundle: Any, checks: Any, name: str, force: bool) -> None:
 
 @_json_errors
 def cmd_upload(args: argparse.Namespace) -> int:
-    from ..pipeline import load_bundle
+    from ..pipeline import load_job
+    from .sprayer_params import param_json, param_lines, set_sprayer_params, sprayer_to_set
 
-    bundle, checks, _ = load_bundle(args.file, args.autopilot, args.sortie)
+    bundle, checks, spec, route = load_job(args.file, args.autopilot, args.sortie)
+    sprayer = sprayer_to_set(args, spec, route) if args.set_params else None
     _validated(bundle, checks, args.file, args.force)
     with _on_vehicle(args) as (link, vehicle):
+        params = set_sprayer_params(args, sprayer, link, vehicle) if sprayer is not None else []
         reports = _upload(args, bundle, link, vehicle)
     untouched = [n for n, t in _TYPES.items() if t not in {_TYPES[r.mission_type] for r in reports}]
     result = {
@@ -245,10 +253,13 @@ def cmd_upload(args: argparse.Namespace) -> int:
         "vehicle": asdict(vehicle),
         "types": [asdict(r) for r in reports],
         "untouched": untouched,
+        "params": param_json(params),
     }
     if args.json:
         print(json.dumps(result))
     else:
+        for line in param_lines(params):
+            print(line)
         for r in reports:
             print(
                 f"{r.mission_type:8s} {r.items:5d} items  verified"

@@ -5,15 +5,16 @@ from __future__ import annotations
 import argparse
 import json
 import time
+import warnings
 from dataclasses import asdict
 from pathlib import Path
 
 from ..core.route import STRATEGIES, Route
-from ..errors import InputError, ValidationFailed
+from ..errors import InputError, InputWarning, ValidationFailed
 from ..fileio import write_text_atomic
 from ..mission.sorties import SortieMission
 from ..mission.validate import Finding, validate_bundle
-from ..pipeline import Planned, Stages, checks_for, load_bundle, plan_mission
+from ..pipeline import Planned, Stages, checks_for, load_bundle, plan_mission, sprayer_for
 from ..report import PlanReport, comparison_rows, litres_report, sortie_report, turning_rows
 from ..spec import MissionSpec, load_mission
 from .render import comparison_table, coverage_table, job_summary, plan_summary, turning_table
@@ -88,6 +89,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
     app = spec.application()
     if app is not None:
         report.update(litres_report(planned.route, app))
+    sprayer = sprayer_for(spec, planned.route)
+    if sprayer is not None:
+        report["sprayer"] = sprayer.to_json()
+        for problem in sprayer.problems:
+            warnings.warn(f"{spec.source}: [spray] pump_max_l_min: {problem}", InputWarning, stacklevel=1)
     too_long = []
     if job is not None:
         report.update(sortie_report(job, missions, app))
@@ -114,7 +120,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         print(plan_summary(report, [o.name for o in spec.obstacles]))
         if planned.bundle is None:
             print("  mission files    none: the mission file has no [mission] origin")
-        if app is not None or job is not None:
+        if app is not None or job is not None or sprayer is not None:
             print(job_summary(report))
         for f in too_long:
             print(f"  whole job        not written ({f.message}): fly the sorties")

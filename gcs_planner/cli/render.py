@@ -183,6 +183,13 @@ def job_summary(report: dict[str, Any]) -> str:
             f"{report['spray_rate_l_ha']:g} L/ha ({report['flow_l_s']:.3f} L/s while spraying), "
             f"flight time {report['flight_time_h_min']} h:min in one go"
         )
+    if "sprayer" in report:
+        sp = report["sprayer"]
+        params = ", ".join(f"{k} {v:g}" for k, v in sp["params"].items())
+        lines.append(
+            f"  sprayer          {params} (ArduPilot AC_Sprayer: pump {sp['pump_pct_at_speed']:.1f} % = "
+            f"{sp['flow_l_min']:.2f} L/min at {sp['speed_m_s']:g} m/s; upload --set-params sets them)"
+        )
     if "sorties" in report:
         lines.append(
             f"  sorties          {report['sortie_count']} (lower bound {report['sortie_lower_bound']}), "

@@ -27,6 +27,9 @@ from .messages import (
     ItemInt,
     ItemReached,
     Message,
+    ParamRequestRead,
+    ParamSet,
+    ParamValue,
     Position,
     Received,
     Request,
@@ -117,7 +120,19 @@ def to_message(m: Any) -> Inbound | None:
         return ItemReached(m.seq)
     if t == "GLOBAL_POSITION_INT":
         return Position(m.lat / 1e7, m.lon / 1e7)
+    if t == "PARAM_VALUE":
+        return ParamValue(_name(m.param_id), m.param_value, m.param_type, m.param_count, m.param_index)
+    if t == "PARAM_SET":
+        return ParamSet(_name(m.param_id), m.param_value, m.param_type)
+    if t == "PARAM_REQUEST_READ":
+        return ParamRequestRead(_name(m.param_id))
     return None
+
+
+def _name(param_id: str | bytes) -> str:
+    """A parameter's name from its 16-character, NUL-padded field."""
+    text = param_id.decode("ascii", "replace") if isinstance(param_id, bytes) else param_id
+    return text.split("\x00", 1)[0]
 
 
 def to_received(m: Any) -> Received | None:
@@ -155,6 +170,12 @@ def encode_message(mavconn: Any, msg: Message, target: tuple[int, int]) -> Any:
         return m.mission_request_list_encode(ts, tc, msg.mission_type)
     if isinstance(msg, CommandLong):
         return m.command_long_encode(ts, tc, msg.command, 0, *msg.params)
+    if isinstance(msg, ParamSet):
+        return m.param_set_encode(ts, tc, msg.name.encode("ascii"), msg.value, msg.param_type)
+    if isinstance(msg, ParamRequestRead):
+        return m.param_request_read_encode(ts, tc, msg.name.encode("ascii"), -1)
+    if isinstance(msg, ParamValue):
+        return m.param_value_encode(msg.name.encode("ascii"), msg.value, msg.param_type, msg.count, msg.index)
     return m.mission_clear_all_encode(ts, tc, msg.mission_type)
 
 

@@ -21,6 +21,9 @@ __all__ = [
     "CommandAck",
     "ItemReached",
     "Position",
+    "ParamSet",
+    "ParamRequestRead",
+    "ParamValue",
     "Message",
     "Inbound",
     "Received",
@@ -137,7 +140,36 @@ class Position:
     lon_deg: float
 
 
-Message = Count | Request | ItemInt | Ack | RequestList | ClearAll | CommandLong
+@dataclass(frozen=True, slots=True)
+class ParamSet:
+    """PARAM_SET: ``value`` as a float (ArduPilot's C-cast encoding), ``param_type`` a MAV_PARAM_TYPE."""
+
+    name: str
+    value: float
+    param_type: int
+
+
+@dataclass(frozen=True, slots=True)
+class ParamRequestRead:
+    """PARAM_REQUEST_READ by name (param_index -1)."""
+
+    name: str
+
+
+@dataclass(frozen=True, slots=True)
+class ParamValue:
+    """PARAM_VALUE: a parameter's value as the vehicle holds it."""
+
+    name: str
+    value: float
+    param_type: int
+    count: int = 0
+    index: int = 0
+
+
+Message = (
+    Count | Request | ItemInt | Ack | RequestList | ClearAll | CommandLong | ParamSet | ParamRequestRead | ParamValue
+)
 Inbound = Message | Heartbeat | StatusText | AutopilotVersion | CommandAck | ItemReached | Position
 
 

@@ -125,6 +125,9 @@ class MissionSection:
 @dataclass(frozen=True, slots=True)
 class SpraySection:
     rate_l_ha: float | None = default("spray", "rate_l_ha")  # None: no litres
+    pump_max_l_min: float | None = default("spray", "pump_max_l_min")  # None: no sprayer parameters
+    pump_min_pct: int = default("spray", "pump_min_pct")
+    spinner_pwm: int | None = default("spray", "spinner_pwm")
 
 
 @dataclass(frozen=True, slots=True)

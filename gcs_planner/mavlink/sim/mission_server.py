@@ -7,12 +7,34 @@ from dataclasses import dataclass, field, replace
 
 from ...mission.items import Cmd, Frame, MissionItem, MissionType, has_location
 from ...mission.profiles import AutopilotProfile
-from ..messages import Ack, Capability, ClearAll, Count, ItemInt, Message, MissionResult, Request, RequestList
+from ..messages import (
+    Ack,
+    Capability,
+    ClearAll,
+    Count,
+    ItemInt,
+    Message,
+    MissionResult,
+    ParamRequestRead,
+    ParamSet,
+    ParamValue,
+    Request,
+    RequestList,
+)
+from ..params import stored
 from ..readback import PX4_KEPT_PARAMS
 
 __all__ = ["Habits", "HABITS", "MissionServer"]
 
 GCS = (255, 190)
+# ArduCopter's AC_Sprayer parameters and defaults (libraries/AC_Sprayer): name, value, MAV_PARAM_TYPE
+SPRAYER_PARAMS = (
+    ("SPRAY_ENABLE", 0.0, 2),
+    ("SPRAY_PUMP_RATE", 10.0, 9),
+    ("SPRAY_SPINNER", 1300.0, 4),
+    ("SPRAY_SPEED_MIN", 100.0, 9),
+    ("SPRAY_PUMP_MIN", 0.0, 2),
+)
 _ALL_CAPS = Capability.MISSION_FLOAT | Capability.MISSION_INT | Capability.MISSION_FENCE | Capability.MISSION_RALLY
 
 
@@ -42,6 +64,7 @@ class Habits:
     types: frozenset[int] = frozenset({MissionType.MISSION, MissionType.FENCE, MissionType.RALLY})  # kept
     ignores_mission_type: bool = False  # ArduPilot 3.x: every transfer is the mission
     capabilities: int | None = _ALL_CAPS  # None: it never answers AUTOPILOT_VERSION
+    params: tuple[tuple[str, float, int], ...] = ()  # parameters it answers PARAM_* for
 
 
 ARDUPILOT = Habits(
@@ -52,6 +75,7 @@ ARDUPILOT = Habits(
     resent_final_reack=False,
     other_sender_reply=MissionResult.DENIED,
     cancel_ack_on_timeout=True,
+    params=SPRAYER_PARAMS,
 )
 PX4 = Habits(
     legacy_requests=False,
@@ -113,6 +137,8 @@ class MissionServer:
         self.statustext: list[str] = []
         self.partner = GCS
         self.changed = 0  # bumps whenever a stored list changes
+        self.params = {name: (value, kind) for name, value, kind in self.habits.params}
+        self.read_only: set[str] = set()  # writes to these are refused (the old value is answered)
 
     # -- helpers ----------------------------------------------------------------------------------
     def _type(self, mission_type: int) -> int:
@@ -160,7 +186,23 @@ class MissionServer:
         return any(rx.partner != sender for rx in self._rx.values())
 
     # -- messages ---------------------------------------------------------------------------------
+    def _param(self, msg: ParamSet | ParamRequestRead) -> list[Message]:
+        """ArduPilot's parameter answers: a PARAM_VALUE for a known name, silence for an unknown or
+        hidden one (a group's parameters are hidden while its ``*_ENABLE`` is 0)."""
+        group, _, _ = msg.name.partition("_")
+        enable = self.params.get(f"{group}_ENABLE")
+        if msg.name not in self.params or (enable is not None and enable[0] == 0 and msg.name != f"{group}_ENABLE"):
+            return []
+        value, kind = self.params[msg.name]
+        if isinstance(msg, ParamSet) and msg.name not in self.read_only:
+            value = stored(msg.value, kind)
+            self.params[msg.name] = (value, kind)
+        names = list(self.params)
+        return [ParamValue(msg.name, value, kind, len(names), names.index(msg.name))]
+
     def receive(self, msg: Message, now: float, sender: tuple[int, int] = GCS) -> list[Message]:
+        if isinstance(msg, ParamSet | ParamRequestRead):
+            return self._param(msg)
         mt = getattr(msg, "mission_type", None)
         if isinstance(msg, ItemInt):
             mt = msg.item.mission_type
