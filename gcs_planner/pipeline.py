@@ -12,7 +12,7 @@ from .core.coverage import Coverage, footprints, measure_coverage, target_area
 from .core.planner import Problem
 from .core.route import Route, plan_route
 from .core.segments import Line
-from .core.sorties import SortieJob, plan_sorties
+from .core.sorties import Resumed, SortieJob, plan_sorties, resume_after
 from .core.spray import apply_spray_control
 from .errors import InputError, PlanningError
 from .mission.build import build_bundle
@@ -20,12 +20,22 @@ from .mission.bundle import MissionBundle
 from .mission.convert import route_to_mission
 from .mission.fence import FencePlan
 from .mission.profiles import PROFILES
-from .mission.sorties import SortieMission, sortie_missions
+from .mission.sorties import SortieMission, sortie_missions, sprayed_at_item
 from .mission.sprayer import SprayerParams, sprayer_params
 from .mission.validate import Checks, checks_from_fence
 from .spec import MissionSpec, load_mission
 
-__all__ = ["Planned", "Stages", "plan_mission", "coverage_of", "checks_for", "load_bundle", "load_job", "sprayer_for"]
+__all__ = [
+    "Planned",
+    "Resume",
+    "Stages",
+    "plan_mission",
+    "coverage_of",
+    "checks_for",
+    "load_bundle",
+    "load_job",
+    "sprayer_for",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,6 +69,19 @@ def coverage_of(
         polys = footprints(lines, problem.spray_radius_m)
         nominal = {pp.pass_.index: poly for pp, poly in zip(route.plan.passes, polys)}
     return measure_coverage(problem.field, target, pieces, problem.spray_radius_m, nominal)
+
+
+@dataclass(frozen=True, slots=True)
+class Resume:
+    """A mission restarting an interrupted one: where the flown one stopped (item, metres flown and
+    sprayed), the resumed sortie and its bundle, validated."""
+
+    from_item: int
+    sortie: int | None  # the sortie that was flown (None: the whole job)
+    flown_m: float
+    sprayed_m: float
+    resumed: Resumed
+    mission: SortieMission
 
 
 class Stages:
@@ -181,6 +204,53 @@ class Stages:
         if not 1 <= number <= len(job.sorties):
             raise InputError(self.spec.source, "--sortie", f"expected 1 to {len(job.sorties)}, got {number}")
         return self.sortie_missions(replace(job, sorties=(job.sorties[number - 1],)))[0]
+
+    def resume(self, from_item: int, sortie: int | None = None) -> Resume:
+        """The mission finishing the flown one (the whole job, or sortie ``sortie``) after it reached
+        item ``from_item``: its spray from where the flown spray stopped, to that mission's end."""
+        spec = self.spec
+        planned = self.plan()
+        job = self.sorties(planned.route)
+        if job is not None and sortie is None:
+            raise InputError(
+                spec.source, "--sortie", f"missing (the job is {len(job.sorties)} sorties: which one was flown?)"
+            )
+        flown = self.sortie(sortie) if sortie is not None else None
+        bundle = planned.bundle if flown is None else flown.bundle
+        frame = spec.frame()
+        if bundle is None or frame is None:
+            raise InputError(spec.source, "[mission] origin", "missing (needed to read the mission items)")
+        route = planned.route if flown is None else flown.sortie.route
+        try:
+            sprayed, flown_m = sprayed_at_item(
+                route, bundle.mission, frame, from_item, 0.5 + spec.mission.chord_tolerance_m
+            )
+        except ValueError as exc:
+            raise InputError(spec.source, "--from-item", str(exc)) from None
+        profile, settings = spec.profile(), spec.mission_settings()
+
+        def count(r: Route) -> int:
+            return len(route_to_mission(r, frame, profile, settings))
+
+        span = (0.0, None) if flown is None else flown.sortie.work_m
+        try:
+            resumed = resume_after(
+                planned.route,
+                self.problem,
+                spec.sortie_limits(profile.mission_capacity),
+                sprayed,
+                start_m=span[0],
+                end_m=span[1],
+                number=sortie or 1,
+                refill=spec.mission.refill or planned.route.home,
+                application=spec.application(),
+                count_items=count,
+            )
+        except PlanningError as exc:
+            raise InputError(spec.source, exc.key or "--from-item", f"item {from_item}: {exc}") from None
+        refill = resumed.sortie.route.home
+        (mission,) = self.sortie_missions(SortieJob((resumed.sortie,), 1, refill))
+        return Resume(from_item, sortie, flown_m, sprayed, resumed, mission)
 
     def sortie_missions(self, job: SortieJob) -> tuple[SortieMission, ...]:
         """Each sortie's bundle, validated against the file's checks (none without an origin)."""

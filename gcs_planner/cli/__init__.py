@@ -15,6 +15,7 @@ from ..core.modes import Autopilot, Method, SearchName, SprayMode, Turning
 from ..errors import EXIT_FAIL, GcsPlannerError, InputError, InputWarning
 from . import plan_cmds
 from .link_cmds import add_link_commands
+from .resume_cmd import add_resume_command
 
 __all__ = ["main", "Parser"]
 
@@ -75,6 +76,7 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--json", action="store_true", help="print the findings as JSON")
     v.set_defaults(run=plan_cmds.cmd_validate)
     add_link_commands(sub)
+    add_resume_command(sub)
     return ap
 
 

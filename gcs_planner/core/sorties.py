@@ -28,9 +28,19 @@ from .route import Route, RouteSegment
 from .route import way_home as _way_home
 from .segments import Arc, Line, Segment
 from .spray import stamp_pump
-from .work import Work, breaks, legs_estimate
+from .work import Work, breaks, legs_estimate, on_line
 
-__all__ = ["Application", "SortieLimits", "Sortie", "SortieJob", "plan_sorties", "spray_totals", "lower_bound"]
+__all__ = [
+    "Application",
+    "SortieLimits",
+    "Sortie",
+    "SortieJob",
+    "Resumed",
+    "plan_sorties",
+    "resume_after",
+    "spray_totals",
+    "lower_bound",
+]
 
 _EPS = 1e-6
 _OVERHEAD_ITEMS = 6  # home, take-off, speed, pump off, return and a spare, besides the legs
@@ -212,16 +222,39 @@ class _Splitter:
             return end_k
         return any_k
 
-    def build(self, number: int, s: float, s_on: int, mid: bool, k: int) -> Sortie:
+    def build(self, number: int, s: float, k: int) -> Sortie:
         """The complete sortie from ``s`` to break ``k``."""
-        b, w = self.breaks, self.work
-        e = float(b.at[k])
+        return self.build_span(number, s, float(self.breaks.at[k]), int(self.breaks.pass_of[k]))
+
+    def entry(self, s: float) -> tuple[int, float]:
+        """Where a sortie whose spray starts at work distance ``s`` enters the pass: the piece at ``s``,
+        and the work distance it joins the route at. At a pass start that is ``s`` itself; inside a
+        pass it is the run-in before ``s`` when that point lies on the pass's own line (where every
+        split inside a pass is), else the pass's start: the route's own pieces from there to ``s``
+        are flown with the spray off, at their planned speeds, so the aircraft is at speed, on the
+        line, with the pump on at ``s``."""
+        w = self.work
+        k = w.piece_at(s + _EPS)
+        lo = self._pass_span(s + _EPS)[0]
+        if s - lo <= _EPS:
+            return k, s
+        d = s - self.run_in_m
+        if d >= lo - _EPS:
+            j = w.piece_at(max(d, lo) + _EPS)
+            if on_line(w.pieces[j], self.passes) and w.pieces[j].pass_index == w.pieces[k].pass_index:
+                return k, max(d, lo)
+        return k, lo
+
+    def build_span(self, number: int, s: float, e: float, end_on: int) -> Sortie:
+        """The complete sortie spraying the work from ``s`` to ``e`` (``end_on``: the piece it ends on),
+        entered as ``entry`` says."""
+        w = self.work
+        s_on, entry_d = self.entry(s)
         start_pass = self._pass(w.pieces[s_on])
-        entry_d = s - self.run_in_m if mid else s
-        run_in = [replace(r, spraying=False) for r in w.cut(entry_d, s)] if mid else []
+        run_in = self._dry(entry_d, s)
         body = w.cut(s, e)
         out, lead_in = self._way_out(entry_d, start_pass)
-        back, run_out = self._way_back(e, self._pass(w.pieces[int(b.pass_of[k])]))
+        back, run_out = self._way_back(e, self._pass(w.pieces[end_on]))
         run_in = lead_in + run_in
         v = self.route.limits.speed_m_s
         pieces = [RouteSegment(sg, v, False, "transit") for sg in out]
@@ -297,13 +330,13 @@ class _Splitter:
     def split(self) -> tuple[Sortie, ...]:
         b, w = self.breaks, self.work
         out: list[Sortie] = []
-        s, s_on, mid = 0.0, 0, False
+        s, mid = 0.0, False
         s_xy = w.points(np.array([0.0]))[0]
         while s < w.total_m - _EPS:
             budget = self.full()
             for _ in range(_RETRIES):
                 k = self.choose(s, s_xy, mid, budget)
-                sortie = self.build(len(out) + 1, s, s_on, mid, k)
+                sortie = self.build(len(out) + 1, s, k)
                 over = self.fits(sortie)
                 if over.litres <= 1e-9 and over.seconds <= 1e-9 and over.items <= 0:
                     break
@@ -319,7 +352,7 @@ class _Splitter:
                     key="[vehicle]",
                 )
             out.append(sortie)
-            s, s_on, mid = float(b.next_at[k]), int(b.next_pass_of[k]), not bool(b.pass_end[k])
+            s, mid = float(b.next_at[k]), not bool(b.pass_end[k])
             s_xy = b.next_xy[k]
             if bool(b.pass_end[k]) and b.at[k] >= w.total_m - _EPS:
                 break
@@ -360,13 +393,67 @@ def plan_sorties(
     the flight area. ``count_items``: the mission items a route becomes (the converter's count);
     without it items are not limited. Raises PlanningError when no split fits.
     """
+    sp = _Splitter(route, problem, _refill(route, problem, refill), limits, application, count_items)
+    sorties = sp.split()
+    litres = None if application is None else application.litres(float(sp.work.spray[-1]))
+    return SortieJob(sorties, lower_bound(float(sp.work.time[-1]), litres, limits), sp.refill)
+
+
+def _refill(route: Route, problem: Problem, refill: tuple[float, float] | None) -> tuple[float, float]:
     refill = route.home if refill is None else refill
     if not problem.flight_area.buffer(1e-9).contains(Point(refill)):
         raise PlanningError(
             f"refill point {list(refill)} is outside the flight area (the field grown by its margin)",
             key="[mission] refill",
         )
-    sp = _Splitter(route, problem, refill, limits, application, count_items)
-    sorties = sp.split()
-    litres = None if application is None else application.litres(float(sp.work.spray[-1]))
-    return SortieJob(sorties, lower_bound(float(sp.work.time[-1]), litres, limits), refill)
+    return refill
+
+
+@dataclass(frozen=True, slots=True)
+class Resumed:
+    """The sortie finishing an interrupted one; ``at_m``: the work distance its spray starts at,
+    ``entry_m``: where it joins the route (the run-in between is flown dry); ``over``: the limits
+    it exceeds (the transit to a breakpoint far from the refill point can make it longer)."""
+
+    sortie: Sortie
+    at_m: float
+    entry_m: float
+    over: tuple[str, ...]
+
+
+def resume_after(
+    route: Route,
+    problem: Problem,
+    limits: SortieLimits,
+    sprayed_m: float,
+    *,
+    start_m: float = 0.0,
+    end_m: float | None = None,
+    number: int = 1,
+    refill: tuple[float, float] | None = None,
+    application: Application | None = None,
+    count_items: Callable[[Route], int] | None = None,
+) -> Resumed:
+    """The sortie that finishes the work from ``start_m`` to ``end_m`` (work distances, metres from
+    the first pass's start; default the whole job) after its first ``sprayed_m`` metres of spray
+    are on the ground.
+
+    Its spray starts exactly where the flown spray stopped, entered on the pass's line with the
+    run-in a sortie split inside a pass has (``_Splitter.entry``), so the two together spray what
+    the unbroken route does: no gap, no double dose. Raises PlanningError when nothing is left.
+    """
+    if not sprayed_m >= 0:
+        raise ValueError(f"sprayed_m must be >= 0, got {sprayed_m!r}")
+    sp = _Splitter(route, problem, _refill(route, problem, refill), limits, application, count_items)
+    w = sp.work
+    e = w.total_m if end_m is None else end_m
+    done = float(w.sprayed(np.array([start_m]))[0]) + sprayed_m
+    s = w.spray_resumes_at(done)
+    if s is None or s >= e - _EPS:
+        raise PlanningError(f"nothing is left to spray after {sprayed_m:.1f} m of spray", key="--from-item")
+    sortie = sp.build_span(number, s, e, w.piece_at(e - _EPS))
+    over = sp.fits(sortie)
+    exceeded = tuple(
+        name for name, v in (("litres", over.litres), ("flight time", over.seconds), ("items", over.items)) if v > 1e-9
+    )
+    return Resumed(sortie, s, sp.entry(s)[1], exceeded)

@@ -15,9 +15,9 @@ import numpy as np
 
 from .passes import Pass
 from .route import Route, RouteSegment
-from .segments import Line, Segment, arc_step_rad, points_along, split_segment
+from .segments import Arc, Line, Segment, arc_step_rad, points_along, split_segment
 
-__all__ = ["Work", "Breaks", "breaks", "on_line", "legs_estimate"]
+__all__ = ["Work", "Breaks", "breaks", "on_line", "legs_estimate", "distances_along", "sprayed_before"]
 
 _EPS = 1e-6
 _GRID_M = 1.0  # breakpoints inside passes are looked for every metre
@@ -61,6 +61,20 @@ class Work:
         step = prefix[k + 1] - prefix[k]
         out: np.ndarray = prefix[k] + (frac if linear is None else frac * linear[k]) * step
         return out
+
+    def piece_at(self, d: float) -> int:
+        """Index of the piece at work distance ``d`` (a joint belongs to the piece it starts)."""
+        return int(np.clip(np.searchsorted(self.starts, d, side="right") - 1, 0, len(self.pieces) - 1))
+
+    def spray_resumes_at(self, sprayed_m: float) -> float | None:
+        """The work distance where spraying goes on after the first ``sprayed_m`` metres of spray:
+        inside the spraying piece it stopped in, or at the start of the next one (dry stretches
+        in between need no redoing); None when nothing is left to spray."""
+        after = np.flatnonzero(self.spraying & (self.spray[1:] > sprayed_m + 1e-9))
+        if not len(after):
+            return None
+        k = int(after[0])
+        return float(self.starts[k]) + max(0.0, sprayed_m - float(self.spray[k]))
 
     def sprayed(self, d: np.ndarray) -> np.ndarray:
         return self._at(self.spray, d)
@@ -166,3 +180,76 @@ def on_line(r: RouteSegment, passes: dict[int, Pass]) -> bool:
     (x0, y0), (x1, y1) = r.segment.start, r.segment.end
     across = abs((x0 - p.start[0]) * uy - (y0 - p.start[1]) * ux) + abs((x1 - p.start[0]) * uy - (y1 - p.start[1]) * ux)
     return across < 1e-6 and (x1 - x0) * ux + (y1 - y0) * uy > 0
+
+
+def _nearest(segments: list[Segment], p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each segment, the distance from ``p`` to it and the distance along it of its closest point."""
+    n = len(segments)
+    gap, along = np.empty(n), np.empty(n)
+    lines = [k for k, sg in enumerate(segments) if isinstance(sg, Line)]
+    arcs = [k for k, sg in enumerate(segments) if isinstance(sg, Arc)]
+    if lines:
+        a = np.array([segments[k].start for k in lines])
+        b = np.array([segments[k].end for k in lines])
+        ab = b - a
+        den = np.maximum((ab * ab).sum(axis=1), 1e-18)
+        t = np.clip(((p - a) * ab).sum(axis=1) / den, 0.0, 1.0)
+        gap[lines] = np.hypot(*(a + t[:, None] * ab - p).T)
+        along[lines] = t * np.sqrt(den)
+    if arcs:
+        arc_list = [sg for sg in segments if isinstance(sg, Arc)]
+        c = np.array([g.center for g in arc_list])
+        r = np.array([g.radius_m for g in arc_list])
+        a0 = np.array([g.start_angle_rad for g in arc_list])
+        sw = np.array([g.sweep_rad for g in arc_list])
+        sign = np.where(sw >= 0.0, 1.0, -1.0)
+        v = p - c
+        rel = ((np.arctan2(v[:, 1], v[:, 0]) - a0) * sign) % (2.0 * math.pi)
+        inside = rel <= np.abs(sw)
+        ends = np.stack(
+            [
+                c + r[:, None] * np.column_stack((np.cos(a0), np.sin(a0))),
+                c + r[:, None] * np.column_stack((np.cos(a0 + sw), np.sin(a0 + sw))),
+            ]
+        )
+        d_ends = np.hypot(*(ends - p).transpose(2, 0, 1))
+        to_end = d_ends[1] < d_ends[0]
+        gap[arcs] = np.where(inside, np.abs(np.hypot(v[:, 0], v[:, 1]) - r), np.minimum(d_ends[0], d_ends[1]))
+        along[arcs] = np.where(inside, rel * r, np.where(to_end, np.abs(sw) * r, 0.0))
+    return gap, along
+
+
+def distances_along(segments: list[Segment], points: np.ndarray, tol_m: float) -> np.ndarray:
+    """Path distances of ``points`` visited in order along ``segments`` (waypoints of the mission
+    flying them): each is the first place at or after the previous one within ``tol_m`` of it.
+
+    Raises ValueError naming the point that does not lie on the path.
+    """
+    starts = np.concatenate(([0.0], np.cumsum([sg.length_m for sg in segments])))
+    out = np.empty(len(points))
+    k, at = 0, 0.0
+    for i, p in enumerate(np.asarray(points, dtype=float)):
+        gap, along = _nearest(segments[k:], p)
+        d = starts[k : len(segments)] + along
+        ok = np.flatnonzero((gap <= tol_m) & (d >= at - 1e-9))
+        if not len(ok):
+            raise ValueError(f"point {i} ({p[0]:.2f}, {p[1]:.2f}) is not on the path after {at:.1f} m")
+        j = int(ok[0])
+        if j + 1 < len(gap) and ok[1:2].tolist() == [j + 1] and gap[j + 1] < gap[j]:
+            j += 1  # a corner just past a joint belongs to the piece it is closer to
+        k, at = k + j, float(d[j])
+        out[i] = at
+    return out
+
+
+def sprayed_before(route: Route, d_m: float) -> float:
+    """Metres of spray on the ground when ``route`` has been flown ``d_m`` metres."""
+    total, start = 0.0, 0.0
+    for r in route.segments:
+        length = r.segment.length_m
+        if start >= d_m:
+            break
+        if r.spraying:
+            total += min(length, d_m - start)
+        start += length
+    return total

@@ -5,10 +5,12 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from ..errors import LinkTimeout
-from .messages import Autopilot, Heartbeat, ItemReached, MavType, Position
+from .messages import Autopilot, CommandLong, Heartbeat, ItemReached, MavType, MissionCurrent, Position
 from .session import Transport, Vehicle, send_command
 
-__all__ = ["start_mission", "wait_mission_end", "vehicle_position"]
+__all__ = ["start_mission", "wait_mission_end", "vehicle_position", "last_item_reached"]
+
+MAV_CMD_REQUEST_MESSAGE, MISSION_CURRENT_ID = 512, 42
 
 MAV_CMD_DO_SET_MODE, MAV_CMD_COMPONENT_ARM_DISARM, MAV_CMD_MISSION_START = 176, 400, 300
 MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MAV_MODE_FLAG_SAFETY_ARMED = 1, 128
@@ -54,3 +56,24 @@ def vehicle_position(link: Transport, vehicle: Vehicle, timeout_s: float = 3.0) 
         if rx is not None and isinstance(rx.msg, Position) and rx.src == vehicle.target:
             return rx.msg.lat_deg, rx.msg.lon_deg
     return None
+
+
+def last_item_reached(link: Transport, vehicle: Vehicle, timeout_s: float = 3.0) -> int | None:
+    """The last mission item the vehicle reached: the latest MISSION_ITEM_REACHED heard, else the
+    item before its MISSION_CURRENT (asked for once with MAV_CMD_REQUEST_MESSAGE; ArduPilot also
+    streams it, and keeps it after leaving AUTO). None when it says neither within ``timeout_s``."""
+    link.send(CommandLong(MAV_CMD_REQUEST_MESSAGE, (float(MISSION_CURRENT_ID),) + (0.0,) * 6), vehicle.target)
+    end = link.now() + timeout_s
+    reached: int | None = None
+    current: int | None = None
+    while link.now() < end and (reached is None or current is None):
+        rx = link.receive(0.1)
+        if rx is None or rx.src != vehicle.target:
+            continue
+        if isinstance(rx.msg, ItemReached):
+            reached = rx.msg.seq if reached is None else max(reached, rx.msg.seq)
+        elif isinstance(rx.msg, MissionCurrent):
+            current = rx.msg.seq
+    if reached is not None and (current is None or reached >= current - 1):
+        return reached
+    return None if current is None else max(0, current - 1)

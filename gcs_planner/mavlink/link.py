@@ -27,6 +27,7 @@ from .messages import (
     ItemInt,
     ItemReached,
     Message,
+    MissionCurrent,
     ParamRequestRead,
     ParamSet,
     ParamValue,
@@ -118,6 +119,8 @@ def to_message(m: Any) -> Inbound | None:
         return CommandLong(m.command, (m.param1, m.param2, m.param3, m.param4, m.param5, m.param6, m.param7))
     if t == "MISSION_ITEM_REACHED":
         return ItemReached(m.seq)
+    if t == "MISSION_CURRENT":
+        return MissionCurrent(m.seq)
     if t == "GLOBAL_POSITION_INT":
         return Position(m.lat / 1e7, m.lon / 1e7)
     if t == "PARAM_VALUE":

@@ -20,6 +20,7 @@ __all__ = [
     "AutopilotVersion",
     "CommandAck",
     "ItemReached",
+    "MissionCurrent",
     "Position",
     "ParamSet",
     "ParamRequestRead",
@@ -133,6 +134,13 @@ class ItemReached:
 
 
 @dataclass(frozen=True, slots=True)
+class MissionCurrent:
+    """MISSION_CURRENT: the item the vehicle is flying to (or was, when it left AUTO)."""
+
+    seq: int
+
+
+@dataclass(frozen=True, slots=True)
 class Position:
     """GLOBAL_POSITION_INT, the horizontal part (degrees)."""
 
@@ -170,7 +178,7 @@ class ParamValue:
 Message = (
     Count | Request | ItemInt | Ack | RequestList | ClearAll | CommandLong | ParamSet | ParamRequestRead | ParamValue
 )
-Inbound = Message | Heartbeat | StatusText | AutopilotVersion | CommandAck | ItemReached | Position
+Inbound = Message | Heartbeat | StatusText | AutopilotVersion | CommandAck | ItemReached | MissionCurrent | Position
 
 
 @dataclass(frozen=True, slots=True)

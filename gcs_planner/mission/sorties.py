@@ -1,17 +1,23 @@
-"""Each sortie of a split job as its own mission bundle, checked by the project's validator."""
+"""Each sortie of a split job as its own mission bundle, checked by the project's validator; and
+where an interrupted mission stopped, in metres of spray on the ground."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+
+import numpy as np
 
 from ..core.route import Route
 from ..core.sorties import Sortie, SortieJob
+from ..core.work import distances_along, sprayed_before
+from ..geo import LocalFrame
 from .bundle import MissionBundle
 from .fence import FencePlan
+from .items import MissionItem, MissionType
 from .validate import Checks, Finding, validate_bundle
 
-__all__ = ["SortieMission", "sortie_missions"]
+__all__ = ["SortieMission", "sortie_missions", "sprayed_at_item"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -48,3 +54,27 @@ def sortie_missions(
         findings = tuple(validate_bundle(bundle, checks)) if checks is not None else ()
         out.append(SortieMission(s, bundle, fence, findings))
     return tuple(out)
+
+
+def sprayed_at_item(
+    route: Route, items: Sequence[MissionItem], frame: LocalFrame, seq: int, tol_m: float = 0.5
+) -> tuple[float, float]:
+    """Metres of spray on the ground, and metres flown, once the mission flying ``route`` has
+    reached item ``seq`` (MISSION_ITEM_REACHED; a command item counts as the waypoint before it).
+
+    The items' waypoints are followed along the route in order (each within ``tol_m``: arcs fly
+    as circumscribed polygons, their corners a chord tolerance off the arc). Raises ValueError
+    for a ``seq`` the mission does not have.
+    """
+    if not 0 <= seq < len(items):
+        raise ValueError(f"expected an item number 0 to {len(items) - 1}, got {seq}")
+    ll = [
+        (it.lat_deg, it.lon_deg)
+        for it in items[: seq + 1]
+        if it.has_position and it.mission_type == MissionType.MISSION
+    ]
+    if not ll:
+        return 0.0, 0.0
+    xy = frame.to_local(np.array(ll))
+    d = float(distances_along([r.segment for r in route.segments], xy, tol_m)[-1])
+    return sprayed_before(route, d), d

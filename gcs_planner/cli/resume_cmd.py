@@ -1,0 +1,163 @@
+"""``gcs-plan resume``: the mission that finishes an interrupted one, from an item number (offline)
+or from what the vehicle reports (``--port``), validated, written and/or uploaded."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from ..errors import EXIT_OK, InputError, LinkError
+from ..report import h_min
+
+__all__ = ["add_resume_command", "cmd_resume", "resume_on_vehicle"]
+
+
+def add_resume_command(sub: Any) -> None:
+    from .link_cmds import _link_args
+
+    r = sub.add_parser(
+        "resume",
+        help="restart an interrupted mission where its spray stopped (offline --from-item N, or --port CONN)",
+    )
+    r.add_argument("mission", help="mission file (TOML) the interrupted mission was planned from")
+    r.add_argument(
+        "--from-item", type=int, metavar="N", help="the last item the vehicle reached (MISSION_ITEM_REACHED)"
+    )
+    r.add_argument("--sortie", type=int, metavar="K", help="the sortie that was flown (a job split into sorties)")
+    r.add_argument("--out", metavar="DIR", help="write resume.plan, resume.waypoints and resume.json here")
+    r.add_argument("--force", action="store_true", help="write / upload even when the resumed mission fails validation")
+    _link_args(r, port_required=False)
+    r.add_argument("--attempts", type=int, default=3, help="whole uploads before giving up (default 3)")
+    r.set_defaults(run=cmd_resume)
+
+
+def _report(res: Any, app: Any, source: str) -> dict[str, Any]:
+    s = res.resumed.sortie
+    m = res.mission
+    return {
+        "ok": True,
+        "file": source,
+        "from_item": res.from_item,
+        "sortie": res.sortie,
+        "flown_m": res.flown_m,
+        "sprayed_before_m": res.sprayed_m,
+        "resumes_at_work_m": res.resumed.at_m,
+        "entry_work_m": res.resumed.entry_m,
+        "run_in_m": res.resumed.at_m - res.resumed.entry_m,
+        "passes": list(s.route.pass_order),
+        "sprayed_m": s.sprayed_m,
+        "litres": None if app is None else app.litres(s.sprayed_m),
+        "sprayed_ha": None if app is None else s.sprayed_m * app.swath_m / 10_000.0,
+        "flight_time_s": s.flight_time_s,
+        "flight_time_h_min": h_min(s.flight_time_s),
+        "transit_m": s.transit_m,
+        "mission_items": None if m.bundle is None else len(m.bundle.mission),
+        "over_limits": list(res.resumed.over),
+        "valid": m.valid,
+        "validation": [str(f) for f in m.findings],
+    }
+
+
+def cmd_resume(args: argparse.Namespace) -> int:
+    from .link_cmds import _json_errors
+
+    return _json_errors(_resume)(args)
+
+
+def _resume(args: argparse.Namespace) -> int:
+    from ..pipeline import Stages
+    from ..spec import load_mission
+
+    if args.from_item is None and args.port is None:
+        raise InputError("resume", "--from-item", "missing (expected --from-item N, or --port CONN to ask the vehicle)")
+    spec = load_mission(args.mission)
+    stages = Stages(spec)
+    if args.port is None:
+        res = stages.resume(args.from_item, args.sortie)
+        return _finish(args, spec, res, None)
+    from .link_cmds import _on_vehicle
+
+    with _on_vehicle(args) as (link, vehicle):
+        return resume_on_vehicle(args, stages, link, vehicle)
+
+
+def resume_on_vehicle(args: argparse.Namespace, stages: Any, link: Any, vehicle: Any) -> int:
+    """The online part over any transport (a real link, or the fake-clock loopback in tests): where
+    the vehicle stopped (unless ``--from-item`` says), then the resumed mission, validated and uploaded."""
+    from .link_cmds import replace_ns
+
+    item = args.from_item
+    if item is None:
+        from ..mavlink.commands import last_item_reached
+
+        item = last_item_reached(link, vehicle, max(3.0, 2.0 * args.timeout))
+        if item is None:
+            raise LinkError("the vehicle reports neither MISSION_ITEM_REACHED nor MISSION_CURRENT: give --from-item N")
+    res = stages.resume(item, args.sortie)
+    return _finish(replace_ns(args, types=None), stages.spec, res, (link, vehicle))
+
+
+def _finish(args: argparse.Namespace, spec: Any, res: Any, online: tuple[Any, Any] | None) -> int:
+    from ..errors import ValidationFailed
+    from .link_cmds import _upload
+
+    m = res.mission
+    report = _report(res, spec.application(), spec.source)
+    refused = bool(m.findings) and not args.force
+    files: dict[str, str] = {}
+    if args.out and not refused and m.bundle is not None:
+        from ..formats.qgc_plan import dump_plan
+        from ..formats.waypoints import dump_waypoints
+
+        files = {"resume.plan": dump_plan(m.bundle), "resume.waypoints": dump_waypoints(m.bundle)}
+    uploaded: list[Any] = []
+    if online is not None and not refused:
+        uploaded = _upload(args, m.bundle, *online)
+        report["uploaded"] = {r.mission_type: r.items for r in uploaded}
+        report["verified"] = all(r.verified for r in uploaded)
+    if args.out:
+        from .plan_cmds import _write_out
+
+        files["resume.json"] = json.dumps(report, indent=1) + "\n"
+        _write_out(args.out, files)
+    if args.json:
+        print(json.dumps(report))
+    else:
+        _print(args, report, files, uploaded)
+    if refused:
+        for f in m.findings:
+            print(f"  {f}", file=sys.stderr)
+        raise ValidationFailed(
+            f"{spec.source}: the resumed mission fails validation ({len(m.findings)} finding(s), first: "
+            f"{m.findings[0]}); not written or uploaded (--force to anyway)",
+            tuple(str(f) for f in m.findings),
+        )
+    return EXIT_OK
+
+
+def _print(args: argparse.Namespace, r: dict[str, Any], files: dict[str, str], uploaded: list[Any]) -> None:
+    which = f"sortie {r['sortie']}" if r["sortie"] is not None else "the mission"
+    print(
+        f"{r['file']}: {which} stopped at item {r['from_item']}, "
+        f"after {r['flown_m']:.1f} m flown and {r['sprayed_before_m']:.1f} m sprayed"
+    )
+    entry = (
+        f"joining the route {r['run_in_m']:.1f} m before, on the pass (run-in, spray off)"
+        if r["run_in_m"] > 1e-6
+        else "at a pass start"
+    )
+    print(f"  restarts         at {r['resumes_at_work_m']:.1f} m of the work, {entry}")
+    litres = "" if r["litres"] is None else f" ({r['litres']:.1f} L on {r['sprayed_ha']:.2f} ha)"
+    print(
+        f"  resumed mission  {r['mission_items']} items, sprays {r['sprayed_m']:.1f} m{litres}, "
+        f"flight time {r['flight_time_h_min']} h:min, transit {r['transit_m']:.0f} m"
+    )
+    if r["over_limits"]:
+        print(f"  warning          over the sortie's {', '.join(r['over_limits'])} (the transit to the breakpoint)")
+    print(f"  valid            {'ok' if r['valid'] else 'NO: ' + r['validation'][0]}")
+    for u in uploaded:
+        print(f"  uploaded         {u.mission_type} {u.items} items, verified")
+    if args.out:
+        print(f"  wrote            {args.out}/ ({', '.join(files)})")
