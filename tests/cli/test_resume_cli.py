@@ -1,0 +1,130 @@
+"""gcs-plan resume as a user runs it: offline from an item number, and on a vehicle that says where
+it stopped (fake clock), and once over a real UDP socket to the built-in simulator."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from gcs_planner.cli import _parser, main
+from gcs_planner.cli.resume_cmd import resume_on_vehicle
+from gcs_planner.errors import LinkError
+from gcs_planner.formats.qgc_plan import load_plan
+from gcs_planner.mavlink.messages import ItemReached, MissionCurrent
+from gcs_planner.mavlink.session import find_vehicle
+from gcs_planner.mavlink.sim.loopback import Loopback, Scripted
+from gcs_planner.mavlink.sim.mission_server import MissionServer
+from gcs_planner.mavlink.sim.runner import SimConfig, SimVehicle, free_udp_port
+from gcs_planner.mavlink.sim.vehicle import VehicleCore
+from gcs_planner.pipeline import Stages
+from gcs_planner.spec import load_mission
+from tests.conftest import ROOT
+
+
+@pytest.fixture(scope="module")
+def job(tmp_path_factory):
+    """pond.toml with a 1 L tank, 2 minutes per battery, 10 L/ha: a job of several sorties."""
+    text = (ROOT / "missions" / "pond.toml").read_text()
+    text = text.replace("[vehicle]\n", "[vehicle]\ntank_l = 1\nflight_time_min = 2\n") + "\n[spray]\nrate_l_ha = 10\n"
+    path = tmp_path_factory.mktemp("resume") / "job.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture(scope="module")
+def stages(job):
+    """The job's stages, planned once for the module (each test reads them, none changes them)."""
+    return Stages(load_mission(str(job)))
+
+
+def mid_item(stages: Stages, sortie: int) -> int:
+    """An item in the middle of sortie ``sortie``'s spraying: a waypoint where the spray is on."""
+    m = stages.sortie(sortie)
+    frame = stages.spec.frame()
+    segs = m.sortie.route.segments
+    ends = np.array([r.segment.end for r in segs if r.spraying][2:-2])
+    items = m.bundle.mission
+    xy = frame.to_local(np.array([(it.lat_deg, it.lon_deg) for it in items]))
+    for k, it in enumerate(items):
+        if it.has_position and np.min(np.hypot(*(ends - xy[k]).T)) < 0.05:
+            return k
+    raise AssertionError("no waypoint inside the spraying")
+
+
+def test_offline_resume_writes_a_valid_mission(job, stages, tmp_path, capsys):
+    n = mid_item(stages, 2)
+    out = tmp_path / "out"
+    assert main(["resume", str(job), "--from-item", str(n), "--sortie", "2", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert f"sortie 2 stopped at item {n}" in text and "valid            ok" in text
+    assert sorted(p.name for p in out.iterdir()) == ["resume.json", "resume.plan", "resume.waypoints"]
+    report = json.loads((out / "resume.json").read_text())
+    assert report["valid"] and report["from_item"] == n and report["sortie"] == 2
+    bundle = load_plan((out / "resume.plan").read_text(), "resume.plan")
+    assert len(bundle.mission) == report["mission_items"]
+    assert main(["validate", str(out / "resume.plan"), "--mission", str(job)]) == 0
+
+
+def test_resume_needs_an_item_or_a_port(job, capsys):
+    assert main(["resume", str(job)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--from-item: missing" in err[0]
+
+
+def _vehicle_that_stopped_at(reached: int | None, current: int | None):
+    from gcs_planner.mission.items import Cmd, Frame, item
+    from gcs_planner.mission.profiles import PROFILES
+
+    home = item(0, Cmd.NAV_WAYPOINT, frame=Frame.GLOBAL, x=457640000, y=48357000, z=170.0)
+    core = VehicleCore(MissionServer(PROFILES["ardupilot"], home, {0: 650, 1: 70, 2: 10}))
+    script = [(0.5 + 0.1 * k, ItemReached(s), None) for k, s in enumerate(range(1, reached + 1))] if reached else []
+    reporter = Scripted((1, 1), script + ([(2.0, MissionCurrent(current), None)] if current is not None else []))
+    lb = Loopback([core], [reporter])
+    return lb, core
+
+
+def test_online_resume_reads_where_the_vehicle_stopped_and_uploads(job, stages, capsys):
+    n = mid_item(stages, 2)
+    lb, core = _vehicle_that_stopped_at(None, n + 1)  # flying to n + 1: n is the last one reached
+    vehicle = find_vehicle(lb, 5.0)
+    args = _parser().parse_args(["resume", str(job), "--sortie", "2", "--port", "loopback", "--json"])
+    assert resume_on_vehicle(args, stages, lb, vehicle) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["from_item"] == n and report["verified"]
+    expected = stages.resume(n, 2).mission.bundle.mission
+    held = core.server.stored[0]
+    assert len(held) == len(expected)
+    assert [(i.command, i.x, i.y) for i in held[1:]] == [(i.command, i.x, i.y) for i in expected[1:]]
+
+
+def test_online_resume_prefers_the_latest_item_reached(job, stages, capsys):
+    n = mid_item(stages, 2)
+    lb, _ = _vehicle_that_stopped_at(n, None)
+    vehicle = find_vehicle(lb, 5.0)
+    args = _parser().parse_args(["resume", str(job), "--sortie", "2", "--port", "loopback", "--json"])
+    assert resume_on_vehicle(args, stages, lb, vehicle) == 0
+    assert json.loads(capsys.readouterr().out)["from_item"] == n
+
+
+def test_a_vehicle_that_says_nothing_is_a_one_line_error(job, stages):
+    lb, _ = _vehicle_that_stopped_at(None, None)
+    vehicle = find_vehicle(lb, 5.0)
+    args = _parser().parse_args(["resume", str(job), "--sortie", "2", "--port", "loopback"])
+    with pytest.raises(LinkError, match="give --from-item N"):
+        resume_on_vehicle(args, stages, lb, vehicle)
+
+
+def test_resume_upload_over_udp_to_the_simulator(job, stages, capsys):
+    n = mid_item(stages, 1)
+    port = free_udp_port()
+    sim = SimVehicle(f"udpin:127.0.0.1:{port}", SimConfig(boot_s=0.0, home=(45.7640, 4.8357, 170.0))).start()
+    try:
+        argv = ["resume", str(job), "--sortie", "1", "--from-item", str(n), "--port", f"udpout:127.0.0.1:{port}"]
+        assert main(argv) == 0
+        out = capsys.readouterr().out
+        assert "uploaded         mission" in out
+        assert len(sim.server.stored[0]) == len(stages.resume(n, 1).mission.bundle.mission)
+    finally:
+        sim.stop()
