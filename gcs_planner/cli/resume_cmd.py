@@ -88,15 +88,46 @@ def resume_on_vehicle(args: argparse.Namespace, stages: Any, link: Any, vehicle:
     the vehicle stopped (unless ``--from-item`` says), then the resumed mission, validated and uploaded."""
     from .link_cmds import replace_ns
 
-    item = args.from_item
+    item, sortie = args.from_item, args.sortie
     if item is None:
         from ..mavlink.commands import last_item_reached
 
         item = last_item_reached(link, vehicle, max(3.0, 2.0 * args.timeout))
         if item is None:
             raise LinkError("the vehicle reports neither MISSION_ITEM_REACHED nor MISSION_CURRENT: give --from-item N")
-    res = stages.resume(item, args.sortie)
+        sortie = _flown_here(args, stages, link, vehicle)
+    res = stages.resume(item, sortie)
     return _finish(replace_ns(args, types=None), stages.spec, res, (link, vehicle))
+
+
+def _flown_here(args: argparse.Namespace, stages: Any, link: Any, vehicle: Any) -> int | None:
+    """Which of the file's missions the vehicle holds (the whole job, or the sortie number): its item
+    numbers mean something only for that one. VehicleStateError when it holds none of them."""
+    from ..errors import VehicleStateError
+    from ..mavlink.readback import compare_items
+    from ..mavlink.upload import download_items
+    from ..mission.items import MissionType
+    from .link_cmds import _timing
+
+    held, as_float = download_items(link, vehicle, MissionType.MISSION, _timing(args))
+    planned = stages.plan()
+    job = stages.sorties(planned.route)
+    if job is None:
+        candidates = [(None, planned.bundle)]
+    elif args.sortie is not None:
+        candidates = [(args.sortie, stages.sortie(args.sortie).bundle)]
+    else:
+        candidates = [(m.sortie.number, m.bundle) for m in stages.sortie_missions(job)]
+    for number, bundle in candidates:
+        if bundle is not None and not compare_items(
+            list(bundle.mission), held, bundle.profile, MissionType.MISSION, as_float
+        ):
+            return number
+    what = "its mission" if job is None else (f"sortie {args.sortie}" if args.sortie else "any of its sorties")
+    raise VehicleStateError(
+        f"the vehicle holds a mission of {len(held)} items that is not {stages.spec.source}'s {what}: "
+        "its item numbers say nothing about this plan (give --from-item N and --sortie K if you know them)"
+    )
 
 
 def _finish(args: argparse.Namespace, spec: Any, res: Any, online: tuple[Any, Any] | None) -> int:

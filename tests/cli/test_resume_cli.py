@@ -10,14 +10,16 @@ import pytest
 
 from gcs_planner.cli import _parser, main
 from gcs_planner.cli.resume_cmd import resume_on_vehicle
-from gcs_planner.errors import LinkError
+from gcs_planner.errors import LinkError, VehicleStateError
 from gcs_planner.formats.qgc_plan import load_plan
-from gcs_planner.mavlink.messages import ItemReached, MissionCurrent
+from gcs_planner.mavlink.messages import Count, ItemReached, MissionCurrent
+from gcs_planner.mavlink.protocol import Timing
 from gcs_planner.mavlink.session import find_vehicle
 from gcs_planner.mavlink.sim.loopback import Loopback, Scripted
 from gcs_planner.mavlink.sim.mission_server import MissionServer
 from gcs_planner.mavlink.sim.runner import SimConfig, SimVehicle, free_udp_port
 from gcs_planner.mavlink.sim.vehicle import VehicleCore
+from gcs_planner.mavlink.upload import upload_bundle
 from gcs_planner.pipeline import Stages
 from gcs_planner.spec import load_mission
 from tests.conftest import ROOT
@@ -73,26 +75,37 @@ def test_resume_needs_an_item_or_a_port(job, capsys):
     assert len(err) == 1 and "--from-item: missing" in err[0]
 
 
-def _vehicle_that_stopped_at(reached: int | None, current: int | None):
+def _vehicle_that_stopped_at(current: int | None):
+    """A simulated ArduPilot, and beside it (as the same system) what the autopilot says of its
+    progress: MISSION_CURRENT streamed at 1 Hz (``_reached_from_now``: MISSION_ITEM_REACHED once each)."""
     from gcs_planner.mission.items import Cmd, Frame, item
     from gcs_planner.mission.profiles import PROFILES
 
     home = item(0, Cmd.NAV_WAYPOINT, frame=Frame.GLOBAL, x=457640000, y=48357000, z=170.0)
     core = VehicleCore(MissionServer(PROFILES["ardupilot"], home, {0: 650, 1: 70, 2: 10}))
-    script = [(0.5 + 0.1 * k, ItemReached(s), None) for k, s in enumerate(range(1, reached + 1))] if reached else []
-    reporter = Scripted((1, 1), script + ([(2.0, MissionCurrent(current), None)] if current is not None else []))
+    reporter = Scripted((1, 1), [], heartbeat=None if current is None else MissionCurrent(current))
     lb = Loopback([core], [reporter])
-    return lb, core
-
-
-def test_online_resume_reads_where_the_vehicle_stopped_and_uploads(job, stages, capsys):
-    n = mid_item(stages, 2)
-    lb, core = _vehicle_that_stopped_at(None, n + 1)  # flying to n + 1: n is the last one reached
     vehicle = find_vehicle(lb, 5.0)
-    args = _parser().parse_args(["resume", str(job), "--sortie", "2", "--port", "loopback", "--json"])
+    return lb, core, vehicle
+
+
+def _reached_from_now(lb, reached: int) -> None:
+    lb.others[0].script = [(lb.t + 0.2 + 0.05 * k, ItemReached(k), None) for k in range(1, reached + 1)]
+
+
+def _holding(lb, vehicle, bundle):
+    upload_bundle(lb, vehicle, bundle, timing=Timing(0.5, 5))
+    lb.sent.clear()
+
+
+def test_online_resume_finds_the_sortie_flown_and_where_it_stopped_and_uploads(job, stages, capsys):
+    n = mid_item(stages, 2)
+    lb, core, vehicle = _vehicle_that_stopped_at(n + 1)  # flying to n + 1: n is the last one reached
+    _holding(lb, vehicle, stages.sortie(2).bundle)
+    args = _parser().parse_args(["resume", str(job), "--port", "loopback", "--json"])  # which sortie: asked
     assert resume_on_vehicle(args, stages, lb, vehicle) == 0
     report = json.loads(capsys.readouterr().out)
-    assert report["from_item"] == n and report["verified"]
+    assert report["from_item"] == n and report["sortie"] == 2 and report["verified"]
     expected = stages.resume(n, 2).mission.bundle.mission
     held = core.server.stored[0]
     assert len(held) == len(expected)
@@ -101,16 +114,26 @@ def test_online_resume_reads_where_the_vehicle_stopped_and_uploads(job, stages, 
 
 def test_online_resume_prefers_the_latest_item_reached(job, stages, capsys):
     n = mid_item(stages, 2)
-    lb, _ = _vehicle_that_stopped_at(n, None)
-    vehicle = find_vehicle(lb, 5.0)
+    lb, _, vehicle = _vehicle_that_stopped_at(None)
+    _holding(lb, vehicle, stages.sortie(2).bundle)
+    _reached_from_now(lb, n)
     args = _parser().parse_args(["resume", str(job), "--sortie", "2", "--port", "loopback", "--json"])
     assert resume_on_vehicle(args, stages, lb, vehicle) == 0
     assert json.loads(capsys.readouterr().out)["from_item"] == n
 
 
+def test_a_vehicle_holding_another_mission_is_refused(job, stages):
+    lb, _, vehicle = _vehicle_that_stopped_at(30)
+    _holding(lb, vehicle, stages.resume(mid_item(stages, 2), 2).mission.bundle)  # a resumed one, say
+    args = _parser().parse_args(["resume", str(job), "--port", "loopback"])
+    with pytest.raises(VehicleStateError, match=r"not .*job.toml's any of its sorties: its item numbers say nothing"):
+        resume_on_vehicle(args, stages, lb, vehicle)
+    assert not any(isinstance(rx.msg, Count) for rx in lb.sent), "nothing uploaded"
+
+
 def test_a_vehicle_that_says_nothing_is_a_one_line_error(job, stages):
-    lb, _ = _vehicle_that_stopped_at(None, None)
-    vehicle = find_vehicle(lb, 5.0)
+    lb, _, vehicle = _vehicle_that_stopped_at(None)
+    _holding(lb, vehicle, stages.sortie(2).bundle)
     args = _parser().parse_args(["resume", str(job), "--sortie", "2", "--port", "loopback"])
     with pytest.raises(LinkError, match="give --from-item N"):
         resume_on_vehicle(args, stages, lb, vehicle)
