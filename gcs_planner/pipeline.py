@@ -82,6 +82,7 @@ class Resume:
     sprayed_m: float
     resumed: Resumed
     mission: SortieMission
+    by_position: bool = False  # the stop is the vehicle's position on the leg after the item
 
 
 class Stages:
@@ -205,9 +206,10 @@ class Stages:
             raise InputError(self.spec.source, "--sortie", f"expected 1 to {len(job.sorties)}, got {number}")
         return self.sortie_missions(replace(job, sorties=(job.sorties[number - 1],)))[0]
 
-    def resume(self, from_item: int, sortie: int | None = None) -> Resume:
+    def resume(self, from_item: int, sortie: int | None = None, position: tuple[float, float] | None = None) -> Resume:
         """The mission finishing the flown one (the whole job, or sortie ``sortie``) after it reached
-        item ``from_item``: its spray from where the flown spray stopped, to that mission's end."""
+        item ``from_item`` (and stopped at ``position``, lat/lon, when that lies on the leg after
+        it): its spray from where the flown spray stopped, to that mission's end."""
         spec = self.spec
         planned = self.plan()
         job = self.sorties(planned.route)
@@ -222,9 +224,8 @@ class Stages:
             raise InputError(spec.source, "[mission] origin", "missing (needed to read the mission items)")
         route = planned.route if flown is None else flown.sortie.route
         try:
-            sprayed, flown_m = sprayed_at_item(
-                route, bundle.mission, frame, from_item, 0.5 + spec.mission.chord_tolerance_m
-            )
+            tol = 0.5 + spec.mission.chord_tolerance_m
+            sprayed, flown_m, by_position = sprayed_at_item(route, bundle.mission, frame, from_item, tol, position)
         except ValueError as exc:
             raise InputError(spec.source, "--from-item", str(exc)) from None
         profile, settings = spec.profile(), spec.mission_settings()
@@ -250,7 +251,7 @@ class Stages:
             raise InputError(spec.source, exc.key or "--from-item", f"item {from_item}: {exc}") from None
         refill = resumed.sortie.route.home
         (mission,) = self.sortie_missions(SortieJob((resumed.sortie,), 1, refill))
-        return Resume(from_item, sortie, flown_m, sprayed, resumed, mission)
+        return Resume(from_item, sortie, flown_m, sprayed, resumed, mission, by_position)
 
     def sortie_missions(self, job: SortieJob) -> tuple[SortieMission, ...]:
         """Each sortie's bundle, validated against the file's checks (none without an origin)."""

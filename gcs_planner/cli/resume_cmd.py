@@ -42,6 +42,7 @@ def _report(res: Any, app: Any, source: str) -> dict[str, Any]:
         "from_item": res.from_item,
         "sortie": res.sortie,
         "flown_m": res.flown_m,
+        "stop_from": "position" if res.by_position else "item",
         "sprayed_before_m": res.sprayed_m,
         "resumes_at_work_m": res.resumed.at_m,
         "entry_work_m": res.resumed.entry_m,
@@ -96,7 +97,12 @@ def resume_on_vehicle(args: argparse.Namespace, stages: Any, link: Any, vehicle:
         if item is None:
             raise LinkError("the vehicle reports neither MISSION_ITEM_REACHED nor MISSION_CURRENT: give --from-item N")
         sortie = _flown_here(args, stages, link, vehicle)
-    res = stages.resume(item, sortie)
+        from ..mavlink.commands import airborne_position
+
+        position = airborne_position(link, vehicle)  # still hovering where it stopped?
+    else:
+        position = None
+    res = stages.resume(item, sortie, position)
     return _finish(replace_ns(args, types=None), stages.spec, res, (link, vehicle))
 
 
@@ -170,8 +176,9 @@ def _finish(args: argparse.Namespace, spec: Any, res: Any, online: tuple[Any, An
 
 def _print(args: argparse.Namespace, r: dict[str, Any], files: dict[str, str], uploaded: list[Any]) -> None:
     which = f"sortie {r['sortie']}" if r["sortie"] is not None else "the mission"
+    where = " (the vehicle's position, on the leg after it)" if r["stop_from"] == "position" else ""
     print(
-        f"{r['file']}: {which} stopped at item {r['from_item']}, "
+        f"{r['file']}: {which} stopped at item {r['from_item']}{where}, "
         f"after {r['flown_m']:.1f} m flown and {r['sprayed_before_m']:.1f} m sprayed"
     )
     entry = (

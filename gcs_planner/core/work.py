@@ -219,15 +219,17 @@ def _nearest(segments: list[Segment], p: np.ndarray) -> tuple[np.ndarray, np.nda
     return gap, along
 
 
-def distances_along(segments: list[Segment], points: np.ndarray, tol_m: float) -> np.ndarray:
+def distances_along(segments: list[Segment], points: np.ndarray, tol_m: float, from_m: float = 0.0) -> np.ndarray:
     """Path distances of ``points`` visited in order along ``segments`` (waypoints of the mission
-    flying them): each is the first place at or after the previous one within ``tol_m`` of it.
+    flying them): each is the first place at or after the previous one (the first: after
+    ``from_m``) within ``tol_m`` of it.
 
     Raises ValueError naming the point that does not lie on the path.
     """
     starts = np.concatenate(([0.0], np.cumsum([sg.length_m for sg in segments])))
     out = np.empty(len(points))
-    k, at = 0, 0.0
+    k = int(np.clip(np.searchsorted(starts, from_m, side="right") - 1, 0, max(0, len(segments) - 1)))
+    at = from_m
     for i, p in enumerate(np.asarray(points, dtype=float)):
         gap, along = _nearest(segments[k:], p)
         d = starts[k : len(segments)] + along

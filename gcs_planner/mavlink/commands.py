@@ -8,7 +8,7 @@ from ..errors import LinkTimeout
 from .messages import Autopilot, CommandLong, Heartbeat, ItemReached, MavType, MissionCurrent, Position
 from .session import Transport, Vehicle, send_command
 
-__all__ = ["start_mission", "wait_mission_end", "vehicle_position", "last_item_reached"]
+__all__ = ["start_mission", "wait_mission_end", "vehicle_position", "last_item_reached", "airborne_position"]
 
 MAV_CMD_REQUEST_MESSAGE, MISSION_CURRENT_ID = 512, 42
 
@@ -77,3 +77,17 @@ def last_item_reached(link: Transport, vehicle: Vehicle, timeout_s: float = 3.0)
     if reached is not None and (current is None or reached >= current - 1):
         return reached
     return None if current is None else max(0, current - 1)
+
+
+def airborne_position(
+    link: Transport, vehicle: Vehicle, timeout_s: float = 2.0, min_alt_m: float = 1.0
+) -> tuple[float, float] | None:
+    """The vehicle's (lat, lon) while it is in the air (at least ``min_alt_m`` above home, e.g.
+    hovering where it stopped); None when it is on the ground, or says nothing in time."""
+    end = link.now() + timeout_s
+    while link.now() < end:
+        rx = link.receive(0.2)
+        if rx is not None and isinstance(rx.msg, Position) and rx.src == vehicle.target:
+            alt = rx.msg.alt_rel_m
+            return (rx.msg.lat_deg, rx.msg.lon_deg) if alt is not None and alt >= min_alt_m else None
+    return None

@@ -122,7 +122,7 @@ def to_message(m: Any) -> Inbound | None:
     if t == "MISSION_CURRENT":
         return MissionCurrent(m.seq)
     if t == "GLOBAL_POSITION_INT":
-        return Position(m.lat / 1e7, m.lon / 1e7)
+        return Position(m.lat / 1e7, m.lon / 1e7, m.relative_alt / 1000.0)
     if t == "PARAM_VALUE":
         return ParamValue(_name(m.param_id), m.param_value, m.param_type, m.param_count, m.param_index)
     if t == "PARAM_SET":

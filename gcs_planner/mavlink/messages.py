@@ -142,10 +142,11 @@ class MissionCurrent:
 
 @dataclass(frozen=True, slots=True)
 class Position:
-    """GLOBAL_POSITION_INT, the horizontal part (degrees)."""
+    """GLOBAL_POSITION_INT, the horizontal part (degrees), and the height above home when known."""
 
     lat_deg: float
     lon_deg: float
+    alt_rel_m: float | None = None
 
 
 @dataclass(frozen=True, slots=True)

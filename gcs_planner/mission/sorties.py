@@ -3,6 +3,7 @@ where an interrupted mission stopped, in metres of spray on the ground."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -57,24 +58,40 @@ def sortie_missions(
 
 
 def sprayed_at_item(
-    route: Route, items: Sequence[MissionItem], frame: LocalFrame, seq: int, tol_m: float = 0.5
-) -> tuple[float, float]:
-    """Metres of spray on the ground, and metres flown, once the mission flying ``route`` has
-    reached item ``seq`` (MISSION_ITEM_REACHED; a command item counts as the waypoint before it).
+    route: Route,
+    items: Sequence[MissionItem],
+    frame: LocalFrame,
+    seq: int,
+    tol_m: float = 0.5,
+    position: tuple[float, float] | None = None,
+) -> tuple[float, float, bool]:
+    """Metres of spray on the ground, metres flown, and whether ``position`` told, once the
+    mission flying ``route`` has reached item ``seq`` (MISSION_ITEM_REACHED; a command item counts
+    as the waypoint before it).
 
     The items' waypoints are followed along the route in order (each within ``tol_m``: arcs fly
-    as circumscribed polygons, their corners a chord tolerance off the arc). Raises ValueError
-    for a ``seq`` the mission does not have.
+    as circumscribed polygons, their corners a chord tolerance off the arc). ``position`` (lat,
+    lon: where the vehicle stopped, e.g. hovering mid-leg) counts instead of the waypoint when it
+    lies on the route between item ``seq`` and the next waypoint, within ``tol_m``; elsewhere (it
+    flew home) it is ignored. Raises ValueError for a ``seq`` the mission does not have.
     """
     if not 0 <= seq < len(items):
         raise ValueError(f"expected an item number 0 to {len(items) - 1}, got {seq}")
-    ll = [
-        (it.lat_deg, it.lon_deg)
-        for it in items[: seq + 1]
-        if it.has_position and it.mission_type == MissionType.MISSION
-    ]
-    if not ll:
-        return 0.0, 0.0
-    xy = frame.to_local(np.array(ll))
-    d = float(distances_along([r.segment for r in route.segments], xy, tol_m)[-1])
-    return sprayed_before(route, d), d
+    located = [k for k, it in enumerate(items) if it.has_position and it.mission_type == MissionType.MISSION]
+    upto = [k for k in located if k <= seq]
+    later = [k for k in located if k > seq][:1]
+    if not upto:
+        return 0.0, 0.0, False
+    segs = [r.segment for r in route.segments]
+    xy = frame.to_local(np.array([(items[k].lat_deg, items[k].lon_deg) for k in upto + later]))
+    d_all = distances_along(segs, xy, tol_m)
+    d = float(d_all[len(upto) - 1])
+    if position is not None and later:
+        here = frame.to_local(np.array([position]))
+        try:
+            d_here = float(distances_along(segs, here, tol_m, from_m=d)[0])
+        except ValueError:
+            d_here = math.inf
+        if d_here <= float(d_all[-1]) + 1e-6:
+            return sprayed_before(route, d_here), d_here, True
+    return sprayed_before(route, d), d, False

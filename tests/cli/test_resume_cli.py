@@ -10,9 +10,10 @@ import pytest
 
 from gcs_planner.cli import _parser, main
 from gcs_planner.cli.resume_cmd import resume_on_vehicle
+from gcs_planner.core.segments import Line
 from gcs_planner.errors import LinkError, VehicleStateError
 from gcs_planner.formats.qgc_plan import load_plan
-from gcs_planner.mavlink.messages import Count, ItemReached, MissionCurrent
+from gcs_planner.mavlink.messages import Count, ItemReached, MissionCurrent, Position
 from gcs_planner.mavlink.protocol import Timing
 from gcs_planner.mavlink.session import find_vehicle
 from gcs_planner.mavlink.sim.loopback import Loopback, Scripted
@@ -23,6 +24,7 @@ from gcs_planner.mavlink.upload import upload_bundle
 from gcs_planner.pipeline import Stages
 from gcs_planner.spec import load_mission
 from tests.conftest import ROOT
+from tests.core.test_resume import leg_item
 
 
 @pytest.fixture(scope="module")
@@ -151,3 +153,30 @@ def test_resume_upload_over_udp_to_the_simulator(job, stages, capsys):
         assert len(sim.server.stored[0]) == len(stages.resume(n, 1).mission.bundle.mission)
     finally:
         sim.stop()
+
+
+def _hovering_at(lb, lat_lon, alt_m):
+    lb.others[0].script += [(lb.t + 0.1 * k, Position(*lat_lon, alt_m), None) for k in range(300)]
+
+
+@pytest.mark.parametrize(("alt_m", "by_position"), [(3.0, True), (0.0, False)])
+def test_online_resume_uses_where_the_vehicle_hovers_not_where_it_landed(job, stages, capsys, alt_m, by_position):
+    """Flying to item n + 1, halfway along a straight spraying leg: hovering there (3 m up) is
+    the stop; on the ground (landed, say, under the leg) the last item reached is."""
+    m = stages.sortie(2)
+    frame = stages.spec.frame()
+    items = m.bundle.mission
+    xy = frame.to_local(np.array([(it.lat_deg, it.lon_deg) for it in items]))
+    n, leg = next(
+        (leg_item(items, xy, r.segment), r)
+        for r in m.sortie.route.segments
+        if r.spraying and isinstance(r.segment, Line) and r.segment.length_m > 4 and leg_item(items, xy, r.segment)
+    )
+    mid = frame.to_geo(np.array([np.add(leg.segment.start, leg.segment.end) / 2]))[0]
+    lb, _, vehicle = _vehicle_that_stopped_at(n + 1)
+    _holding(lb, vehicle, m.bundle)
+    _hovering_at(lb, (float(mid[0]), float(mid[1])), alt_m)
+    args = _parser().parse_args(["resume", str(job), "--sortie", "2", "--port", "loopback", "--json"])
+    assert resume_on_vehicle(args, stages, lb, vehicle) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["stop_from"] == ("position" if by_position else "item") and report["verified"]

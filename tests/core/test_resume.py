@@ -158,3 +158,42 @@ def test_distances_along_follow_the_waypoints_in_order():
     assert distances_along(square, pts, 0.1).tolist() == [10.0, 15.0, 30.0, 40.0]  # (0, 0) again: at the end
     with pytest.raises(ValueError, match="point 1"):
         distances_along(square, np.array([[5, 0], [5, 5]], dtype=float), 0.1)
+
+
+def leg_item(items, xy, seg):
+    """The item at ``seg``'s start whose next waypoint is at its end (None: not a leg of the mission)."""
+    located = [k for k, it in enumerate(items) if it.has_position]
+    for a, b in zip(located, located[1:]):
+        if math.dist(xy[a], seg.start) < 0.05 and math.dist(xy[b], seg.end) < 0.05:
+            return a
+    return None
+
+
+def long_spraying_leg(route, items, frame):
+    """(item at the leg's start, the leg's midpoint (lat, lon), flown metres there): a straight
+    spraying leg of at least 10 m between two waypoints."""
+    segs = route.segments
+    starts = np.concatenate(([0.0], np.cumsum([r.segment.length_m for r in segs])))
+    xy = frame.to_local(np.array([(it.lat_deg, it.lon_deg) for it in items]))
+    for i, r in enumerate(segs):
+        if r.spraying and r.kind == "pass" and isinstance(r.segment, Line) and r.segment.length_m > 10:
+            n = leg_item(items, xy, r.segment)
+            if n is not None:
+                (mx, my) = np.add(r.segment.start, r.segment.end) / 2
+                lat, lon = frame.to_geo(np.array([[mx, my]]))[0]
+                return n, (float(lat), float(lon)), float(starts[i] + r.segment.length_m / 2)
+    raise AssertionError("no long spraying leg")
+
+
+def test_a_stop_between_waypoints_resumes_from_the_vehicles_position():
+    stages = stages_of("pond.toml")
+    planned = stages.plan()
+    frame = stages.spec.frame()
+    seq, here, flown_m = long_spraying_leg(planned.route, planned.bundle.mission, frame)
+    res = stages.resume(seq, position=here)
+    assert res.by_position and res.flown_m == pytest.approx(flown_m, abs=0.02)
+    check_joins(stages, planned.route, res, flown_m)
+    by_item = stages.resume(seq)  # the item alone: the leg's first half is sprayed again
+    assert not by_item.by_position and by_item.flown_m < flown_m - 5.0
+    elsewhere = frame.to_geo(np.array([planned.route.home]))[0]  # it flew home: the position says nothing
+    assert not stages.resume(seq, position=(float(elsewhere[0]), float(elsewhere[1]))).by_position
