@@ -10,9 +10,10 @@ from shapely.geometry.base import BaseGeometry
 
 from .core.coverage import Coverage, footprints, measure_coverage, target_area
 from .core.planner import Problem
+from .core.resume import Resumed, resume_after
 from .core.route import Route, plan_route
 from .core.segments import Line
-from .core.sorties import Resumed, SortieJob, plan_sorties, resume_after
+from .core.sorties import SortieJob, plan_sorties
 from .core.spray import apply_spray_control
 from .errors import InputError, PlanningError
 from .mission.build import build_bundle

@@ -35,9 +35,9 @@ __all__ = [
     "SortieLimits",
     "Sortie",
     "SortieJob",
-    "Resumed",
+    "SortieBuilder",
     "plan_sorties",
-    "resume_after",
+    "refill_point",
     "spray_totals",
     "lower_bound",
 ]
@@ -135,7 +135,11 @@ class _Budget:
     items: float
 
 
-class _Splitter:
+class SortieBuilder:
+    """Builds sorties of one spray-switched route: where they may end (the work's breaks), how one
+    enters its first pass (``entry``: one run-in for splits and resumes) and the complete route of
+    each (``build_span``); ``split`` cuts the whole job."""
+
     def __init__(
         self,
         route: Route,
@@ -393,13 +397,13 @@ def plan_sorties(
     the flight area. ``count_items``: the mission items a route becomes (the converter's count);
     without it items are not limited. Raises PlanningError when no split fits.
     """
-    sp = _Splitter(route, problem, _refill(route, problem, refill), limits, application, count_items)
+    sp = SortieBuilder(route, problem, refill_point(route, problem, refill), limits, application, count_items)
     sorties = sp.split()
     litres = None if application is None else application.litres(float(sp.work.spray[-1]))
     return SortieJob(sorties, lower_bound(float(sp.work.time[-1]), litres, limits), sp.refill)
 
 
-def _refill(route: Route, problem: Problem, refill: tuple[float, float] | None) -> tuple[float, float]:
+def refill_point(route: Route, problem: Problem, refill: tuple[float, float] | None) -> tuple[float, float]:
     refill = route.home if refill is None else refill
     if not problem.flight_area.buffer(1e-9).contains(Point(refill)):
         raise PlanningError(
@@ -407,53 +411,3 @@ def _refill(route: Route, problem: Problem, refill: tuple[float, float] | None) 
             key="[mission] refill",
         )
     return refill
-
-
-@dataclass(frozen=True, slots=True)
-class Resumed:
-    """The sortie finishing an interrupted one; ``at_m``: the work distance its spray starts at,
-    ``entry_m``: where it joins the route (the run-in between is flown dry); ``over``: the limits
-    it exceeds (the transit to a breakpoint far from the refill point can make it longer)."""
-
-    sortie: Sortie
-    at_m: float
-    entry_m: float
-    over: tuple[str, ...]
-
-
-def resume_after(
-    route: Route,
-    problem: Problem,
-    limits: SortieLimits,
-    sprayed_m: float,
-    *,
-    start_m: float = 0.0,
-    end_m: float | None = None,
-    number: int = 1,
-    refill: tuple[float, float] | None = None,
-    application: Application | None = None,
-    count_items: Callable[[Route], int] | None = None,
-) -> Resumed:
-    """The sortie that finishes the work from ``start_m`` to ``end_m`` (work distances, metres from
-    the first pass's start; default the whole job) after its first ``sprayed_m`` metres of spray
-    are on the ground.
-
-    Its spray starts exactly where the flown spray stopped, entered on the pass's line with the
-    run-in a sortie split inside a pass has (``_Splitter.entry``), so the two together spray what
-    the unbroken route does: no gap, no double dose. Raises PlanningError when nothing is left.
-    """
-    if not sprayed_m >= 0:
-        raise ValueError(f"sprayed_m must be >= 0, got {sprayed_m!r}")
-    sp = _Splitter(route, problem, _refill(route, problem, refill), limits, application, count_items)
-    w = sp.work
-    e = w.total_m if end_m is None else end_m
-    done = float(w.sprayed(np.array([start_m]))[0]) + sprayed_m
-    s = w.spray_resumes_at(done)
-    if s is None or s >= e - _EPS:
-        raise PlanningError(f"nothing is left to spray after {sprayed_m:.1f} m of spray", key="--from-item")
-    sortie = sp.build_span(number, s, e, w.piece_at(e - _EPS))
-    over = sp.fits(sortie)
-    exceeded = tuple(
-        name for name, v in (("litres", over.litres), ("flight time", over.seconds), ("items", over.items)) if v > 1e-9
-    )
-    return Resumed(sortie, s, sp.entry(s)[1], exceeded)
