@@ -10,6 +10,7 @@ from shapely.geometry.base import BaseGeometry
 
 from .core.coverage import Coverage, footprints, measure_coverage, target_area
 from .core.planner import Problem
+from .core.resume import Resumed, resume_after
 from .core.route import Route, plan_route
 from .core.segments import Line
 from .core.sorties import SortieJob, plan_sorties
@@ -20,11 +21,22 @@ from .mission.bundle import MissionBundle
 from .mission.convert import route_to_mission
 from .mission.fence import FencePlan
 from .mission.profiles import PROFILES
-from .mission.sorties import SortieMission, sortie_missions
+from .mission.sorties import SortieMission, sortie_missions, sprayed_at_item
+from .mission.sprayer import SprayerParams, sprayer_params
 from .mission.validate import Checks, checks_from_fence
 from .spec import MissionSpec, load_mission
 
-__all__ = ["Planned", "Stages", "plan_mission", "coverage_of", "checks_for", "load_bundle"]
+__all__ = [
+    "Planned",
+    "Resume",
+    "Stages",
+    "plan_mission",
+    "coverage_of",
+    "checks_for",
+    "load_bundle",
+    "load_job",
+    "sprayer_for",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -58,6 +70,20 @@ def coverage_of(
         polys = footprints(lines, problem.spray_radius_m)
         nominal = {pp.pass_.index: poly for pp, poly in zip(route.plan.passes, polys)}
     return measure_coverage(problem.field, target, pieces, problem.spray_radius_m, nominal)
+
+
+@dataclass(frozen=True, slots=True)
+class Resume:
+    """A mission restarting an interrupted one: where the flown one stopped (item, metres flown and
+    sprayed), the resumed sortie and its bundle, validated."""
+
+    from_item: int
+    sortie: int | None  # the sortie that was flown (None: the whole job)
+    flown_m: float
+    sprayed_m: float
+    resumed: Resumed
+    mission: SortieMission
+    by_position: bool = False  # the stop is the vehicle's position on the leg after the item
 
 
 class Stages:
@@ -181,6 +207,53 @@ class Stages:
             raise InputError(self.spec.source, "--sortie", f"expected 1 to {len(job.sorties)}, got {number}")
         return self.sortie_missions(replace(job, sorties=(job.sorties[number - 1],)))[0]
 
+    def resume(self, from_item: int, sortie: int | None = None, position: tuple[float, float] | None = None) -> Resume:
+        """The mission finishing the flown one (the whole job, or sortie ``sortie``) after it reached
+        item ``from_item`` (and stopped at ``position``, lat/lon, when that lies on the leg after
+        it): its spray from where the flown spray stopped, to that mission's end."""
+        spec = self.spec
+        planned = self.plan()
+        job = self.sorties(planned.route)
+        if job is not None and sortie is None:
+            raise InputError(
+                spec.source, "--sortie", f"missing (the job is {len(job.sorties)} sorties: which one was flown?)"
+            )
+        flown = self.sortie(sortie) if sortie is not None else None
+        bundle = planned.bundle if flown is None else flown.bundle
+        frame = spec.frame()
+        if bundle is None or frame is None:
+            raise InputError(spec.source, "[mission] origin", "missing (needed to read the mission items)")
+        route = planned.route if flown is None else flown.sortie.route
+        try:
+            tol = 0.5 + spec.mission.chord_tolerance_m
+            sprayed, flown_m, by_position = sprayed_at_item(route, bundle.mission, frame, from_item, tol, position)
+        except ValueError as exc:
+            raise InputError(spec.source, "--from-item", str(exc)) from None
+        profile, settings = spec.profile(), spec.mission_settings()
+
+        def count(r: Route) -> int:
+            return len(route_to_mission(r, frame, profile, settings))
+
+        span = (0.0, None) if flown is None else flown.sortie.work_m
+        try:
+            resumed = resume_after(
+                planned.route,
+                self.problem,
+                spec.sortie_limits(profile.mission_capacity),
+                sprayed,
+                start_m=span[0],
+                end_m=span[1],
+                number=sortie or 1,
+                refill=spec.mission.refill or planned.route.home,
+                application=spec.application(),
+                count_items=count,
+            )
+        except PlanningError as exc:
+            raise InputError(spec.source, exc.key or "--from-item", f"item {from_item}: {exc}") from None
+        refill = resumed.sortie.route.home
+        (mission,) = self.sortie_missions(SortieJob((resumed.sortie,), 1, refill))
+        return Resume(from_item, sortie, flown_m, sprayed, resumed, mission, by_position)
+
     def sortie_missions(self, job: SortieJob) -> tuple[SortieMission, ...]:
         """Each sortie's bundle, validated against the file's checks (none without an origin)."""
         checks = checks_for(self.spec) if self.spec.frame() is not None else None
@@ -197,6 +270,29 @@ def plan_mission(
 ) -> Planned:
     """Plan ``spec``; a plan that cannot be made is the mission file's fault (InputError, exit 2)."""
     return Stages(spec).plan(method, search, turning, spray_control)
+
+
+def sprayer_for(spec: MissionSpec, route: Route) -> SprayerParams | None:
+    """ArduPilot's AC_Sprayer values for the planned rate at the route's spraying speeds; None
+    without ``[spray] pump_max_l_min`` or when the pump is not switched by DO_SPRAYER."""
+    sp = spec.spray
+    if sp.pump_max_l_min is None:
+        return None
+    if sp.rate_l_ha is None:
+        raise InputError(spec.source, "[spray] pump_max_l_min", "needs [spray] rate_l_ha (the rate in L/ha)")
+    if spec.mission.autopilot != "ardupilot" or spec.vehicle.spray.kind != "sprayer":
+        return None
+    speeds = [r.speed_m_s for r in route.segments if r.spraying and r.segment.length_m > 0]
+    cruise = route.limits.speed_m_s
+    slow, fast = (min(speeds), max(speeds)) if speeds else (cruise, cruise)
+    return sprayer_params(
+        sp.rate_l_ha,
+        2.0 * spec.vehicle.spray_radius_m,
+        sp.pump_max_l_min,
+        (min(slow, cruise), cruise, max(fast, cruise)),
+        sp.pump_min_pct,
+        sp.spinner_pwm,
+    )
 
 
 def checks_for(spec: MissionSpec) -> Checks:
@@ -222,20 +318,25 @@ def load_bundle(
 ) -> tuple[MissionBundle, Checks, MissionSpec | None]:
     """A bundle from a .plan, a .waypoints or a mission file (or one of its sorties), with the
     checks that file supports."""
+    bundle, checks, spec, _ = load_job(path, autopilot, sortie)
+    return bundle, checks, spec
+
+
+def load_job(
+    path: str, autopilot: str | None = None, sortie: int | None = None
+) -> tuple[MissionBundle, Checks, MissionSpec | None, Route | None]:
+    """``load_bundle``, and for a mission file also the whole job's sprayed route."""
     suffix = Path(path).suffix.lower()
     if sortie is not None and suffix != ".toml":
         raise InputError(path, "--sortie", "expected a mission file (.toml) to take a sortie of")
     if suffix == ".toml":
         spec = load_mission(path)
-        if sortie is not None:
-            m = Stages(spec).sortie(sortie)
-            if m.bundle is None:
-                raise InputError(path, "[mission] origin", "missing (needed to build the mission items)")
-            return m.bundle, checks_for(spec), spec
-        planned = plan_mission(spec)
-        if planned.bundle is None:
+        stages = Stages(spec)
+        planned = stages.plan()
+        bundle = stages.sortie(sortie).bundle if sortie is not None else planned.bundle
+        if bundle is None:
             raise InputError(path, "[mission] origin", "missing (needed to build the mission items)")
-        return planned.bundle, checks_for(spec), spec
+        return bundle, checks_for(spec), spec, planned.route
     try:
         text = Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -249,4 +350,4 @@ def load_bundle(
         bundle = load_waypoints(text, PROFILES[autopilot or "ardupilot"], path)
     else:
         raise InputError(path, "file", "expected a .plan, .waypoints or .toml file")
-    return bundle, checks_from_fence(bundle), None
+    return bundle, checks_from_fence(bundle), None, None

@@ -26,13 +26,23 @@ from .planner import Problem
 from .route import NoWayHome as _NoWayHome
 from .route import Route, RouteSegment
 from .route import way_home as _way_home
-from .segments import Arc, Line, Segment, arc_step_rad, points_along, split_segment
+from .segments import Arc, Line, Segment
 from .spray import stamp_pump
+from .work import Work, breaks, legs_estimate, on_line
 
-__all__ = ["Application", "SortieLimits", "Sortie", "SortieJob", "plan_sorties", "spray_totals", "lower_bound"]
+__all__ = [
+    "Application",
+    "SortieLimits",
+    "Sortie",
+    "SortieJob",
+    "SortieBuilder",
+    "plan_sorties",
+    "refill_point",
+    "spray_totals",
+    "lower_bound",
+]
 
 _EPS = 1e-6
-_GRID_M = 1.0  # breakpoints inside passes are looked for every metre
 _OVERHEAD_ITEMS = 6  # home, take-off, speed, pump off, return and a spare, besides the legs
 _RETRIES = 8  # shrinking one sortie's budgets when its built route overshoots the estimate
 
@@ -118,151 +128,6 @@ def lower_bound(work_time_s: float, litres: float | None, limits: SortieLimits) 
     return n
 
 
-class _Work:
-    """The route between the first pass's start and the last pass's end, with prefix sums."""
-
-    def __init__(self, route: Route, limits: SortieLimits) -> None:
-        segs = route.segments
-        kinds = [r.kind for r in segs]
-        i0 = kinds.index("pass")
-        i1 = len(kinds) - kinds[::-1].index("pass")
-        self.pieces = [r for r in segs[i0:i1] if r.segment.length_m > 1e-9]
-        lengths = np.array([r.segment.length_m for r in self.pieces])
-        speeds = np.array([r.speed_m_s for r in self.pieces])
-        self.starts = np.concatenate(([0.0], np.cumsum(lengths)))
-        self.total_m = float(self.starts[-1])
-        spraying = np.array([r.spraying for r in self.pieces])
-        self.spray = np.concatenate(([0.0], np.cumsum(lengths * spraying)))
-        p = self.pieces
-        loss = [0.0] + [route.limits.speed_change_loss_s(a.speed_m_s, b.speed_m_s) for a, b in zip(p, p[1:])]
-        self.time = np.concatenate(([0.0], np.cumsum(lengths / speeds + np.array(loss))))
-        legs = np.array([_legs_estimate(r.segment, limits.chord_tol_m) for r in self.pieces], dtype=float)
-        changes = np.array(
-            [0.0]
-            + [
-                float(not math.isclose(a.speed_m_s, b.speed_m_s)) + float(a.pump != b.pump)
-                for a, b in zip(self.pieces, self.pieces[1:])
-            ]
-        )
-        self.items = np.concatenate(([0.0], np.cumsum(legs + changes)))
-        self.spraying = spraying
-        self.lengths = lengths
-        self.speed_m_s = route.limits.speed_m_s
-
-    def _at(self, prefix: np.ndarray, d: np.ndarray, linear: np.ndarray | None = None) -> np.ndarray:
-        """A prefix sum at route distances ``d`` (linear within a piece, or stepped where ``linear`` is 0)."""
-        k = np.clip(np.searchsorted(self.starts, d, side="right") - 1, 0, len(self.pieces) - 1)
-        frac = np.clip((d - self.starts[k]) / np.maximum(self.lengths[k], 1e-12), 0.0, 1.0)
-        step = prefix[k + 1] - prefix[k]
-        out: np.ndarray = prefix[k] + (frac if linear is None else frac * linear[k]) * step
-        return out
-
-    def sprayed(self, d: np.ndarray) -> np.ndarray:
-        return self._at(self.spray, d)
-
-    def seconds(self, d: np.ndarray) -> np.ndarray:
-        return self._at(self.time, d)
-
-    def legs(self, d: np.ndarray) -> np.ndarray:
-        return self._at(self.items, d, np.ones(len(self.pieces)))
-
-    def points(self, d: np.ndarray) -> np.ndarray:
-        return points_along([r.segment for r in self.pieces], d)
-
-    def cut(self, a: float, b: float) -> list[RouteSegment]:
-        """The pieces between route distances ``a`` and ``b``, split at both."""
-        out: list[RouteSegment] = []
-        for k, r in enumerate(self.pieces):
-            s0, s1 = float(self.starts[k]), float(self.starts[k + 1])
-            if s1 <= a + _EPS or s0 >= b - _EPS:
-                continue
-            seg = r.segment
-            if b < s1 - _EPS:
-                seg = split_segment(seg, b - s0)[0]
-            if a > s0 + _EPS:
-                seg = split_segment(seg, a - s0)[1]
-            out.append(replace(r, segment=seg))
-        return out
-
-
-def _legs_estimate(seg: Segment, chord_tol_m: float) -> int:
-    """Waypoints the converter makes of ``seg``: one for a line, about one per chord step for an arc."""
-    if isinstance(seg, Line):
-        return 1
-    return math.ceil(abs(seg.sweep_rad) / arc_step_rad(seg.radius_m, chord_tol_m)) + 1
-
-
-@dataclass(frozen=True, slots=True)
-class _Breaks:
-    """Where a sortie may end: route distance, where the next one starts, and whether it is a pass end."""
-
-    at: np.ndarray
-    next_at: np.ndarray
-    pass_end: np.ndarray
-    xy: np.ndarray
-    next_xy: np.ndarray
-    pass_of: np.ndarray  # index into Work.pieces of the pass piece the break is on (for its heading)
-    next_pass_of: np.ndarray
-
-
-def _breaks(work: _Work, run_in_m: float, passes: dict[int, Pass]) -> _Breaks:
-    """Every pass end, and points every metre along straight on-line stretches of passes that
-    leave ``run_in_m`` of the same straight stretch before them."""
-    at, nxt, end, on, next_on = [], [], [], [], []
-    pieces = work.pieces
-    pass_starts = [k for k, r in enumerate(pieces) if r.kind == "pass" and (k == 0 or pieces[k - 1].kind != "pass")]
-    for k, r in enumerate(pieces):
-        if r.kind == "pass" and (k + 1 == len(pieces) or pieces[k + 1].kind != "pass"):
-            later = [j for j in pass_starts if j > k]
-            at.append(float(work.starts[k + 1]))
-            nxt.append(float(work.starts[later[0]]) if later else work.total_m)
-            end.append(True)
-            on.append(k)
-            next_on.append(later[0] if later else k)
-    # straight runs on the pass line: consecutive collinear Line pieces of one pass
-    k = 0
-    while k < len(pieces):
-        if not _on_line(pieces[k], passes):
-            k += 1
-            continue
-        j = k
-        same = pieces[k].pass_index
-        while j + 1 < len(pieces) and _on_line(pieces[j + 1], passes) and pieces[j + 1].pass_index == same:
-            j += 1
-        lo, hi = float(work.starts[k]) + run_in_m, float(work.starts[j + 1]) - 0.5
-        grid = np.arange(math.ceil(lo / _GRID_M) * _GRID_M, hi, _GRID_M) if hi > lo else np.empty(0)
-        for d in grid:
-            p = int(np.searchsorted(work.starts, d, side="right") - 1)
-            at.append(float(d))
-            nxt.append(float(d))
-            end.append(False)
-            on.append(p)
-            next_on.append(p)
-        k = j + 1
-    order = np.argsort(np.array(at), kind="stable")
-    at_a, nxt_a = np.array(at)[order], np.array(nxt)[order]
-    return _Breaks(
-        at_a,
-        nxt_a,
-        np.array(end)[order],
-        work.points(at_a),
-        work.points(nxt_a),
-        np.array(on)[order],
-        np.array(next_on)[order],
-    )
-
-
-def _on_line(r: RouteSegment, passes: dict[int, Pass]) -> bool:
-    """A straight piece of a pass flown along the pass's own line (not a detour's tangent)."""
-    if r.kind != "pass" or not isinstance(r.segment, Line) or r.pass_index is None:
-        return False
-    p = passes[r.pass_index]
-    ux, uy = p.direction
-    (x0, y0), (x1, y1) = r.segment.start, r.segment.end
-    across = abs((x0 - p.start[0]) * uy - (y0 - p.start[1]) * ux) + abs((x1 - p.start[0]) * uy - (y1 - p.start[1]) * ux)
-    return across < 1e-6 and (x1 - x0) * ux + (y1 - y0) * uy > 0
-
-
 @dataclass
 class _Budget:
     litres: float
@@ -270,7 +135,11 @@ class _Budget:
     items: float
 
 
-class _Splitter:
+class SortieBuilder:
+    """Builds sorties of one spray-switched route: where they may end (the work's breaks), how one
+    enters its first pass (``entry``: one run-in for splits and resumes) and the complete route of
+    each (``build_span``); ``split`` cuts the whole job."""
+
     def __init__(
         self,
         route: Route,
@@ -283,16 +152,16 @@ class _Splitter:
         self.route, self.problem, self.refill, self.limits = route, problem, refill, limits
         self.app = application
         self.count_items = count_items
-        self.work = _Work(route, limits)
+        self.work = Work(route, limits.chord_tol_m)
         v, a = route.limits.speed_m_s, route.limits.max_accel_m_s2
         # on the line long enough to settle at cruise speed (as if from rest) with the pump's lead on top
         self.run_in_m = v * v / (2.0 * a) + limits.pump_lead_m
         self.passes = {pp.pass_.index: pp.pass_ for pp in route.plan.passes}
-        self.breaks = _breaks(self.work, self.run_in_m, self.passes)
+        self.breaks = breaks(self.work, self.run_in_m, self.passes)
         self.turn_m = math.pi * route.limits.turn_radius_m
         # two transits of about a half turn each way and a line (an estimate: the built sortie is counted)
         half_turn = Arc((0.0, 0.0), route.limits.turn_radius_m, 0.0, math.pi)
-        self.transit_items = 2.0 * (_legs_estimate(half_turn, limits.chord_tol_m) + 2)
+        self.transit_items = 2.0 * (legs_estimate(half_turn, limits.chord_tol_m) + 2)
 
     def full(self) -> _Budget:
         lim = self.limits
@@ -357,16 +226,39 @@ class _Splitter:
             return end_k
         return any_k
 
-    def build(self, number: int, s: float, s_on: int, mid: bool, k: int) -> Sortie:
+    def build(self, number: int, s: float, k: int) -> Sortie:
         """The complete sortie from ``s`` to break ``k``."""
-        b, w = self.breaks, self.work
-        e = float(b.at[k])
+        return self.build_span(number, s, float(self.breaks.at[k]), int(self.breaks.pass_of[k]))
+
+    def entry(self, s: float) -> tuple[int, float]:
+        """Where a sortie whose spray starts at work distance ``s`` enters the pass: the piece at ``s``,
+        and the work distance it joins the route at. At a pass start that is ``s`` itself; inside a
+        pass it is the run-in before ``s`` when that point lies on the pass's own line (where every
+        split inside a pass is), else the pass's start: the route's own pieces from there to ``s``
+        are flown with the spray off, at their planned speeds, so the aircraft is at speed, on the
+        line, with the pump on at ``s``."""
+        w = self.work
+        k = w.piece_at(s + _EPS)
+        lo = self._pass_span(s + _EPS)[0]
+        if s - lo <= _EPS:
+            return k, s
+        d = s - self.run_in_m
+        if d >= lo - _EPS:
+            j = w.piece_at(max(d, lo) + _EPS)
+            if on_line(w.pieces[j], self.passes) and w.pieces[j].pass_index == w.pieces[k].pass_index:
+                return k, max(d, lo)
+        return k, lo
+
+    def build_span(self, number: int, s: float, e: float, end_on: int) -> Sortie:
+        """The complete sortie spraying the work from ``s`` to ``e`` (``end_on``: the piece it ends on),
+        entered as ``entry`` says."""
+        w = self.work
+        s_on, entry_d = self.entry(s)
         start_pass = self._pass(w.pieces[s_on])
-        entry_d = s - self.run_in_m if mid else s
-        run_in = [replace(r, spraying=False) for r in w.cut(entry_d, s)] if mid else []
+        run_in = self._dry(entry_d, s)
         body = w.cut(s, e)
         out, lead_in = self._way_out(entry_d, start_pass)
-        back, run_out = self._way_back(e, self._pass(w.pieces[int(b.pass_of[k])]))
+        back, run_out = self._way_back(e, self._pass(w.pieces[end_on]))
         run_in = lead_in + run_in
         v = self.route.limits.speed_m_s
         pieces = [RouteSegment(sg, v, False, "transit") for sg in out]
@@ -442,13 +334,13 @@ class _Splitter:
     def split(self) -> tuple[Sortie, ...]:
         b, w = self.breaks, self.work
         out: list[Sortie] = []
-        s, s_on, mid = 0.0, 0, False
+        s, mid = 0.0, False
         s_xy = w.points(np.array([0.0]))[0]
         while s < w.total_m - _EPS:
             budget = self.full()
             for _ in range(_RETRIES):
                 k = self.choose(s, s_xy, mid, budget)
-                sortie = self.build(len(out) + 1, s, s_on, mid, k)
+                sortie = self.build(len(out) + 1, s, k)
                 over = self.fits(sortie)
                 if over.litres <= 1e-9 and over.seconds <= 1e-9 and over.items <= 0:
                     break
@@ -464,7 +356,7 @@ class _Splitter:
                     key="[vehicle]",
                 )
             out.append(sortie)
-            s, s_on, mid = float(b.next_at[k]), int(b.next_pass_of[k]), not bool(b.pass_end[k])
+            s, mid = float(b.next_at[k]), not bool(b.pass_end[k])
             s_xy = b.next_xy[k]
             if bool(b.pass_end[k]) and b.at[k] >= w.total_m - _EPS:
                 break
@@ -505,13 +397,17 @@ def plan_sorties(
     the flight area. ``count_items``: the mission items a route becomes (the converter's count);
     without it items are not limited. Raises PlanningError when no split fits.
     """
+    sp = SortieBuilder(route, problem, refill_point(route, problem, refill), limits, application, count_items)
+    sorties = sp.split()
+    litres = None if application is None else application.litres(float(sp.work.spray[-1]))
+    return SortieJob(sorties, lower_bound(float(sp.work.time[-1]), litres, limits), sp.refill)
+
+
+def refill_point(route: Route, problem: Problem, refill: tuple[float, float] | None) -> tuple[float, float]:
     refill = route.home if refill is None else refill
     if not problem.flight_area.buffer(1e-9).contains(Point(refill)):
         raise PlanningError(
             f"refill point {list(refill)} is outside the flight area (the field grown by its margin)",
             key="[mission] refill",
         )
-    sp = _Splitter(route, problem, refill, limits, application, count_items)
-    sorties = sp.split()
-    litres = None if application is None else application.litres(float(sp.work.spray[-1]))
-    return SortieJob(sorties, lower_bound(float(sp.work.time[-1]), litres, limits), refill)
+    return refill

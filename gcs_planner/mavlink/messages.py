@@ -20,7 +20,11 @@ __all__ = [
     "AutopilotVersion",
     "CommandAck",
     "ItemReached",
+    "MissionCurrent",
     "Position",
+    "ParamSet",
+    "ParamRequestRead",
+    "ParamValue",
     "Message",
     "Inbound",
     "Received",
@@ -130,15 +134,52 @@ class ItemReached:
 
 
 @dataclass(frozen=True, slots=True)
+class MissionCurrent:
+    """MISSION_CURRENT: the item the vehicle is flying to (or was, when it left AUTO)."""
+
+    seq: int
+
+
+@dataclass(frozen=True, slots=True)
 class Position:
-    """GLOBAL_POSITION_INT, the horizontal part (degrees)."""
+    """GLOBAL_POSITION_INT, the horizontal part (degrees), and the height above home when known."""
 
     lat_deg: float
     lon_deg: float
+    alt_rel_m: float | None = None
 
 
-Message = Count | Request | ItemInt | Ack | RequestList | ClearAll | CommandLong
-Inbound = Message | Heartbeat | StatusText | AutopilotVersion | CommandAck | ItemReached | Position
+@dataclass(frozen=True, slots=True)
+class ParamSet:
+    """PARAM_SET: ``value`` as a float (ArduPilot's C-cast encoding), ``param_type`` a MAV_PARAM_TYPE."""
+
+    name: str
+    value: float
+    param_type: int
+
+
+@dataclass(frozen=True, slots=True)
+class ParamRequestRead:
+    """PARAM_REQUEST_READ by name (param_index -1)."""
+
+    name: str
+
+
+@dataclass(frozen=True, slots=True)
+class ParamValue:
+    """PARAM_VALUE: a parameter's value as the vehicle holds it."""
+
+    name: str
+    value: float
+    param_type: int
+    count: int = 0
+    index: int = 0
+
+
+Message = (
+    Count | Request | ItemInt | Ack | RequestList | ClearAll | CommandLong | ParamSet | ParamRequestRead | ParamValue
+)
+Inbound = Message | Heartbeat | StatusText | AutopilotVersion | CommandAck | ItemReached | MissionCurrent | Position
 
 
 @dataclass(frozen=True, slots=True)
