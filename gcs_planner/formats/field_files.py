@@ -17,10 +17,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
+from .rings import RING_FORM, RingError, open_ring
 
 __all__ = ["GeoRing", "GeoPolygon", "GeoObstacle", "GeoField", "load_geojson_field", "load_kml_field"]
 
-GeoRing = tuple[tuple[float, float], ...]  # (lat, lon) pairs
+GeoRing = tuple[tuple[float, float], ...]  # (lat, lon) pairs, open: the first vertex is not repeated
 MAX_RADIUS_M = 10000.0  # an obstacle's radius, as for [[obstacles]] radius
 
 
@@ -52,14 +53,22 @@ def _position(c: Any, source: str, key: str) -> tuple[float, float]:
     lon, lat = float(c[0]), float(c[1])
     if not (-90 <= lat <= 90 and -180 <= lon <= 180):
         swapped = " (looks like [lat, lon]: positions are [lon, lat])" if abs(lon) <= 90 < abs(lat) <= 180 else ""
-        raise InputError(source, key, f"position out of range: lon {lon}, lat {lat}{swapped}")
+        raise InputError(
+            source, key, f"position out of range: lon {lon}, lat {lat} (expected |lon| <= 180, |lat| <= 90){swapped}"
+        )
     return lat, lon
 
 
 def _ring(coords: Any, source: str, key: str) -> GeoRing:
-    if not isinstance(coords, list) or len(coords) < 4:
-        raise InputError(source, key, "expected a closed ring of at least 4 [lon, lat] positions")
-    return tuple(_position(c, source, key) for c in coords)
+    """A ring of [lon, lat] positions, closed or not -> open (lat, lon) ring, checked."""
+    if not isinstance(coords, list):
+        raise InputError(source, key, f"expected a ring: a list of [lon, lat] positions, got {coords!r}")
+    latlon = [_position(c, source, key) for c in coords]
+    try:
+        lonlat = open_ring([(lon, lat) for lat, lon in latlon])
+    except RingError as exc:
+        raise InputError(source, key, f"{exc}; expected a ring of {RING_FORM}") from None
+    return tuple((lat, lon) for lon, lat in lonlat)
 
 
 def _polygons(geom: dict[str, Any], source: str, key: str) -> list[GeoPolygon]:
@@ -71,7 +80,13 @@ def _polygons(geom: dict[str, Any], source: str, key: str) -> list[GeoPolygon]:
     for k, rings in enumerate(polys):
         if not isinstance(rings, list) or not rings:
             raise InputError(source, f"{key}[{k}]", "expected a list of rings")
-        out.append(GeoPolygon(_ring(rings[0], source, key), tuple(_ring(r, source, key) for r in rings[1:])))
+        where = key if kind == "Polygon" else f"{key}.coordinates[{k}]"
+        out.append(
+            GeoPolygon(
+                _ring(rings[0], source, f"{where} exterior ring"),
+                tuple(_ring(r, source, f"{where} hole {h}") for h, r in enumerate(rings[1:], start=1)),
+            )
+        )
     return out
 
 
@@ -80,7 +95,9 @@ def load_geojson_field(text: str, source: str) -> GeoField:
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise InputError(source, "file", f"not JSON ({exc.msg} at line {exc.lineno})") from None
+        raise InputError(
+            source, "file", f"not JSON ({exc.msg} at line {exc.lineno}); expected a GeoJSON FeatureCollection"
+        ) from None
     feats = doc.get("features") if isinstance(doc, dict) and doc.get("type") == "FeatureCollection" else [doc]
     if not isinstance(feats, list):
         raise InputError(source, "features", "expected a list of features")
@@ -96,7 +113,16 @@ def load_geojson_field(text: str, source: str) -> GeoField:
         role, geom = props.get("role"), f["geometry"]
         name = str(props.get("name", f"O{len(obstacles) + 1}"))
         if geom.get("type") == "Point":
-            obstacles.append(_point_obstacle(name, geom.get("coordinates"), props.get("radius"), source, key))
+            obstacles.append(
+                _point_obstacle(
+                    name,
+                    geom.get("coordinates"),
+                    props.get("radius"),
+                    source,
+                    f"{key}.geometry",
+                    f"{key}.properties.radius",
+                )
+            )
         elif role == "obstacle":
             (poly,) = _polygons(geom, source, f"{key}.geometry")[:1]
             obstacles.append(GeoObstacle(name, None, None, poly.exterior))
@@ -107,12 +133,12 @@ def load_geojson_field(text: str, source: str) -> GeoField:
     return GeoField(tuple(field), tuple(obstacles))
 
 
-def _point_obstacle(name: str, coords: Any, radius: Any, source: str, key: str) -> GeoObstacle:
-    point = _position(coords, source, f"{key}.geometry")
+def _point_obstacle(name: str, coords: Any, radius: Any, source: str, key: str, radius_key: str) -> GeoObstacle:
+    point = _position(coords, source, key)
     if isinstance(radius, bool) or not isinstance(radius, (int, float)) or not 0 < radius <= MAX_RADIUS_M:
         raise InputError(
             source,
-            f"{key}.properties.radius",
+            radius_key,
             f"expected a radius in metres > 0 and <= {MAX_RADIUS_M:g}, got {radius!r}",
         )
     return GeoObstacle(name, point, float(radius), None)
@@ -121,18 +147,40 @@ def _point_obstacle(name: str, coords: Any, radius: Any, source: str, key: str) 
 _KML = "{http://www.opengis.net/kml/2.2}"
 
 
-def _kml_ring(el: ET.Element | None, source: str, key: str) -> GeoRing:
-    text = el.findtext(f"{_KML}LinearRing/{_KML}coordinates") if el is not None else None
-    if not text:
-        raise InputError(source, key, "expected a LinearRing with coordinates")
-    coords = []
+def _kml_tuples(text: str, source: str, key: str) -> list[list[float]]:
+    """A KML coordinates text ("lon,lat[,alt]" tuples separated by white space) -> [lon, lat] lists."""
+    out = []
     for tup in text.split():
         parts = tup.split(",")
         try:
-            coords.append([float(parts[0]), float(parts[1])])
-        except (ValueError, IndexError):
-            raise InputError(source, key, f"expected lon,lat[,alt] tuples, got {tup!r}") from None
-    return _ring(coords, source, key)
+            if len(parts) not in (2, 3):
+                raise ValueError
+            values = [float(v) for v in parts]
+        except ValueError:
+            raise InputError(source, key, f"expected lon,lat[,alt] tuples of numbers, got {tup!r}") from None
+        out.append(values[:2])
+    return out
+
+
+def _kml_ring(el: ET.Element | None, source: str, key: str) -> GeoRing:
+    text = el.findtext(f"{_KML}LinearRing/{_KML}coordinates") if el is not None else None
+    if not text or not text.strip():
+        raise InputError(source, key, "expected a LinearRing with coordinates (lon,lat[,alt] tuples)")
+    return _ring(_kml_tuples(text, source, key), source, key)
+
+
+def _kml_point(pm: ET.Element, source: str, key: str) -> list[float] | None:
+    """The [lon, lat] of a Placemark's Point; None when it has no Point."""
+    point = pm.find(f".//{_KML}Point")
+    if point is None:
+        return None
+    text = point.findtext(f"{_KML}coordinates") or ""
+    coords = _kml_tuples(text, source, f"{key}.Point.coordinates")
+    if len(coords) != 1:
+        raise InputError(
+            source, f"{key}.Point.coordinates", f"expected one lon,lat[,alt] tuple, got {len(coords)}: {text.strip()!r}"
+        )
+    return coords[0]
 
 
 def load_kml_field(text: str, source: str) -> GeoField:
@@ -140,7 +188,7 @@ def load_kml_field(text: str, source: str) -> GeoField:
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
-        raise InputError(source, "file", f"not XML ({exc})") from None
+        raise InputError(source, "file", f"not XML ({exc}); expected a KML document") from None
     field: list[GeoPolygon] | None = None
     obstacles: list[GeoObstacle] = []
     for i, pm in enumerate(root.iter(f"{_KML}Placemark")):
@@ -148,22 +196,23 @@ def load_kml_field(text: str, source: str) -> GeoField:
         name = (pm.findtext(f"{_KML}name") or f"O{len(obstacles) + 1}").strip()
         data = {d.get("name"): (d.findtext(f"{_KML}value") or "").strip() for d in pm.iter(f"{_KML}Data")}
         role = data.get("role")
-        point = pm.find(f".//{_KML}Point/{_KML}coordinates")
-        if point is not None and point.text:
-            try:
-                lonlat: Any = [float(v) for v in point.text.strip().split(",")[:2]]
-            except ValueError:
-                lonlat = point.text.strip()
+        lonlat = _kml_point(pm, source, key)
+        if lonlat is not None:
             try:
                 radius: Any = float(data.get("radius", ""))
             except ValueError:
                 radius = data.get("radius")
-            obstacles.append(_point_obstacle(name, lonlat, radius, source, key))
+            obstacles.append(
+                _point_obstacle(name, lonlat, radius, source, f"{key}.Point.coordinates", f"{key}.ExtendedData radius")
+            )
             continue
         polys = [
             GeoPolygon(
-                _kml_ring(p.find(f"{_KML}outerBoundaryIs"), source, key),
-                tuple(_kml_ring(h, source, key) for h in p.findall(f"{_KML}innerBoundaryIs")),
+                _kml_ring(p.find(f"{_KML}outerBoundaryIs"), source, f"{key}.outerBoundaryIs"),
+                tuple(
+                    _kml_ring(h, source, f"{key}.innerBoundaryIs[{k}]")
+                    for k, h in enumerate(p.findall(f"{_KML}innerBoundaryIs"))
+                ),
             )
             for p in pm.iter(f"{_KML}Polygon")
         ]

@@ -137,8 +137,8 @@ def _field(
         frame = LocalFrame(*mission.origin)
         part = max(geo.parts, key=lambda p: Polygon(p.exterior).area)
         parts = len(geo.parts)
-        pts = tuple(map(tuple, frame.to_local(np.array(part.exterior[:-1]))))
-        holes = tuple(tuple(map(tuple, frame.to_local(np.array(h[:-1])))) for h in part.holes)
+        pts = _local(frame, part.exterior)
+        holes = tuple(_local(frame, h) for h in part.holes)
         for o in geo.obstacles:
             if o.point is not None and o.radius_m is not None:
                 row = key("obstacles", "radius")
@@ -150,8 +150,7 @@ def _field(
                 ((x, y),) = frame.to_local(np.array([o.point]))
                 obstacles.append(ObstacleSpec(o.name, (float(x), float(y)), o.radius_m))
             elif o.outline is not None:
-                ring = tuple(map(tuple, frame.to_local(np.array(o.outline))))
-                c, r = enclosing_circle(ring)
+                c, r = enclosing_circle(_local(frame, o.outline))
                 obstacles.append(ObstacleSpec(o.name, c, r, from_polygon=True))
     where = f"[field] {kind}"
     poly = Polygon(pts)
@@ -163,7 +162,24 @@ def _field(
         raise rd.fail(where, "has zero area")
     if parts > 1:
         raise rd.fail(where, f"a MultiPolygon of {parts} parts: plan each part as its own mission")
+    holes += v["holes"] or ()
+    _check_holes(rd, poly, holes, where if kind != "polygon" or not v["holes"] else "[field] holes")
     return FieldSpec(pts, holes=holes, parts=parts, **_attrs(v, "field")), where, obstacles, mission
+
+
+def _check_holes(rd: Reader, field: Polygon, holes: tuple[tuple[tuple[float, float], ...], ...], where: str) -> None:
+    """Every hole inside the field, no two overlapping (a valid polygon with holes)."""
+    for k, h in enumerate(holes):
+        if not field.contains(Polygon(h)):
+            raise rd.fail(where, f"hole {k + 1} is not inside the field; expected holes within the field's boundary")
+    with_holes = Polygon(field.exterior.coords, holes)
+    if holes and not with_holes.is_valid:
+        raise rd.fail(where, f"holes overlap or touch ({explain_validity(with_holes)}); expected separate holes")
+
+
+def _local(frame: LocalFrame, ring: tuple[tuple[float, float], ...]) -> tuple[tuple[float, float], ...]:
+    """A (lat, lon) ring in local metres."""
+    return tuple((float(x), float(y)) for x, y in frame.to_local(np.array(ring)))
 
 
 def _geo_field(

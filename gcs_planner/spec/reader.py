@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
+from ..formats.rings import RING_FORM, RingError, open_ring
 from .schema import MAX_COORD_M, REQUIRED, KeySpec, Kind, keys_of
 
 __all__ = ["Reader", "SpecWarning", "kind_of"]
@@ -109,10 +110,20 @@ def _point(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[float, fl
 
 
 def _polygon(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[tuple[float, float], ...]:
-    if not isinstance(value, list) or len(value) < 3:
-        raise rd.fail(where, f"expected [[x, y], ...] with at least 3 points, got {value!r}")
-    pts = tuple(rd.point(p, f"{where}[{i}]") for i, p in enumerate(value))
-    return pts[:-1] if pts[0] == pts[-1] else pts
+    """A ring in local metres, closed or not: every vertex kept, the closing repeat dropped."""
+    if not isinstance(value, list):
+        raise rd.fail(where, f"expected [[x, y], ...] in metres, {RING_FORM}; got {value!r}")
+    pts = [rd.point(p, f"{where}[{i}]") for i, p in enumerate(value)]
+    try:
+        return open_ring(pts)
+    except RingError as exc:
+        raise rd.fail(where, f"{exc}; expected [[x, y], ...] in metres, {RING_FORM}") from None
+
+
+def _polygons(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[tuple[tuple[float, float], ...], ...]:
+    if not isinstance(value, list):
+        raise rd.fail(where, f"expected a list of polygons [[[x, y], ...], ...], got {kind_of(value)} {value!r}")
+    return tuple(_polygon(rd, p, spec, f"{where}[{k}]") for k, p in enumerate(value))
 
 
 def _table(rd: Reader, value: Any, spec: KeySpec, where: str) -> dict[str, Any]:
@@ -140,6 +151,7 @@ _READERS = {
     Kind.FILE: _string,
     Kind.POINT: _point,
     Kind.POLYGON: _polygon,
+    Kind.POLYGONS: _polygons,
     Kind.TABLE: _table,
     Kind.TABLES: _tables,
 }

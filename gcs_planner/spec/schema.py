@@ -29,6 +29,7 @@ class Kind(StrEnum):
     STRING = "string"  # a non-empty string
     POINT = "point"  # [x, y] in local metres
     POLYGON = "polygon"  # [[x, y], ...], at least 3 vertices
+    POLYGONS = "polygons"  # [[[x, y], ...], ...]: a list of polygons
     FILE = "file"  # a file name, relative to the mission file
     TABLE = "table"  # a sub-table, its keys in the section ``<section>.<name>``
     TABLES = "tables"  # an array of tables, its keys in the section ``<name>``
@@ -95,7 +96,8 @@ class KeySpec:
             Kind.CHOICE: "one of " + ", ".join(self.choices),
             Kind.STRING: "a non-empty string",
             Kind.POINT: "[x, y] in metres",
-            Kind.POLYGON: "[[x, y], ...] in metres, >= 3 vertices",
+            Kind.POLYGON: "[[x, y], ...] in metres, >= 3 distinct vertices, closed or not",
+            Kind.POLYGONS: "[[[x, y], ...], ...] in metres, each >= 3 distinct vertices, closed or not",
             Kind.FILE: "a file name",
             Kind.TABLE: "a table",
             Kind.TABLES: "an array of tables",
@@ -128,6 +130,14 @@ KEYS: tuple[KeySpec, ...] = (
     ),
     KeySpec("field", "geojson", Kind.FILE, "the field in lat/lon: a GeoJSON file", default_doc="see polygon"),
     KeySpec("field", "kml", Kind.FILE, "the field in lat/lon: a KML file", default_doc="see polygon"),
+    KeySpec(
+        "field",
+        "holes",
+        Kind.POLYGONS,
+        "no-fly / no-spray areas inside the field (ponds, buildings), local metres; added to a file's holes",
+        "m",
+        default_doc="none",
+    ),
     KeySpec(
         "field",
         "pass_angle_deg",

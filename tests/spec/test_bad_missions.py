@@ -279,7 +279,11 @@ ERRORS: dict[str, tuple[Edit, str]] = {
         field_file("geojson", _geojson([[30.57, 114.35], [30.58, 114.35], [30.58, 114.36], [30.57, 114.35]])),
         "features[0].geometry",
     ),
-    "geojson_ring_of_three": (field_file("geojson", _geojson(_ring(FIELD_XY)[:3])), "features[0].geometry"),
+    # an unclosed triangle is a field now (rings need not repeat their first vertex); two distinct points are not
+    "geojson_ring_of_two_distinct_points": (
+        field_file("geojson", _geojson(_ring(FIELD_XY)[:2] + _ring(FIELD_XY)[:1])),
+        "features[0].geometry",
+    ),
     "geojson_position_nan": (field_file("geojson", _geojson([[NAN, 47.0]] + _ring(FIELD_XY)[1:])), "geometry"),
     "geojson_properties_a_list": (
         field_file("geojson", json.dumps({"type": "Feature", "properties": [], "geometry": None})),
