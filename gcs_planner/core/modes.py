@@ -63,6 +63,13 @@ class ArcMode(StrEnum):
     ARC = "arc"
 
 
+class AltitudeFrame(StrEnum):
+    """What the mission's altitudes are measured from."""
+
+    RELATIVE = "relative"  # above home (MAV_FRAME_GLOBAL_RELATIVE_ALT)
+    TERRAIN = "terrain"  # above the ground below (MAV_FRAME_GLOBAL_TERRAIN_ALT; ArduPilot with terrain data)
+
+
 class MissionEnd(StrEnum):
     """The last mission item."""
 

@@ -15,7 +15,20 @@ from ..mission.profiles import PROFILES, AutopilotProfile
 __all__ = ["dump_plan", "load_plan"]
 
 _QUADROTOR = 2  # MAV_TYPE_QUADROTOR, QGC's vehicleType for a multicopter
-_ALT_RELATIVE = 1  # QGC AltitudeMode: relative to home
+# QGC's AltitudeMode (QGroundControlQmlGlobal::AltMode): 0 mixed (globalPlanAltitudeMode only),
+# 1 relative to home (frame 3), 4 terrain frame (QGC writes MAV_FRAME_GLOBAL_TERRAIN_ALT, 10)
+_ALT_MIXED, _ALT_RELATIVE, _ALT_TERRAIN_FRAME = 0, 1, 4
+_TERRAIN = (Frame.GLOBAL_TERRAIN_ALT, Frame.GLOBAL_TERRAIN_ALT_INT)
+
+
+def _altitude_mode(it: MissionItem) -> int:
+    return _ALT_TERRAIN_FRAME if it.frame in _TERRAIN else _ALT_RELATIVE
+
+
+def _plan_altitude_mode(items: tuple[MissionItem, ...]) -> int:
+    """The plan's mode: that of every positioned item when they agree, else mixed."""
+    modes = {_altitude_mode(it) for it in items if it.has_position}
+    return modes.pop() if len(modes) == 1 else _ALT_RELATIVE if not modes else _ALT_MIXED
 
 
 def _num(v: float) -> float | None:
@@ -30,7 +43,7 @@ def _simple(it: MissionItem, jump_id: int) -> dict[str, Any]:
     return {
         "AMSLAltAboveTerrain": None,
         "Altitude": _num(it.z),
-        "AltitudeMode": _ALT_RELATIVE,
+        "AltitudeMode": _altitude_mode(it),
         "autoContinue": bool(it.autocontinue),
         "command": it.command,
         "doJumpId": jump_id,
@@ -74,7 +87,7 @@ def dump_plan(bundle: MissionBundle) -> str:
         "mission": {
             "cruiseSpeed": bundle.cruise_speed_m_s,
             "firmwareType": bundle.profile.autopilot_id,
-            "globalPlanAltitudeMode": _ALT_RELATIVE,
+            "globalPlanAltitudeMode": _plan_altitude_mode(bundle.flight_items),
             "hoverSpeed": bundle.cruise_speed_m_s,
             "items": [_simple(it, k + 1) for k, it in enumerate(bundle.flight_items)],
             "plannedHomePosition": [bundle.home_lat_deg, bundle.home_lon_deg, bundle.home_alt_m],

@@ -19,7 +19,11 @@ _COMPARED = ("seq", "frame", "command", "autocontinue", *FLOAT_FIELDS[:4], "x", 
 
 # MAV_FRAME_GLOBAL_INT / _RELATIVE_ALT_INT mean the same as their float twins; vehicles answer in
 # whichever the request used (PX4 in INT mode reads 3 back as 6 and 0 as 5; ArduPilot 6 as 3).
-_SAME_FRAME = {Frame.GLOBAL_INT: Frame.GLOBAL, Frame.GLOBAL_RELATIVE_ALT_INT: Frame.GLOBAL_RELATIVE_ALT}
+_SAME_FRAME = {
+    Frame.GLOBAL_INT: Frame.GLOBAL,
+    Frame.GLOBAL_RELATIVE_ALT_INT: Frame.GLOBAL_RELATIVE_ALT,
+    Frame.GLOBAL_TERRAIN_ALT_INT: Frame.GLOBAL_TERRAIN_ALT,  # ArduPilot answers 10 for either
+}
 
 # PX4 stores a parsed mission_item_s, not the MAVLink item: per command, the params it keeps
 # (mavlink_mission.cpp, parse_/format_mavlink_mission_item); the others read back as 0.

@@ -51,6 +51,14 @@ class MissionSettings:
     arc_mode: str = "waypoints"  # waypoints | arc (MAV_CMD_NAV_ARC_WAYPOINT, ArduCopter 4.7+)
     end: str = "rtl"  # rtl | land
     spray: SprayOutput = SprayOutput()
+    altitude_frame: str = "relative"  # relative (above home) | terrain (above the ground below)
+
+    @property
+    def nav_frame(self) -> Frame:
+        """The frame of every positioned item but ArduPilot's home: MAV_FRAME_GLOBAL_RELATIVE_ALT or,
+        for terrain, MAV_FRAME_GLOBAL_TERRAIN_ALT (10; MAVLink superseded its _INT twin 11 in 2024 and
+        ArduPilot answers 10 for either)."""
+        return Frame.GLOBAL_TERRAIN_ALT if self.altitude_frame == "terrain" else Frame.GLOBAL_RELATIVE_ALT
 
 
 def _deg_e7(value_deg: float) -> int:
@@ -69,8 +77,12 @@ def route_to_mission(
       (param1 = arc angle in degrees, positive clockwise);
     - DO_CHANGE_SPEED (ground speed, m/s, throttle unchanged) before every leg whose speed
       differs, and the spray command before every leg where the pump switches;
-    - RTL or LAND at the end. Positions in MAV_FRAME_GLOBAL_RELATIVE_ALT with lat/lon in degE7.
+    - RTL or LAND at the end. Positions in ``settings.nav_frame`` (relative to home, or to the
+      terrain) with lat/lon in degE7.
     """
+    nav = settings.nav_frame
+    if nav == Frame.GLOBAL_TERRAIN_ALT and not profile.terrain_frame:
+        raise ValueError(f"{profile.name} takes no terrain-relative altitudes in missions")
     yaw = math.nan if profile.nan_yaw else 0.0
     alt = settings.altitude_m
     home_ll = frame.to_geo(np.array([route.home]))[0]
@@ -90,7 +102,7 @@ def route_to_mission(
     if profile.home_at_seq0:
         add(Cmd.NAV_WAYPOINT, frame=Frame.GLOBAL, x=hx, y=hy, z=frame.alt_m)
     first = len(out)
-    add(Cmd.NAV_TAKEOFF, params=(0.0, 0.0, 0.0, yaw), x=hx, y=hy, z=alt)
+    add(Cmd.NAV_TAKEOFF, frame=nav, params=(0.0, 0.0, 0.0, yaw), x=hx, y=hy, z=alt)
     speed: float | None = None
     spraying = False
     for r in route.segments:
@@ -106,15 +118,15 @@ def route_to_mission(
         if isinstance(seg, Arc) and settings.arc_mode == "arc":
             e = frame.to_geo(np.array([seg.end]))[0]
             angle = -math.degrees(seg.sweep_rad)  # MAVLink: positive clockwise
-            add(Cmd.NAV_ARC_WAYPOINT, params=(angle, 0.0, 0.0, 0.0), x=_deg_e7(e[0]), y=_deg_e7(e[1]), z=alt)
+            add(Cmd.NAV_ARC_WAYPOINT, frame=nav, params=(angle, 0, 0, 0), x=_deg_e7(e[0]), y=_deg_e7(e[1]), z=alt)
             continue
         pts = _arc_points(seg, zones, settings) if isinstance(seg, Arc) else [seg.end]
         for lat, lon in frame.to_geo(np.array(pts)):
-            add(Cmd.NAV_WAYPOINT, params=(0.0, 0.0, 0.0, yaw), x=_deg_e7(lat), y=_deg_e7(lon), z=alt)
+            add(Cmd.NAV_WAYPOINT, frame=nav, params=(0.0, 0.0, 0.0, yaw), x=_deg_e7(lat), y=_deg_e7(lon), z=alt)
     if spraying:
         add_do(*settings.spray.command(False))
     if settings.end == "land":
-        add(Cmd.NAV_LAND, params=(0.0, 0.0, 0.0, yaw), x=hx, y=hy, z=0.0)
+        add(Cmd.NAV_LAND, frame=nav, params=(0.0, 0.0, 0.0, yaw), x=hx, y=hy, z=0.0)
     else:
         add(Cmd.NAV_RETURN_TO_LAUNCH, frame=Frame.MISSION)
     out[first] = replace(out[first], current=1)  # as QGC and MAVSDK mark the first item

@@ -40,6 +40,8 @@ class Frame(IntEnum):
     GLOBAL_RELATIVE_ALT = 3
     GLOBAL_INT = 5
     GLOBAL_RELATIVE_ALT_INT = 6
+    GLOBAL_TERRAIN_ALT = 10
+    GLOBAL_TERRAIN_ALT_INT = 11  # superseded (2024-03) by GLOBAL_TERRAIN_ALT; still read
 
 
 class MissionType:

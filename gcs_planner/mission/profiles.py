@@ -32,6 +32,7 @@ class AutopilotProfile:
     rally_capacity: int
     commands: frozenset[int]
     nan_yaw: bool  # NaN yaw (param4) means "keep the heading mode" on this autopilot
+    terrain_frame: bool  # takes MAV_FRAME_GLOBAL_TERRAIN_ALT (altitude above the ground) in missions
 
     def with_overrides(self, **limits: int) -> AutopilotProfile:
         """The profile with some capacities replaced (``mission_capacity=1000``, ...)."""
@@ -75,13 +76,16 @@ ARDUPILOT = AutopilotProfile(
     )
     | _FENCE,
     nan_yaw=False,
+    terrain_frame=True,  # AP_Mission: frames 10 and 11, flown with terrain data or a rangefinder
 )
 
 # PX4: 500 mission items (dataman default). It has no DO_SPRAYER and no NAV_ARC_WAYPOINT; fence and
 # rally limits here are conservative assumptions, not measurements: override them if yours differ.
 # PX4's mission parser (src/modules/mavlink/mavlink_mission.cpp, parse_mavlink_mission_item) takes
 # DO_SET_ACTUATOR (in MAV_FRAME_MISSION) for outputs and refuses DO_SET_SERVO / DO_SET_RELAY with
-# MAV_MISSION_UNSUPPORTED, so the pump is an actuator (`spray_output = { actuator = N }`).
+# MAV_MISSION_UNSUPPORTED, so the pump is an actuator (`spray_output = { actuator = N }`). The same
+# parser takes positions only in frames 0, 3 (5, 6 as MISSION_ITEM_INT) and answers any other frame,
+# terrain frames 10 / 11 included, with MAV_MISSION_UNSUPPORTED_FRAME.
 PX4 = AutopilotProfile(
     name="px4",
     autopilot_id=12,
@@ -105,6 +109,7 @@ PX4 = AutopilotProfile(
     )
     | _FENCE,
     nan_yaw=True,
+    terrain_frame=False,
 )
 
 # Any other MAVLink autopilot (MAV_AUTOPILOT_GENERIC, e.g. MAVSDK's MissionRawServer): no home item,
@@ -117,6 +122,7 @@ GENERIC = replace(
     autopilot_id=0,
     commands=frozenset(Cmd),
     nan_yaw=False,
+    terrain_frame=True,
     mission_capacity=_SEQ_MAX,
     fence_capacity=_SEQ_MAX,
     max_fence_circles=_SEQ_MAX,

@@ -22,6 +22,9 @@ TURN_TOLERANCE = 0.05  # on top of the position noise below
 POSITION_NOISE_M = 0.006  # half a degE7 step of longitude (1.1 cm at the equator), rounded up
 _TYPE_NAMES = {MissionType.MISSION: "mission", MissionType.FENCE: "fence", MissionType.RALLY: "rally"}
 _NAV_FRAMES = {Frame.GLOBAL, Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_INT, Frame.GLOBAL_RELATIVE_ALT_INT}
+_TERRAIN_FRAMES = {Frame.GLOBAL_TERRAIN_ALT, Frame.GLOBAL_TERRAIN_ALT_INT}
+# altitudes above home or above the ground: both within (0, max_altitude]
+_ABOVE_GROUND = {Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_RELATIVE_ALT_INT} | _TERRAIN_FRAMES
 _SPRAY = {Cmd.DO_SPRAYER, Cmd.DO_SET_SERVO, Cmd.DO_SET_RELAY, Cmd.DO_SET_ACTUATOR}
 
 
@@ -111,7 +114,9 @@ def _commands_and_frames(items: tuple[MissionItem, ...], p: AutopilotProfile) ->
     for it in items:
         if it.command not in p.commands:
             out.append(_f("unsupported-command", it, f"command {it.command} is not supported by {p.name}"))
-        elif it.has_position and it.frame not in _NAV_FRAMES:
+        elif it.has_position and it.frame in _TERRAIN_FRAMES and not p.terrain_frame:
+            out.append(_f("unsupported-frame", it, f"terrain frame {it.frame}: {p.name} takes none in missions"))
+        elif it.has_position and it.frame not in _NAV_FRAMES | _TERRAIN_FRAMES:
             out.append(_f("unsupported-frame", it, f"frame {it.frame} for a position command"))
     return out
 
@@ -123,11 +128,11 @@ def _positions(items: tuple[MissionItem, ...], checks: Checks) -> list[Finding]:
             continue
         if not (-90.0 <= it.lat_deg <= 90.0 and -180.0 <= it.lon_deg <= 180.0) or (it.x == 0 and it.y == 0):
             out.append(_f("position", it, f"lat {it.lat_deg:.7f}, lon {it.lon_deg:.7f} is not a valid position"))
-        relative = it.frame in (Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_RELATIVE_ALT_INT)
-        if relative and it.command in (Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF, Cmd.NAV_ARC_WAYPOINT):
+        if it.frame in _ABOVE_GROUND and it.command in (Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF, Cmd.NAV_ARC_WAYPOINT):
             if not 0.0 < it.z <= checks.max_altitude_m:
+                above = "the terrain" if it.frame in _TERRAIN_FRAMES else "home"
                 out.append(
-                    _f("altitude", it, f"{it.z:.2f} m above home, expected within (0, {checks.max_altitude_m:g}] m")
+                    _f("altitude", it, f"{it.z:.2f} m above {above}, expected within (0, {checks.max_altitude_m:g}] m")
                 )
     return out
 

@@ -120,6 +120,7 @@ class MissionSection:
     end: str = default("mission", "end")
     limits: dict[str, int] = field(default_factory=dict)  # overrides of the profile's capacities
     refill: tuple[float, float] | None = default("mission", "refill")  # None: home
+    altitude_frame: str = default("mission", "altitude_frame")
 
 
 @dataclass(frozen=True, slots=True)
@@ -188,6 +189,7 @@ class MissionSpec:
             arc_mode=m.arc_mode,
             end=m.end,
             spray=self.vehicle.spray,
+            altitude_frame=m.altitude_frame,
         )
 
     def spray_control(self, mode: str | None = None) -> SprayControl:

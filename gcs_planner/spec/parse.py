@@ -12,7 +12,7 @@ import numpy as np
 from shapely.geometry import Polygon
 from shapely.validation import explain_validity
 
-from ..core.modes import Autopilot
+from ..core.modes import AltitudeFrame, Autopilot
 from ..core.search import GeneticSearch
 from ..errors import InputError, InputWarning
 from ..formats.field_files import GeoField, load_geojson_field, load_kml_field
@@ -76,6 +76,11 @@ def parse_mission(data: dict[str, Any], source: str = "<mission>", folder: Path 
             "[vehicle] spray_output",
             "PX4 missions take neither DO_SPRAYER nor DO_SET_SERVO / DO_SET_RELAY: give { actuator = N } "
             "(MAV_CMD_DO_SET_ACTUATOR, the pump on actuator 1-4)",
+        )
+    if mission.autopilot == Autopilot.PX4 and mission.altitude_frame == AltitudeFrame.TERRAIN:
+        raise rd.fail(
+            "[mission] altitude_frame",
+            'PX4 refuses terrain frames in missions (MAV_MISSION_UNSUPPORTED_FRAME): expected "relative" for PX4',
         )
     if mission.autopilot != Autopilot.PX4 and vehicle.spray.kind == "actuator":
         raise rd.fail(

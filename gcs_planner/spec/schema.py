@@ -13,7 +13,17 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any
 
-from ..core.modes import ArcMode, Autopilot, Method, MissionEnd, Normalization, SearchName, SprayMode, Turning
+from ..core.modes import (
+    AltitudeFrame,
+    ArcMode,
+    Autopilot,
+    Method,
+    MissionEnd,
+    Normalization,
+    SearchName,
+    SprayMode,
+    Turning,
+)
 from ..core.search import GeneticSearch
 from ..mission.convert import SprayOutput
 
@@ -492,6 +502,14 @@ KEYS: tuple[KeySpec, ...] = (
         "waypoints, or arc: one NAV_ARC_WAYPOINT per arc (ArduCopter 4.7+)",
     ),
     _choice("mission", "end", MissionEnd, MissionEnd.RTL, "the last item: RTL or LAND"),
+    _choice(
+        "mission",
+        "altitude_frame",
+        AltitudeFrame,
+        AltitudeFrame.RELATIVE,
+        "altitude above home, or above the terrain (MAV_FRAME_GLOBAL_TERRAIN_ALT: ArduPilot with terrain data; "
+        "not PX4)",
+    ),
     *(
         KeySpec(
             "mission", name, Kind.WHOLE, f"override the profile's {name}", "items", default_doc=_CAP, low=1, high=100000

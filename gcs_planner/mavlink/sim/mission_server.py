@@ -66,7 +66,11 @@ PX4 = Habits(
 GENERIC = replace(PX4, readback="exact", refused_commands=frozenset(), capabilities=None)
 HABITS = {"ardupilot": ARDUPILOT, "px4": PX4, "generic": GENERIC}
 
-_TO_INT = {Frame.GLOBAL: Frame.GLOBAL_INT, Frame.GLOBAL_RELATIVE_ALT: Frame.GLOBAL_RELATIVE_ALT_INT}
+_TO_INT = {
+    Frame.GLOBAL: Frame.GLOBAL_INT,
+    Frame.GLOBAL_RELATIVE_ALT: Frame.GLOBAL_RELATIVE_ALT_INT,
+    Frame.GLOBAL_TERRAIN_ALT: Frame.GLOBAL_TERRAIN_ALT_INT,  # ArduPilot reads 11 back as 10
+}
 _TO_FLOAT = {v: k for k, v in _TO_INT.items()}
 
 
