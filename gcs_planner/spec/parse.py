@@ -29,7 +29,7 @@ from .model import (
     enclosing_circle,
 )
 from .plausible import check_origin_near, check_plausible
-from .reader import Reader
+from .reader import LatLon, Reader
 from .schema import key, keys_of
 
 __all__ = ["load_mission", "parse_mission"]
@@ -64,9 +64,10 @@ def parse_mission(data: dict[str, Any], source: str = "<mission>", folder: Path 
     """
     rd = Reader(source)
     top = _values(rd, data, "")
-    mission = _mission(rd, top["mission"])
+    mission, places = _mission(rd, top["mission"])
     vehicle = _vehicle(rd, top["vehicle"])
     field, field_key, geo_obstacles, mission = _field(rd, top["field"], mission, folder or Path("."))
+    mission = _places(rd, mission, places)
     obstacles = _obstacles(rd, top["obstacles"], geo_obstacles)
     planner = _planner(rd, top["planner"])
     spray = SpraySection(**_attrs(_values(rd, top["spray"], "spray"), "spray"))
@@ -103,8 +104,11 @@ def _attrs(values: dict[str, Any], section: str) -> dict[str, Any]:
     return {k.attr: values[k.name] for k in keys_of(section) if k.attr}
 
 
-def _mission(rd: Reader, t: dict[str, Any]) -> MissionSection:
+def _mission(rd: Reader, t: dict[str, Any]) -> tuple[MissionSection, dict[str, LatLon]]:
+    """The [mission] table; home / refill given in lat/lon come back apart, placed by ``_places``."""
     v = _values(rd, t, "mission")
+    places = {name: v.pop(name) for name in ("home", "refill") if isinstance(v[name], LatLon)}
+    v.update(dict.fromkeys(places))
     origin = None
     if "origin" in t:
         lat, lon = (v["origin"].get(k) for k in ("lat", "lon"))
@@ -116,7 +120,30 @@ def _mission(rd: Reader, t: dict[str, Any]) -> MissionSection:
         o = _values(rd, v["origin"], "mission.origin")
         origin = (o["lat"], o["lon"], o["alt"])
     limits = {k: v[k] for k in _LIMITS if v[k] is not None}
-    return MissionSection(origin=origin, limits=limits, **_attrs(v, "mission"))
+    return MissionSection(origin=origin, limits=limits, **_attrs(v, "mission")), places
+
+
+def _places(rd: Reader, mission: MissionSection, places: dict[str, LatLon]) -> MissionSection:
+    """Home / refill given in lat/lon, in local metres of the mission's origin."""
+    if not places:
+        return mission
+    if mission.origin is None:
+        name = next(iter(places))
+        raise rd.fail(
+            f"[mission] {name}",
+            "given in lat/lon, which needs [mission] origin = { lat, lon, alt } to place it "
+            "(expected the origin, or [x, y] in local metres)",
+        )
+    frame = LocalFrame(*mission.origin)
+
+    def local(name: str) -> tuple[float, float] | None:
+        p = places.get(name)
+        if p is None:
+            return getattr(mission, name)  # type: ignore[no-any-return]
+        ((x, y),) = frame.to_local(np.array([[p.lat_deg, p.lon_deg]]))
+        return float(x), float(y)
+
+    return replace(mission, home=local("home"), refill=local("refill"))
 
 
 def _field(

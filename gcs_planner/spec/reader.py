@@ -10,7 +10,15 @@ from ..errors import InputError
 from ..formats.rings import RING_FORM, RingError, open_ring
 from .schema import MAX_COORD_M, REQUIRED, KeySpec, Kind, keys_of
 
-__all__ = ["Reader", "SpecWarning", "kind_of"]
+__all__ = ["Reader", "SpecWarning", "LatLon", "kind_of"]
+
+
+@dataclass(frozen=True, slots=True)
+class LatLon:
+    """A place given in degrees, to be put into local metres once the origin is known."""
+
+    lat_deg: float
+    lon_deg: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -109,6 +117,18 @@ def _point(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[float, fl
     return rd.point(value, where)
 
 
+def _place(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[float, float] | LatLon:
+    """[x, y] in local metres, or { lat, lon } in degrees (its keys are the rows of ``<section>.<name>``)."""
+    if not isinstance(value, dict):
+        if not isinstance(value, list):
+            raise rd.fail(where, f"expected {spec.expected}, got {kind_of(value)} {value!r}")
+        return rd.point(value, where)
+    section = f"{spec.section}.{spec.name}"
+    rd.known(value, section, f"{where}.")
+    v = {k.name: rd.get(value, k, f"{where}.{k.name}") for k in keys_of(section)}
+    return LatLon(v["lat"], v["lon"])
+
+
 def _polygon(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[tuple[float, float], ...]:
     """A ring in local metres, closed or not: every vertex kept, the closing repeat dropped."""
     if not isinstance(value, list):
@@ -150,6 +170,7 @@ _READERS = {
     Kind.STRING: _string,
     Kind.FILE: _string,
     Kind.POINT: _point,
+    Kind.PLACE: _place,
     Kind.POLYGON: _polygon,
     Kind.POLYGONS: _polygons,
     Kind.TABLE: _table,

@@ -38,6 +38,7 @@ class Kind(StrEnum):
     CHOICE = "choice"  # one of ``choices``
     STRING = "string"  # a non-empty string
     POINT = "point"  # [x, y] in local metres
+    PLACE = "place"  # [x, y] in local metres, or { lat, lon } in degrees (a table in ``<section>.<name>``)
     POLYGON = "polygon"  # [[x, y], ...], at least 3 vertices
     POLYGONS = "polygons"  # [[[x, y], ...], ...]: a list of polygons
     FILE = "file"  # a file name, relative to the mission file
@@ -106,6 +107,7 @@ class KeySpec:
             Kind.CHOICE: "one of " + ", ".join(self.choices),
             Kind.STRING: "a non-empty string",
             Kind.POINT: "[x, y] in metres",
+            Kind.PLACE: "[x, y] in metres, or { lat, lon } in degrees (needs [mission] origin)",
             Kind.POLYGON: "[[x, y], ...] in metres, >= 3 distinct vertices, closed or not",
             Kind.POLYGONS: "[[[x, y], ...], ...] in metres, each >= 3 distinct vertices, closed or not",
             Kind.FILE: "a file name",
@@ -455,7 +457,7 @@ KEYS: tuple[KeySpec, ...] = (
     KeySpec(
         "mission",
         "home",
-        Kind.POINT,
+        Kind.PLACE,
         "take-off and landing point, inside the flight area",
         "m",
         default_doc="the first pass's start",
@@ -464,11 +466,16 @@ KEYS: tuple[KeySpec, ...] = (
     KeySpec(
         "mission",
         "refill",
-        Kind.POINT,
+        Kind.PLACE,
         "refill / battery-swap point: every sortie takes off and lands here",
         "m",
         default_doc="home",
         attr="refill",
+    ),
+    *(
+        KeySpec(f"mission.{place}", name, Kind.NUMBER, f"{place} {what}", "deg", default=REQUIRED, low=-lim, high=lim)
+        for place in ("home", "refill")
+        for name, what, lim in (("lat", "latitude", 90), ("lon", "longitude", 180))
     ),
     _choice("mission", "autopilot", Autopilot, Autopilot.ARDUPILOT, "the autopilot profile"),
     KeySpec(

@@ -96,7 +96,7 @@ def test_mode_choices_are_the_enums_the_code_uses():
 
 
 def test_every_section_is_reachable_and_every_table_row_has_its_section():
-    tables = {f"{k.section}.{k.name}".lstrip(".") for k in KEYS if k.kind in (Kind.TABLE, Kind.TABLES)}
+    tables = {f"{k.section}.{k.name}".lstrip(".") for k in KEYS if k.kind in (Kind.TABLE, Kind.TABLES, Kind.PLACE)}
     assert set(sections()) - {""} <= tables
 
 
