@@ -129,7 +129,9 @@ class Stages:
             spec.profile(),
             spec.mission_settings(),
             self.problem.flight_area.buffer(slack),
-            spec.hole_polygons(),
+            spec.mission.fence_tolerance_m,
+            # every zone's outline lies this far beyond what it keeps out, or further (holes: the least)
+            (spec.vehicle.tracking_margin_m + spec.vehicle.corner_allowance_m) / 2.0,
         )
 
     def plan(

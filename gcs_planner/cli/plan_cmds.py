@@ -81,7 +81,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
                 "mission_items": len(planned.bundle.mission),
                 "fence_items": len(planned.bundle.fence),
                 "rally_items": len(planned.bundle.rally),
-                "fence_left_out": list(planned.fence.left_out),
+                "fence_left_out": list(planned.fence.left_out),  # biggest risk first (mission.fence.RISK)
+                "fence_inclusion_beyond_m": planned.fence.inclusion_beyond_m,
                 "validation": [asdict(f) for f in findings],
             }
         )

@@ -60,6 +60,14 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
                 f"fence {report['fence_items']}, rally {report['rally_items']}",
             ]
         )
+    if report.get("fence_left_out"):
+        from ..mission.fence import RISK
+
+        left = report["fence_left_out"]
+        head.append(
+            ["fence left out", str(len(left)), ", ".join(left[:MAX_ROWS]) + ("" if len(left) <= MAX_ROWS else ", ...")]
+        )
+        head.append(["", "", f"not in the fence (it is full), biggest risk first: {RISK}"])
     lines = [
         f"{report['mission']}: {report['method']} detours, {report['turning_strategy']} turns",
         "",

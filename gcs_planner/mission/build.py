@@ -9,7 +9,7 @@ from ..core.route import Route
 from ..geo import LocalFrame
 from .bundle import MissionBundle
 from .convert import MissionSettings, route_to_mission
-from .fence import FencePlan, fence_items, plan_fence, rally_items
+from .fence import FENCE_TOLERANCE_M, FencePlan, fence_items, plan_fence, rally_items
 from .profiles import AutopilotProfile
 
 __all__ = ["build_bundle"]
@@ -21,19 +21,22 @@ def build_bundle(
     profile: AutopilotProfile,
     settings: MissionSettings,
     flight_area: Polygon,
-    holes: list[Polygon],
+    fence_tolerance_m: float = FENCE_TOLERANCE_M,
+    fence_inner_m: float = 0.0,
 ) -> tuple[MissionBundle, FencePlan]:
-    """Mission items for ``route``; a fence (flight area in, zones and holes out); a rally point at home."""
+    """Mission items for ``route``; a fence (flight area in, every zone out once: holes are zones);
+    a rally point at home."""
     mission = route_to_mission(route, frame, profile, settings)
     xy, _ = route.sampled(0.05)
     fence = plan_fence(
         flight_area,
-        holes,
         route.plan.zones,
         xy,
         fence_capacity=profile.fence_capacity,
         max_circles=profile.max_fence_circles,
         max_vertices=profile.max_fence_vertices,
+        tolerance_m=fence_tolerance_m,
+        inner_m=fence_inner_m,
     )
     home_ll = frame.to_geo(np.array([route.home]))[0]
     bundle = MissionBundle(

@@ -9,12 +9,29 @@ from dataclasses import dataclass, replace
 import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, Polygon
+from shapely.geometry.base import BaseGeometry
 
 from ..core.obstacles import Zone
 from ..geo import LocalFrame
 from .items import Cmd, Frame, MissionItem, MissionType, item
 
-__all__ = ["FenceCircle", "FencePlan", "plan_fence", "fence_items", "rally_items"]
+__all__ = [
+    "FENCE_TOLERANCE_M",
+    "RISK",
+    "FenceCircle",
+    "FencePolygon",
+    "FencePlan",
+    "plan_fence",
+    "fence_items",
+    "rally_items",
+]
+
+
+FENCE_TOLERANCE_M = 2.0  # how far the inclusion fence may lie beyond the flight area, by default
+
+# risk of a zone left out of the fence: its keep-out area over (1 + its distance from the route):
+# a big zone the route passes close to is the worst to guard by the mission's own clearance only
+RISK = "keep-out area m^2 / (1 + distance from the route m)"
 
 
 @dataclass(frozen=True, slots=True)
@@ -27,60 +44,240 @@ class FenceCircle:
 
 
 @dataclass(frozen=True, slots=True)
+class FencePolygon:
+    """An exclusion polygon (local metres, open ring) and the zone it stands for."""
+
+    vertices: tuple[tuple[float, float], ...]
+    zone: str
+
+
+@dataclass(frozen=True, slots=True)
 class FencePlan:
-    """What goes into the fence, in local metres, and which zones did not fit into it."""
+    """What goes into the fence, in local metres, and which zones did not fit into it.
+
+    ``inclusion_beyond_m`` is how far the inclusion polygon reaches beyond the flight area at most
+    (the tolerance its simplification used); ``left_out`` is ordered by risk (``RISK``), highest first.
+    """
 
     inclusion: tuple[tuple[float, float], ...]
-    exclusions: tuple[tuple[tuple[float, float], ...], ...]  # holes: no-fly polygons
+    exclusions: tuple[FencePolygon, ...]  # polygon zones and holes (their outline, simplified outwards)
     circles: tuple[FenceCircle, ...]
-    left_out: tuple[str, ...]  # zones guarded only by the mission's own clearance
+    left_out: tuple[str, ...]  # zones guarded only by the mission's own clearance, biggest risk first
+    inclusion_beyond_m: float = 0.0
 
     @property
     def item_count(self) -> int:
-        return len(self.inclusion) + sum(len(p) for p in self.exclusions) + len(self.circles)
+        return len(self.inclusion) + sum(len(p.vertices) for p in self.exclusions) + len(self.circles)
+
+    @property
+    def fenced(self) -> tuple[str, ...]:
+        """Every zone in the fence, each once."""
+        return tuple(n for c in self.circles for n in c.zones) + tuple(p.zone for p in self.exclusions)
 
 
-def _outer_polygon(area: Polygon, max_vertices: int) -> tuple[tuple[float, float], ...]:
-    """A polygon containing ``area`` with at most ``max_vertices`` corners (simplified outwards)."""
-    tol = 0.05
-    while True:
-        simple = area.simplify(tol).buffer(tol, join_style="mitre", mitre_limit=10.0).simplify(tol / 10)
-        if isinstance(simple, Polygon) and simple.contains(area) and len(simple.exterior.coords) - 1 <= max_vertices:
-            return tuple((float(x), float(y)) for x, y in list(simple.exterior.coords)[:-1])
-        tol *= 1.5
-        if tol > 1e4:
-            hull = area.convex_hull.envelope
-            return tuple((float(x), float(y)) for x, y in list(hull.exterior.coords)[:-1])
+def _ring(poly: Polygon) -> tuple[tuple[float, float], ...]:
+    return tuple((float(x), float(y)) for x, y in list(poly.exterior.coords)[:-1])
+
+
+def _outward(area: Polygon, tol_m: float) -> Polygon | None:
+    """``area`` with fewer corners, containing it, its boundary within about ``tol_m`` outside."""
+    s = tol_m / 2.0
+    simple = area.simplify(s).buffer(s, join_style="mitre", mitre_limit=2.0).simplify(s / 10.0)
+    if not isinstance(simple, Polygon) or not simple.contains(area):
+        return None
+    return Polygon(simple.exterior)
+
+
+def _beyond(outer: Polygon, inner: Polygon, step_m: float) -> float:
+    """How far ``outer``'s boundary reaches beyond ``inner`` at most: the largest distance at points
+    every ``step_m`` along it, plus ``step_m / 2`` (a distance changes no faster than the point moves)."""
+    pts = shapely.get_coordinates(shapely.segmentize(outer.exterior, step_m))
+    return float(shapely.distance(shapely.points(pts), inner.exterior).max()) + step_m / 2.0
+
+
+def _inclusion(area: Polygon, max_vertices: int, tol_m: float) -> tuple[Polygon, float]:
+    """A polygon with few corners (at most ``max_vertices``) that contains ``area`` and reaches at
+    most ``tol_m`` beyond it; when none within ``tol_m`` has few enough corners, the one within the
+    smallest tolerance that has. Returns it and how far it reaches beyond (an upper bound).
+
+    Simplification tolerances are tried from coarse (fewest corners) to fine, the first within
+    ``tol_m`` kept; then coarser ones when that still has too many corners.
+    """
+    step = tol_m / 5.0
+
+    def candidate(t: float) -> tuple[int, float, Polygon] | None:
+        cand = _outward(area, t)
+        if cand is None or len(cand.exterior.coords) - 1 > max_vertices:
+            return None
+        return len(cand.exterior.coords) - 1, _beyond(cand, area, step), cand
+
+    for f in (1.6, 1.25, 1.0, 0.75, 0.5, 0.3, 0.15):
+        c = candidate(tol_m * f)
+        if c is not None and c[1] <= tol_m:
+            return c[2], c[1]
+    t = 1.6 * tol_m
+    while t < 1e4:  # too many corners within the tolerance: coarser, beyond it
+        t *= 1.5
+        c = candidate(t)
+        if c is not None:
+            return c[2], c[1]
+    poly = Polygon(area.envelope.exterior)
+    return poly, _beyond(poly, area, step)
+
+
+def _clear(route: LineString | None, geom: BaseGeometry) -> bool:
+    """The route does not enter ``geom`` (touching its boundary, within 1 mm, is allowed)."""
+    if route is None:
+        return True
+    inner = geom.buffer(-1e-3)
+    return inner.is_empty or not route.intersects(inner)
+
+
+@dataclass(frozen=True, slots=True)
+class _Entry:
+    """One way to fence one zone (or a merged group): a circle or a polygon, and its risk."""
+
+    risk: float
+    circle: FenceCircle | None = None
+    polygon: FencePolygon | None = None
+
+    @property
+    def items(self) -> int:
+        return 1 if self.polygon is None else len(self.polygon.vertices)
+
+    @property
+    def zones(self) -> tuple[str, ...]:
+        return self.circle.zones if self.circle is not None else (self.polygon.zone,) if self.polygon else ()
+
+
+def _zone_entry(
+    z: Zone, route: LineString | None, risk: float, max_vertices: int, tol_m: float, inner_m: float
+) -> _Entry | None:
+    """The cheapest fence for one zone that the route does not enter; None if none fits.
+
+    Its circle (1 item) when the route stays out of it (always so for a circle zone); else the
+    fewest-cornered of: its outline simplified outwards (within ``tol_m``, halved down to 1 cm,
+    while the route stays out), the outline simplified within ``inner_m`` inside it (where the
+    route hugs the outline nothing outward fits; the outline is grown beyond the obstacle by at
+    least ``2 * inner_m``, so this still covers it), and the outline as it is.
+    """
+    circle = FenceCircle(z.center, z.radius_m, (z.name,))
+    if z.outline is None or _clear(route, Point(z.center).buffer(z.radius_m, quad_segs=32)):
+        return _Entry(risk, circle=circle)
+    outline = Polygon(z.outline)
+    found: list[Polygon] = [Polygon(outline.simplify(0.0).exterior)]
+    t = tol_m
+    while t >= 0.01:
+        cand = _outward(outline, t)
+        if cand is not None and _clear(route, cand):
+            found.append(cand)
+            break
+        t /= 2.0
+    if inner_m > 0.0:
+        inside = outline.buffer(-inner_m, join_style="mitre").simplify(inner_m)
+        if isinstance(inside, Polygon) and not inside.is_empty and inside.contains(outline.buffer(-2.0 * inner_m)):
+            found.append(Polygon(inside.exterior))
+    fits = [p for p in found if len(p.exterior.coords) - 1 <= max_vertices and _clear(route, p)]
+    if not fits:
+        return None
+    best = min(fits, key=lambda p: len(p.exterior.coords))
+    return _Entry(risk, polygon=FencePolygon(_ring(best), z.name))
+
+
+def _risks(zones: tuple[Zone, ...], route: LineString | None) -> dict[str, float]:
+    """Each zone's risk (``RISK``), in bulk."""
+    shapes = [Polygon(z.outline) if z.outline is not None else Point(z.center).buffer(z.radius_m) for z in zones]
+    area = shapely.area(np.array(shapes, dtype=object)) if shapes else np.zeros(0)
+    near = shapely.distance(route, np.array(shapes, dtype=object)) if route is not None and shapes else 0.0
+    risk = np.asarray(area / (1.0 + np.asarray(near)), dtype=float).reshape(-1)
+    return {z.name: float(r) for z, r in zip(zones, risk)}
 
 
 def plan_fence(
     flight_area: Polygon,
-    holes: list[Polygon],
     zones: tuple[Zone, ...],
     route_xy: np.ndarray,
     *,
     fence_capacity: int,
     max_circles: int,
     max_vertices: int,
+    tolerance_m: float = FENCE_TOLERANCE_M,
+    inner_m: float = 0.0,
 ) -> FencePlan:
-    """The fence for a route: inclusion polygon, hole polygons, one exclusion circle per zone.
+    """The fence for a route: the inclusion polygon, and every zone once, as cheaply as it can be.
 
-    When there are more zones than circles allowed (or than items left), the two zones whose
-    covering circle is smallest are merged, as long as that circle stays clear of the route (a
-    fence the route itself would breach is worse than none); zones that still do not fit are
-    named in ``left_out``, never dropped silently.
+    The inclusion polygon contains the flight area and reaches at most ``tolerance_m`` beyond it
+    (fewest corners; twice and four times that when the zones would not fit otherwise). Each zone
+    is fenced once (holes are zones): by its circle when the route stays out of that circle (one
+    item; a circle zone always), else by its outline simplified outwards as long as the route
+    stays out of it (or within ``inner_m`` inside it where the route hugs it; ``_zone_entry``).
+    When there are more circles than allowed (or than items left), the two whose covering circle
+    is smallest are merged, as long as that circle stays clear of the route (a fence the route
+    itself would breach is worse than none). Zones that still do not fit are named in
+    ``left_out``, biggest risk (``RISK``) first, never dropped silently: the fence keeps the
+    riskiest zones that fit.
     """
-    inclusion = _outer_polygon(flight_area, max_vertices)
-    exclusions = tuple(_outer_polygon(h, max_vertices) for h in holes)
-    budget = min(max_circles, fence_capacity - len(inclusion) - sum(len(p) for p in exclusions))
-    circles = _merge_circles([FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones], route_xy, max(budget, 0))
-    left_out: list[str] = []
-    if len(circles) > max(budget, 0):
-        circles.sort(key=lambda c: -c.radius_m)  # keep the biggest hazards in the fence
-        for c in circles[max(budget, 0) :]:
-            left_out += list(c.zones)
-        circles = circles[: max(budget, 0)]
-    return FencePlan(inclusion, exclusions, tuple(circles), tuple(sorted(left_out)))
+    route = LineString(route_xy) if len(route_xy) > 1 else None
+    if route is not None:
+        shapely.prepare(route)
+    risk = _risks(zones, route)
+    entries: list[_Entry] = []
+    unfenceable: list[str] = []
+    for z in zones:
+        e = _zone_entry(z, route, risk[z.name], max_vertices, tolerance_m, inner_m)
+        if e is None:
+            unfenceable.append(z.name)
+        else:
+            entries.append(e)
+    best: FencePlan | None = None
+    for tol in (tolerance_m, 2.0 * tolerance_m, 4.0 * tolerance_m):
+        inclusion, beyond = _inclusion(flight_area, max_vertices, tol)
+        plan = _fit(_ring(inclusion), beyond, entries, risk, route_xy, fence_capacity, max_circles, unfenceable)
+        if best is None or len(plan.left_out) < len(best.left_out):
+            best = plan  # a coarser inclusion only where it lets more zones in
+        if len(best.left_out) == len(unfenceable):
+            break
+    assert best is not None
+    return best
+
+
+def _fit(
+    inclusion: tuple[tuple[float, float], ...],
+    beyond: float,
+    entries: list[_Entry],
+    risk: dict[str, float],
+    route_xy: np.ndarray,
+    capacity: int,
+    max_circles: int,
+    unfenceable: list[str],
+) -> FencePlan:
+    """The entries that fit beside ``inclusion``: circles merged where that helps, then the riskiest first."""
+    polygons = [e for e in entries if e.polygon is not None]
+    circles = [e.circle for e in entries if e.circle is not None]
+    room = capacity - len(inclusion)
+    budget = max(0, min(max_circles, room - sum(e.items for e in polygons)))
+    merged = _merge_circles(circles, route_xy, budget)
+    pool = polygons + [_Entry(sum(risk[n] for n in c.zones), circle=c) for c in merged]
+    pool.sort(key=lambda e: (-e.risk, e.zones))
+    kept: list[_Entry] = []
+    left = list(unfenceable)
+    n_circles = 0
+    for e in pool:
+        is_circle = e.circle is not None
+        if e.items <= room and (not is_circle or n_circles < max_circles):
+            kept.append(e)
+            room -= e.items
+            n_circles += is_circle
+        else:
+            left += list(e.zones)
+    left.sort(key=lambda n: (-risk[n], n))
+    return FencePlan(
+        inclusion,
+        tuple(e.polygon for e in kept if e.polygon is not None),
+        tuple(e.circle for e in kept if e.circle is not None),
+        tuple(left),
+        beyond,
+    )
 
 
 class _VertexGrid:
@@ -218,7 +415,7 @@ def fence_items(fence: FencePlan, frame: LocalFrame) -> list[MissionItem]:
     """Fence items: polygon vertices (inclusion, then holes), then exclusion circles; frame GLOBAL."""
     out: list[MissionItem] = []
     for poly, command in [(fence.inclusion, Cmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION)] + [
-        (h, Cmd.NAV_FENCE_POLYGON_VERTEX_EXCLUSION) for h in fence.exclusions
+        (h.vertices, Cmd.NAV_FENCE_POLYGON_VERTEX_EXCLUSION) for h in fence.exclusions
     ]:
         for lat, lon in frame.to_geo(np.array(poly)):
             out.append(

@@ -121,6 +121,7 @@ class MissionSection:
     limits: dict[str, int] = field(default_factory=dict)  # overrides of the profile's capacities
     refill: tuple[float, float] | None = default("mission", "refill")  # None: home
     altitude_frame: str = default("mission", "altitude_frame")
+    fence_tolerance_m: float = default("mission", "fence_tolerance_m")
 
 
 @dataclass(frozen=True, slots=True)

@@ -26,6 +26,7 @@ from ..core.modes import (
 )
 from ..core.search import GeneticSearch
 from ..mission.convert import SprayOutput
+from ..mission.fence import FENCE_TOLERANCE_M
 
 __all__ = ["Kind", "KeySpec", "REQUIRED", "KEYS", "key", "keys_of", "default", "sections", "reference_table"]
 
@@ -516,6 +517,18 @@ KEYS: tuple[KeySpec, ...] = (
         AltitudeFrame.RELATIVE,
         "altitude above home, or above the terrain (MAV_FRAME_GLOBAL_TERRAIN_ALT: ArduPilot with terrain data; "
         "not PX4)",
+    ),
+    KeySpec(
+        "mission",
+        "fence_tolerance_m",
+        Kind.NUMBER,
+        "the inclusion fence may reach this far beyond the flight area (fewer corners; doubled, then "
+        "quadrupled, when the zones would not fit otherwise)",
+        "m",
+        default=FENCE_TOLERANCE_M,
+        low=0.05,
+        high=100,
+        attr="fence_tolerance_m",
     ),
     *(
         KeySpec(

@@ -73,7 +73,8 @@ def test_geojson_field_with_hole_point_and_polygon_obstacles(tmp_path):
     assert zones["hole1"].radius_m >= (3**2 + 2**2) ** 0.5  # the hole's enclosing circle
     planned = plan_mission(spec)
     assert_path_clears_zones(planned.route.sampled(0.05)[0], spec.problem().zones)
-    assert len([f for f in planned.bundle.fence if f.command == 5002]) == 4, "the hole is an exclusion polygon"
+    # every zone fenced once: the hole was an exclusion polygon and, as a zone, a circle too
+    assert sorted(planned.fence.fenced) == sorted(z.name for z in spec.zones()) and not planned.fence.left_out
 
 
 def test_kml_field(tmp_path):

@@ -12,7 +12,7 @@ from gcs_planner.formats.rings import RingError, open_ring
 from gcs_planner.spec import load_mission
 
 FIELDS = Path(__file__).resolve().parents[1] / "fixtures" / "fields"
-FIELD = [[0, 0], [420, 0], [450, 150], [400, 300], [200, 330], [30, 290], [-20, 140]]  # make_broken_fields.FIELD
+FIELD = [[0, 0], [420, 0], [450, 150], [400, 300], [200, 330], [30, 290], [-20, 140]]  # as in make_broken_fields
 
 # fixture -> what the one error line must name (the element or key at fault)
 DEFECTS = {
@@ -84,8 +84,8 @@ def test_unclosed_ring_keeps_every_vertex_and_the_area_of_the_closed_one(kind, t
     assert len(closed) == len(unclosed) == len(FIELD) == 7
     a_closed, a_unclosed = Polygon(closed).area, Polygon(unclosed).area
     assert a_unclosed == pytest.approx(a_closed, rel=1e-12)
-    assert a_closed == pytest.approx(Polygon(FIELD).area, rel=1e-6)  # 12.2 ha, not 1.5 ha short
-    assert Polygon(FIELD).area > 120_000
+    assert a_closed == pytest.approx(Polygon(FIELD).area, rel=1e-6)  # all 13.4 ha, no corner lost
+    assert Polygon(FIELD[:-1]).area < 0.97 * Polygon(FIELD).area, "dropping the last corner would lose 0.5 ha"
 
 
 def test_toml_polygon_closed_or_not(tmp_path):
