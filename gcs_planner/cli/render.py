@@ -57,7 +57,12 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
             [
                 "mission items",
                 str(report["mission_items"]),
-                f"fence {report['fence_items']}, rally {report['rally_items']}",
+                f"fence {report['fence_items']}, rally {report['rally_items']}"
+                + (
+                    f" (inclusion <= {report['fence_inclusion_beyond_m']:.1f} m beyond the flight area)"
+                    if report.get("fence_inclusion_beyond_m") is not None
+                    else ""
+                ),
             ]
         )
     if report.get("fence_left_out"):

@@ -232,7 +232,9 @@ def plan_fence(
     best: FencePlan | None = None
     for tol in (tolerance_m, 2.0 * tolerance_m, 4.0 * tolerance_m):
         inclusion, beyond = _inclusion(flight_area, max_vertices, tol)
-        plan = _fit(_ring(inclusion), beyond, entries, risk, route_xy, fence_capacity, max_circles, unfenceable)
+        plan = _fit(
+            _ring(inclusion), beyond, entries, risk, route, route_xy, fence_capacity, max_circles, unfenceable, inner_m
+        )
         if best is None or len(plan.left_out) < len(best.left_out):
             best = plan  # a coarser inclusion only where it lets more zones in
         if len(best.left_out) == len(unfenceable):
@@ -246,12 +248,15 @@ def _fit(
     beyond: float,
     entries: list[_Entry],
     risk: dict[str, float],
+    route: LineString | None,
     route_xy: np.ndarray,
     capacity: int,
     max_circles: int,
     unfenceable: list[str],
+    inner_m: float,
 ) -> FencePlan:
-    """The entries that fit beside ``inclusion``: circles merged where that helps, then the riskiest first."""
+    """The entries that fit beside ``inclusion``: circles merged where that helps, then the riskiest
+    first; once the circles run out, a circle zone may still go in as a polygon around its circle."""
     polygons = [e for e in entries if e.polygon is not None]
     circles = [e.circle for e in entries if e.circle is not None]
     room = capacity - len(inclusion)
@@ -268,6 +273,12 @@ def _fit(
             kept.append(e)
             room -= e.items
             n_circles += is_circle
+            continue
+        one = e.circle is not None and len(e.circle.zones) == 1
+        ring = _around(e.circle, route, room, inner_m) if one and e.circle is not None else None
+        if ring is not None:
+            kept.append(_Entry(e.risk, polygon=FencePolygon(ring, e.circle.zones[0])))  # type: ignore[union-attr]
+            room -= len(ring)
         else:
             left += list(e.zones)
     left.sort(key=lambda n: (-risk[n], n))
@@ -278,6 +289,28 @@ def _fit(
         tuple(left),
         beyond,
     )
+
+
+def _around(
+    c: FenceCircle, route: LineString | None, room: int, inner_m: float
+) -> tuple[tuple[float, float], ...] | None:
+    """A regular polygon of at most ``room`` corners for circle ``c``: the fewest-cornered one around
+    it (3 to 6 corners) that the route keeps out of, else the fewest-cornered one inside it whose
+    sides stay within ``2 * inner_m`` of the circle (so it still covers what the zone keeps out,
+    and the route, outside the circle, never enters it); None when neither fits."""
+
+    def ring(k: int, r: float) -> tuple[tuple[float, float], ...]:
+        a = np.pi / 2 + 2 * np.pi * np.arange(k) / k
+        return tuple((float(c.center[0] + r * np.cos(t)), float(c.center[1] + r * np.sin(t))) for t in a)
+
+    for k in range(3, min(6, room) + 1):
+        out = ring(k, c.radius_m / math.cos(math.pi / k))  # its sides touch the circle
+        if _clear(route, Polygon(out)):
+            return out
+    for k in range(3, room + 1):
+        if c.radius_m * (1.0 - math.cos(math.pi / k)) <= 2.0 * inner_m:
+            return ring(k, c.radius_m)  # its corners on the circle
+    return None
 
 
 class _VertexGrid:

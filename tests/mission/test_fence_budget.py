@@ -135,3 +135,20 @@ def test_the_summary_and_report_name_the_zones_left_out(tmp_path, capsys):
     (row,) = [line for line in lines if line.startswith("fence left out")]
     assert row.split()[3] == str(len(left)) and row.endswith(", ".join(left)), row
     assert any(RISK in line for line in lines)
+
+
+def test_once_the_circles_run_out_a_circle_zone_goes_in_as_a_polygon_inside_its_circle():
+    route = np.array([[-5.0, 0.0], [200.0, 0.0], [200.0, 4.0], [-5.0, 4.0]])  # passes touching each zone, both sides
+    zones = tuple(Zone(f"T{i}", (20.0 * i, 2.0), 2.0) for i in range(6))
+    area = Polygon([(-20, -20), (220, -20), (220, 20), (-20, 20)])
+    fence = plan_fence(area, zones, route, fence_capacity=70, max_circles=2, max_vertices=69, inner_m=0.3)
+    assert len(fence.circles) == 2 and len(fence.exclusions) == 4 and not fence.left_out
+    line = LineString(route)
+    for p in fence.exclusions:
+        z = next(z for z in zones if z.name == p.zone)
+        poly = Polygon(p.vertices)
+        assert Point(z.center).buffer(z.radius_m + 1e-9).contains(poly), "inside the zone: the route never enters"
+        assert poly.contains(Point(z.center).buffer(z.radius_m - 0.6, quad_segs=64)), "and covers what it keeps out"
+        assert not line.intersects(poly.buffer(-1e-3))
+    without = plan_fence(area, zones, route, fence_capacity=70, max_circles=2, max_vertices=69)
+    assert len(without.left_out) == 4, "with no margin to spare inside the zones, they are named instead"
