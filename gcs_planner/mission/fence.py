@@ -184,13 +184,27 @@ def _zone_entry(
     return _Entry(risk, polygon=FencePolygon(_ring(best), z.name))
 
 
-def _risks(zones: tuple[Zone, ...], route: LineString | None) -> dict[str, float]:
-    """Each zone's risk (``RISK``), in bulk."""
-    shapes = [Polygon(z.outline) if z.outline is not None else Point(z.center).buffer(z.radius_m) for z in zones]
-    area = shapely.area(np.array(shapes, dtype=object)) if shapes else np.zeros(0)
-    near = shapely.distance(route, np.array(shapes, dtype=object)) if route is not None and shapes else 0.0
-    risk = np.asarray(area / (1.0 + np.asarray(near)), dtype=float).reshape(-1)
-    return {z.name: float(r) for z, r in zip(zones, risk)}
+def _risks(zones: tuple[Zone, ...], route_xy: np.ndarray) -> tuple[dict[str, float], dict[str, float]]:
+    """Each zone's risk (``RISK``) and the route's distance from its centre, in bulk: through an
+    STRtree of the route's segments (the nearest per zone), not a scan of the route per zone."""
+    if not zones:
+        return {}, {}
+    shapes = np.array(
+        [Polygon(z.outline) if z.outline is not None else Point(z.center).buffer(z.radius_m) for z in zones],
+        dtype=object,
+    )
+    near = np.zeros(len(zones))
+    centre = np.full(len(zones), np.inf)
+    if len(route_xy) > 1:
+        tree = shapely.STRtree(shapely.linestrings(np.stack([route_xy[:-1], route_xy[1:]], axis=1)))
+        which, dist = tree.query_nearest(shapes, return_distance=True, all_matches=False)
+        near[which[0]] = dist
+        points = shapely.points(np.array([z.center for z in zones], dtype=float))
+        which, dist = tree.query_nearest(points, return_distance=True, all_matches=False)
+        centre[which[0]] = dist
+    risk = shapely.area(shapes) / (1.0 + near)
+    names = [z.name for z in zones]
+    return dict(zip(names, map(float, risk))), dict(zip(names, map(float, centre)))
 
 
 def plan_fence(
@@ -220,7 +234,7 @@ def plan_fence(
     route = LineString(route_xy) if len(route_xy) > 1 else None
     if route is not None:
         shapely.prepare(route)
-    risk = _risks(zones, route)
+    risk, centre_m = _risks(zones, route_xy)
     entries: list[_Entry] = []
     unfenceable: list[str] = []
     for z in zones:
@@ -229,39 +243,57 @@ def plan_fence(
             unfenceable.append(z.name)
         else:
             entries.append(e)
-    best: FencePlan | None = None
-    for tol in (tolerance_m, 2.0 * tolerance_m, 4.0 * tolerance_m):
-        inclusion, beyond = _inclusion(flight_area, max_vertices, tol)
-        plan = _fit(
-            _ring(inclusion), beyond, entries, risk, route, route_xy, fence_capacity, max_circles, unfenceable, inner_m
-        )
-        if best is None or len(plan.left_out) < len(best.left_out):
-            best = plan  # a coarser inclusion only where it lets more zones in
-        if len(best.left_out) == len(unfenceable):
-            break
-    assert best is not None
-    return best
+    polygons = [e for e in entries if e.polygon is not None]
+    circles = [e.circle for e in entries if e.circle is not None]
+    need = sum(e.items for e in polygons)
+
+    inclusions: dict[float, tuple[Polygon, float]] = {}
+    stalled = False  # merging ran out of pairs it may merge: it would for a smaller budget too
+
+    def _inclusion_at(tol: float) -> tuple[Polygon, float]:
+        if tol not in inclusions:
+            inclusions[tol] = _inclusion(flight_area, max_vertices, tol)
+        return inclusions[tol]
+
+    def fit(tol: float, merged: list[FenceCircle]) -> tuple[FencePlan, list[FenceCircle]]:
+        nonlocal stalled
+        inclusion, beyond = _inclusion_at(tol)
+        ring = _ring(inclusion)
+        budget = max(0, min(max_circles, fence_capacity - len(ring) - need))
+        if len(merged) > budget and not stalled:
+            merged = _merge_circles(list(merged), route_xy, budget)
+            stalled = len(merged) > budget
+        plan = _fit(ring, beyond, polygons, merged, risk, centre_m, fence_capacity, max_circles, unfenceable, inner_m)
+        return plan, merged
+
+    fine = len(_ring(_inclusion_at(tolerance_m)[0]))
+    if len(circles) <= min(max_circles, fence_capacity - fine - need):
+        return fit(tolerance_m, circles)[0]  # no circle to merge: the finest inclusion
+    # merging needed: a coarser inclusion may make room. Coarsest first: merging is greedy, so
+    # merging on from a larger budget's circles gives what merging from scratch would, and the
+    # costly merge is done once
+    coarse, merged = fit(4.0 * tolerance_m, circles)
+    middle, merged = fit(2.0 * tolerance_m, merged)
+    first, _ = fit(tolerance_m, merged)
+    return min((first, middle, coarse), key=lambda p: len(p.left_out))  # ties: the finest inclusion
 
 
 def _fit(
     inclusion: tuple[tuple[float, float], ...],
     beyond: float,
-    entries: list[_Entry],
+    polygons: list[_Entry],
+    merged: list[FenceCircle],
     risk: dict[str, float],
-    route: LineString | None,
-    route_xy: np.ndarray,
+    centre_m: dict[str, float],
     capacity: int,
     max_circles: int,
     unfenceable: list[str],
     inner_m: float,
 ) -> FencePlan:
-    """The entries that fit beside ``inclusion``: circles merged where that helps, then the riskiest
-    first; once the circles run out, a circle zone may still go in as a polygon around its circle."""
-    polygons = [e for e in entries if e.polygon is not None]
-    circles = [e.circle for e in entries if e.circle is not None]
+    """The polygon entries and the (merged) circles that fit beside ``inclusion``, the riskiest first;
+    once the circles run out, a circle zone may still go in as a polygon around or inside its circle
+    (``_around``)."""
     room = capacity - len(inclusion)
-    budget = max(0, min(max_circles, room - sum(e.items for e in polygons)))
-    merged = _merge_circles(circles, route_xy, budget)
     pool = polygons + [_Entry(sum(risk[n] for n in c.zones), circle=c) for c in merged]
     pool.sort(key=lambda e: (-e.risk, e.zones))
     kept: list[_Entry] = []
@@ -275,7 +307,7 @@ def _fit(
             n_circles += is_circle
             continue
         one = e.circle is not None and len(e.circle.zones) == 1
-        ring = _around(e.circle, route, room, inner_m) if one and e.circle is not None else None
+        ring = _around(e.circle, centre_m[e.zones[0]], room, inner_m) if one and e.circle is not None else None
         if ring is not None:
             kept.append(_Entry(e.risk, polygon=FencePolygon(ring, e.circle.zones[0])))  # type: ignore[union-attr]
             room -= len(ring)
@@ -291,22 +323,21 @@ def _fit(
     )
 
 
-def _around(
-    c: FenceCircle, route: LineString | None, room: int, inner_m: float
-) -> tuple[tuple[float, float], ...] | None:
-    """A regular polygon of at most ``room`` corners for circle ``c``: the fewest-cornered one around
-    it (3 to 6 corners) that the route keeps out of, else the fewest-cornered one inside it whose
-    sides stay within ``2 * inner_m`` of the circle (so it still covers what the zone keeps out,
-    and the route, outside the circle, never enters it); None when neither fits."""
+def _around(c: FenceCircle, centre_m: float, room: int, inner_m: float) -> tuple[tuple[float, float], ...] | None:
+    """A regular polygon of at most ``room`` corners for circle ``c``, whose centre the route passes
+    ``centre_m`` from: the fewest-cornered one around it (3 to 6 corners, wholly within
+    ``centre_m`` of the centre, so the route keeps out), else the fewest-cornered one inside it whose
+    sides stay within ``2 * inner_m`` of the circle (it still covers what the zone keeps out, and the
+    route, outside the circle, never enters it); None when neither fits."""
 
     def ring(k: int, r: float) -> tuple[tuple[float, float], ...]:
         a = np.pi / 2 + 2 * np.pi * np.arange(k) / k
         return tuple((float(c.center[0] + r * np.cos(t)), float(c.center[1] + r * np.sin(t))) for t in a)
 
     for k in range(3, min(6, room) + 1):
-        out = ring(k, c.radius_m / math.cos(math.pi / k))  # its sides touch the circle
-        if _clear(route, Polygon(out)):
-            return out
+        corner = c.radius_m / math.cos(math.pi / k)  # its sides touch the circle
+        if corner <= centre_m:
+            return ring(k, corner)
     for k in range(3, room + 1):
         if c.radius_m * (1.0 - math.cos(math.pi / k)) <= 2.0 * inner_m:
             return ring(k, c.radius_m)  # its corners on the circle
