@@ -56,11 +56,12 @@ class FencePlan:
     """What goes into the fence, in local metres, and which zones did not fit into it.
 
     ``inclusion_beyond_m`` is how far the inclusion polygon reaches beyond the flight area at most
-    (the tolerance its simplification used); ``left_out`` is ordered by risk (``RISK``), highest first.
+    (measured; within the tolerance its simplification used); ``left_out`` is ordered by risk
+    (``RISK``), highest first.
     """
 
     inclusion: tuple[tuple[float, float], ...]
-    exclusions: tuple[FencePolygon, ...]  # polygon zones and holes (their outline, simplified outwards)
+    exclusions: tuple[FencePolygon, ...]  # zones with an outline (holes too), or circles once those ran out
     circles: tuple[FenceCircle, ...]
     left_out: tuple[str, ...]  # zones guarded only by the mission's own clearance, biggest risk first
     inclusion_beyond_m: float = 0.0
@@ -103,7 +104,7 @@ def _inclusion(area: Polygon, max_vertices: int, tol_m: float) -> tuple[Polygon,
     Simplification tolerances are tried from coarse (fewest corners) to fine, the first within
     ``tol_m`` kept; then coarser ones when that still has too many corners.
     """
-    step = tol_m / 5.0
+    step = max(tol_m / 5.0, area.exterior.length / 20_000)  # at most ~20,000 samples per candidate
 
     def candidate(t: float) -> tuple[int, float, Polygon] | None:
         cand = _outward(area, t)
@@ -250,14 +251,14 @@ def plan_fence(
     inclusions: dict[float, tuple[Polygon, float]] = {}
     stalled = False  # merging ran out of pairs it may merge: it would for a smaller budget too
 
-    def _inclusion_at(tol: float) -> tuple[Polygon, float]:
+    def inclusion_at(tol: float) -> tuple[Polygon, float]:
         if tol not in inclusions:
             inclusions[tol] = _inclusion(flight_area, max_vertices, tol)
         return inclusions[tol]
 
     def fit(tol: float, merged: list[FenceCircle]) -> tuple[FencePlan, list[FenceCircle]]:
         nonlocal stalled
-        inclusion, beyond = _inclusion_at(tol)
+        inclusion, beyond = inclusion_at(tol)
         ring = _ring(inclusion)
         budget = max(0, min(max_circles, fence_capacity - len(ring) - need))
         if len(merged) > budget and not stalled:
@@ -266,7 +267,7 @@ def plan_fence(
         plan = _fit(ring, beyond, polygons, merged, risk, centre_m, fence_capacity, max_circles, unfenceable, inner_m)
         return plan, merged
 
-    fine = len(_ring(_inclusion_at(tolerance_m)[0]))
+    fine = len(_ring(inclusion_at(tolerance_m)[0]))
     if len(circles) <= min(max_circles, fence_capacity - fine - need):
         return fit(tolerance_m, circles)[0]  # no circle to merge: the finest inclusion
     # merging needed: a coarser inclusion may make room. Coarsest first: merging is greedy, so
