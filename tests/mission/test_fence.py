@@ -7,7 +7,8 @@ import pytest
 from shapely.geometry import LineString, Point, Polygon
 
 from gcs_planner.core.obstacles import Zone
-from gcs_planner.mission.fence import FenceCircle, _merge_circles, plan_fence
+from gcs_planner.mission.fence import plan_fence
+from gcs_planner.mission.fence_circles import FenceCircle, merge_circles
 
 
 def _zones(n, seed=2):
@@ -50,7 +51,7 @@ def test_zones_that_cannot_be_merged_are_named():
 
 def _merge_by_scan(zones, route_xy, budget):
     """The plain rule, pair by pair: merge the smallest covering circle clear of the route."""
-    from gcs_planner.mission.fence import FenceCircle, _cover
+    from gcs_planner.mission.fence_circles import _cover
 
     circles = [FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones]
     line = LineString(route_xy)
@@ -76,7 +77,7 @@ def test_merging_picks_the_same_circles_as_a_scan_of_every_pair():
     )
     route = np.array([[0.0, 30.0], [120.0, 30.0], [120.0, 90.0], [0.0, 90.0]])
     want = _merge_by_scan(zones, route, 12)
-    got = _merge_circles([FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones], route, 12)
+    got = merge_circles([FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones], route, 12)
     assert 12 < len(want) < 40, "some pairs merge, others cannot: the route is in the way"
     assert [(c.zones, c.radius_m) for c in got] == [(c.zones, pytest.approx(c.radius_m, abs=1e-12)) for c in want]
 
@@ -90,7 +91,7 @@ def _dense(corners, step_m=0.05):
 
 
 def test_vertex_grid_claims_a_vertex_only_where_one_lies_within_the_radius():
-    from gcs_planner.mission.fence import _VertexGrid
+    from gcs_planner.mission.fence_circles import _VertexGrid
 
     rng = np.random.default_rng(3)
     xy = rng.uniform(0, 50, (400, 2))
@@ -111,6 +112,6 @@ def test_merging_along_a_densely_sampled_route_matches_the_scan():
     )
     route = _dense([(0.0, 30.0), (120.0, 30.0), (120.0, 90.0), (0.0, 90.0)])
     want = _merge_by_scan(zones, route, 12)
-    got = _merge_circles([FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones], route, 12)
+    got = merge_circles([FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones], route, 12)
     assert 12 < len(want) < 40
     assert [(c.zones, c.radius_m) for c in got] == [(c.zones, pytest.approx(c.radius_m, abs=1e-12)) for c in want]

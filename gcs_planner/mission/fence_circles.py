@@ -1,0 +1,153 @@
+"""Exclusion circles for the fence: merging the pair with the smallest covering circle that stays off the route."""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Point
+
+__all__ = ["FenceCircle", "merge_circles"]
+
+
+@dataclass(frozen=True, slots=True)
+class FenceCircle:
+    """An exclusion circle (local metres) and the zones it stands for."""
+
+    center: tuple[float, float]
+    radius_m: float
+    zones: tuple[str, ...]
+
+
+class _VertexGrid:
+    """Counts of the route's vertices on a grid, with prefix sums: whether a circle surely holds one.
+
+    A vertex in a cell wholly inside the square inscribed in a circle lies within the circle, so
+    the route comes that close; the exact distance is needed only for circles where no such cell
+    holds a vertex (near a route that passes every few metres, few do).
+    """
+
+    def __init__(self, xy: np.ndarray, max_cells: int = 1_000_000, every: int = 4) -> None:
+        # every few vertices are enough (the route is sampled every few centimetres): any vertex
+        # counted is one of the route's, so a circle found to hold one surely does
+        xy = xy[::every]
+        self.lo = xy.min(axis=0)
+        span = np.maximum(xy.max(axis=0) - self.lo, 1e-9)
+        self.cell = max(0.25, float(math.sqrt(span[0] * span[1] / max_cells)), float(max(span) / 10_000))
+        self.shape = (np.floor(span / self.cell).astype(int) + 1)[::-1]  # rows (y), columns (x)
+        cells = np.floor((xy - self.lo) / self.cell).astype(np.int64)
+        counts = np.bincount(cells[:, 1] * self.shape[1] + cells[:, 0], minlength=int(self.shape[0] * self.shape[1]))
+        self.sums = np.zeros((self.shape[0] + 1, self.shape[1] + 1), dtype=np.int32)
+        self.sums[1:, 1:] = counts.reshape(self.shape).cumsum(axis=0, dtype=np.int32).cumsum(axis=1, dtype=np.int32)
+
+    def holds_vertex(self, centre: np.ndarray, radius: np.ndarray) -> np.ndarray:
+        """True where a route vertex lies surely within ``radius`` of ``centre`` (rows)."""
+        half = 0.999 * radius / math.sqrt(2.0)  # the inscribed square, a little smaller
+        rel = (centre - self.lo) / self.cell
+        h = (half / self.cell)[:, None]
+        first = np.clip(np.ceil(rel - h), 0, self.shape[::-1]).astype(int)  # first whole cell (x, y)
+        stop = np.clip(np.floor(rel + h), 0, self.shape[::-1]).astype(int)  # one past the last
+        stop = np.maximum(stop, first)
+        s = self.sums
+        n: np.ndarray = (
+            s[stop[:, 1], stop[:, 0]]
+            - s[first[:, 1], stop[:, 0]]
+            - s[stop[:, 1], first[:, 0]]
+            + s[first[:, 1], first[:, 0]]
+        )
+        held: np.ndarray = n > 0
+        return held
+
+
+def merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int) -> list[FenceCircle]:
+    """Merge the pair with the smallest covering circle that stays clear of the route, until at
+    most ``budget`` circles are left or no pair can merge.
+
+    Pairs are taken in the order a scan of all pairs would pick them (covering radius, then
+    position of the first, of the second): the original pairs sorted once and checked against
+    the route in vectorised batches, the pairs of merged circles in a heap beside them.
+    """
+    if len(circles) <= budget:
+        return circles
+    route = LineString(route_xy) if len(route_xy) > 1 else None
+    if route is not None:
+        shapely.prepare(route)
+    grid = _VertexGrid(route_xy) if route is not None else None
+    alive: dict[int, FenceCircle] = dict(enumerate(circles))  # rank (list position order) -> circle
+    xy = np.array([c.center for c in circles])
+    r = np.array([c.radius_m for c in circles])
+    i, j = np.triu_indices(len(circles), 1)
+    d = np.hypot(xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1])
+    cover = np.maximum(np.maximum(r[i], r[j]), (d + r[i] + r[j]) / 2.0)
+    order = np.lexsort((j, i, cover))
+    cover, i, j, dist = cover[order], i[order], j[order], d[order]
+    ok = np.zeros(0, dtype=bool)  # clearance of the sorted pairs checked so far
+    head = 0
+    heap: list[tuple[float, int, int]] = []
+    rank = len(circles)
+
+    def clear(c: FenceCircle) -> bool:
+        return route is None or route.distance(Point(c.center)) >= c.radius_m
+
+    def clear_batch(lo: int, hi: int) -> np.ndarray:
+        a, b, dd, big = i[lo:hi], j[lo:hi], dist[lo:hi], cover[lo:hi]
+        t = ((big - r[a]) / np.where(dd > 0, dd, 1.0))[:, None]
+        centre = np.where(
+            (dd + r[b] <= r[a])[:, None],
+            xy[a],
+            np.where((dd + r[a] <= r[b])[:, None], xy[b], xy[a] + t * (xy[b] - xy[a])),
+        )
+        if route is None or grid is None:
+            return np.ones(hi - lo, dtype=bool)
+        out = ~grid.holds_vertex(centre, big)  # a vertex well inside: surely not clear
+        left = np.flatnonzero(out)
+        pts = shapely.points(centre[left])
+        out[left] = ~shapely.dwithin(route, pts, big[left] - 1e-9)  # surely not clear where the route is this close
+        maybe = left[out[left]]
+        out[maybe] = shapely.distance(route, shapely.points(centre[maybe])) >= big[maybe]  # on the edge: clear
+        return out
+
+    while len(alive) > budget:
+        while head < len(i) and (int(i[head]) not in alive or int(j[head]) not in alive):
+            head += 1
+        if head < len(i) and head >= len(ok):
+            ok = np.concatenate([ok, clear_batch(len(ok), min(len(i), head + 4096))])
+        if head < len(i) and not ok[head]:
+            head += 1
+            continue
+        from_sorted = (float(cover[head]), int(i[head]), int(j[head])) if head < len(i) else None
+        while heap and (heap[0][1] not in alive or heap[0][2] not in alive):
+            heapq.heappop(heap)
+        if from_sorted is None and not heap:
+            break
+        if heap and (from_sorted is None or heap[0] < from_sorted):
+            _, a, b = heapq.heappop(heap)
+            merged = _cover(alive[a], alive[b])
+            if not clear(merged):
+                continue
+        else:
+            _, a, b = from_sorted  # type: ignore[misc]
+            head += 1
+            merged = _cover(alive[a], alive[b])
+        del alive[a], alive[b]
+        for k, other in alive.items():
+            heapq.heappush(heap, (_cover(other, merged).radius_m, k, rank))
+        alive[rank] = merged
+        rank += 1
+    return list(alive.values())
+
+
+def _cover(a: FenceCircle, b: FenceCircle) -> FenceCircle:
+    """The smallest circle containing both."""
+    d = math.dist(a.center, b.center)
+    if d + b.radius_m <= a.radius_m:
+        return FenceCircle(a.center, a.radius_m, a.zones + b.zones)
+    if d + a.radius_m <= b.radius_m:
+        return FenceCircle(b.center, b.radius_m, a.zones + b.zones)
+    r = (d + a.radius_m + b.radius_m) / 2.0
+    t = (r - a.radius_m) / d
+    c = (a.center[0] + t * (b.center[0] - a.center[0]), a.center[1] + t * (b.center[1] - a.center[1]))
+    return FenceCircle(c, r, a.zones + b.zones)
