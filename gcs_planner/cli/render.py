@@ -57,9 +57,22 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
             [
                 "mission items",
                 str(report["mission_items"]),
-                f"fence {report['fence_items']}, rally {report['rally_items']}",
+                f"fence {report['fence_items']}, rally {report['rally_items']}"
+                + (
+                    f" (inclusion <= {report['fence_inclusion_beyond_m']:.1f} m beyond the flight area)"
+                    if report.get("fence_inclusion_beyond_m") is not None
+                    else ""
+                ),
             ]
         )
+    if report.get("fence_left_out"):
+        from ..mission.fence import RISK
+
+        left = report["fence_left_out"]
+        head.append(
+            ["fence left out", str(len(left)), ", ".join(left[:MAX_ROWS]) + ("" if len(left) <= MAX_ROWS else ", ...")]
+        )
+        head.append(["", "", f"not in the fence (it is full), biggest risk first: {RISK}"])
     lines = [
         f"{report['mission']}: {report['method']} detours, {report['turning_strategy']} turns",
         "",

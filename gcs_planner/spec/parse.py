@@ -12,7 +12,7 @@ import numpy as np
 from shapely.geometry import Polygon
 from shapely.validation import explain_validity
 
-from ..core.modes import Autopilot
+from ..core.modes import AltitudeFrame, Autopilot
 from ..core.search import GeneticSearch
 from ..errors import InputError, InputWarning
 from ..formats.field_files import GeoField, load_geojson_field, load_kml_field
@@ -29,7 +29,7 @@ from .model import (
     enclosing_circle,
 )
 from .plausible import check_origin_near, check_plausible
-from .reader import Reader
+from .reader import LatLon, Reader
 from .schema import key, keys_of
 
 __all__ = ["load_mission", "parse_mission"]
@@ -64,9 +64,10 @@ def parse_mission(data: dict[str, Any], source: str = "<mission>", folder: Path 
     """
     rd = Reader(source)
     top = _values(rd, data, "")
-    mission = _mission(rd, top["mission"])
+    mission, places = _mission(rd, top["mission"])
     vehicle = _vehicle(rd, top["vehicle"])
     field, field_key, geo_obstacles, mission = _field(rd, top["field"], mission, folder or Path("."))
+    mission = _places(rd, mission, places)
     obstacles = _obstacles(rd, top["obstacles"], geo_obstacles)
     planner = _planner(rd, top["planner"])
     spray = SpraySection(**_attrs(_values(rd, top["spray"], "spray"), "spray"))
@@ -76,6 +77,11 @@ def parse_mission(data: dict[str, Any], source: str = "<mission>", folder: Path 
             "[vehicle] spray_output",
             "PX4 missions take neither DO_SPRAYER nor DO_SET_SERVO / DO_SET_RELAY: give { actuator = N } "
             "(MAV_CMD_DO_SET_ACTUATOR, the pump on actuator 1-4)",
+        )
+    if mission.autopilot == Autopilot.PX4 and mission.altitude_frame == AltitudeFrame.TERRAIN:
+        raise rd.fail(
+            "[mission] altitude_frame",
+            'PX4 refuses terrain frames in missions (MAV_MISSION_UNSUPPORTED_FRAME): expected "relative" for PX4',
         )
     if mission.autopilot != Autopilot.PX4 and vehicle.spray.kind == "actuator":
         raise rd.fail(
@@ -98,8 +104,11 @@ def _attrs(values: dict[str, Any], section: str) -> dict[str, Any]:
     return {k.attr: values[k.name] for k in keys_of(section) if k.attr}
 
 
-def _mission(rd: Reader, t: dict[str, Any]) -> MissionSection:
+def _mission(rd: Reader, t: dict[str, Any]) -> tuple[MissionSection, dict[str, LatLon]]:
+    """The [mission] table; home / refill given in lat/lon come back apart, placed by ``_places``."""
     v = _values(rd, t, "mission")
+    places = {name: v.pop(name) for name in ("home", "refill") if isinstance(v[name], LatLon)}
+    v.update(dict.fromkeys(places))
     origin = None
     if "origin" in t:
         lat, lon = (v["origin"].get(k) for k in ("lat", "lon"))
@@ -111,7 +120,30 @@ def _mission(rd: Reader, t: dict[str, Any]) -> MissionSection:
         o = _values(rd, v["origin"], "mission.origin")
         origin = (o["lat"], o["lon"], o["alt"])
     limits = {k: v[k] for k in _LIMITS if v[k] is not None}
-    return MissionSection(origin=origin, limits=limits, **_attrs(v, "mission"))
+    return MissionSection(origin=origin, limits=limits, **_attrs(v, "mission")), places
+
+
+def _places(rd: Reader, mission: MissionSection, places: dict[str, LatLon]) -> MissionSection:
+    """Home / refill given in lat/lon, in local metres of the mission's origin."""
+    if not places:
+        return mission
+    if mission.origin is None:
+        name = next(iter(places))
+        raise rd.fail(
+            f"[mission] {name}",
+            "given in lat/lon, which needs [mission] origin = { lat, lon, alt } to place it "
+            "(expected the origin, or [x, y] in local metres)",
+        )
+    frame = LocalFrame(*mission.origin)
+
+    def local(name: str) -> tuple[float, float] | None:
+        p = places.get(name)
+        if p is None:
+            return getattr(mission, name)  # type: ignore[no-any-return]
+        ((x, y),) = frame.to_local(np.array([[p.lat_deg, p.lon_deg]]))
+        return float(x), float(y)
+
+    return replace(mission, home=local("home"), refill=local("refill"))
 
 
 def _field(
@@ -137,8 +169,8 @@ def _field(
         frame = LocalFrame(*mission.origin)
         part = max(geo.parts, key=lambda p: Polygon(p.exterior).area)
         parts = len(geo.parts)
-        pts = tuple(map(tuple, frame.to_local(np.array(part.exterior[:-1]))))
-        holes = tuple(tuple(map(tuple, frame.to_local(np.array(h[:-1])))) for h in part.holes)
+        pts = _local(frame, part.exterior)
+        holes = tuple(_local(frame, h) for h in part.holes)
         for o in geo.obstacles:
             if o.point is not None and o.radius_m is not None:
                 row = key("obstacles", "radius")
@@ -150,8 +182,7 @@ def _field(
                 ((x, y),) = frame.to_local(np.array([o.point]))
                 obstacles.append(ObstacleSpec(o.name, (float(x), float(y)), o.radius_m))
             elif o.outline is not None:
-                ring = tuple(map(tuple, frame.to_local(np.array(o.outline))))
-                c, r = enclosing_circle(ring)
+                c, r = enclosing_circle(_local(frame, o.outline))
                 obstacles.append(ObstacleSpec(o.name, c, r, from_polygon=True))
     where = f"[field] {kind}"
     poly = Polygon(pts)
@@ -163,7 +194,24 @@ def _field(
         raise rd.fail(where, "has zero area")
     if parts > 1:
         raise rd.fail(where, f"a MultiPolygon of {parts} parts: plan each part as its own mission")
+    holes += v["holes"] or ()
+    _check_holes(rd, poly, holes, where if kind != "polygon" or not v["holes"] else "[field] holes")
     return FieldSpec(pts, holes=holes, parts=parts, **_attrs(v, "field")), where, obstacles, mission
+
+
+def _check_holes(rd: Reader, field: Polygon, holes: tuple[tuple[tuple[float, float], ...], ...], where: str) -> None:
+    """Every hole inside the field, no two overlapping (a valid polygon with holes)."""
+    for k, h in enumerate(holes):
+        if not field.contains(Polygon(h)):
+            raise rd.fail(where, f"hole {k + 1} is not inside the field; expected holes within the field's boundary")
+    with_holes = Polygon(field.exterior.coords, holes)
+    if holes and not with_holes.is_valid:
+        raise rd.fail(where, f"holes overlap or touch ({explain_validity(with_holes)}); expected separate holes")
+
+
+def _local(frame: LocalFrame, ring: tuple[tuple[float, float], ...]) -> tuple[tuple[float, float], ...]:
+    """A (lat, lon) ring in local metres."""
+    return tuple((float(x), float(y)) for x, y in frame.to_local(np.array(ring)))
 
 
 def _geo_field(

@@ -7,9 +7,18 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
+from ..formats.rings import RING_FORM, RingError, open_ring
 from .schema import MAX_COORD_M, REQUIRED, KeySpec, Kind, keys_of
 
-__all__ = ["Reader", "SpecWarning", "kind_of"]
+__all__ = ["Reader", "SpecWarning", "LatLon", "kind_of"]
+
+
+@dataclass(frozen=True, slots=True)
+class LatLon:
+    """A place given in degrees, to be put into local metres once the origin is known."""
+
+    lat_deg: float
+    lon_deg: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,11 +117,33 @@ def _point(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[float, fl
     return rd.point(value, where)
 
 
+def _place(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[float, float] | LatLon:
+    """[x, y] in local metres, or { lat, lon } in degrees (its keys are the rows of ``<section>.<name>``)."""
+    if not isinstance(value, dict):
+        if not isinstance(value, list):
+            raise rd.fail(where, f"expected {spec.expected}, got {kind_of(value)} {value!r}")
+        return rd.point(value, where)
+    section = f"{spec.section}.{spec.name}"
+    rd.known(value, section, f"{where}.")
+    v = {k.name: rd.get(value, k, f"{where}.{k.name}") for k in keys_of(section)}
+    return LatLon(v["lat"], v["lon"])
+
+
 def _polygon(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[tuple[float, float], ...]:
-    if not isinstance(value, list) or len(value) < 3:
-        raise rd.fail(where, f"expected [[x, y], ...] with at least 3 points, got {value!r}")
-    pts = tuple(rd.point(p, f"{where}[{i}]") for i, p in enumerate(value))
-    return pts[:-1] if pts[0] == pts[-1] else pts
+    """A ring in local metres, closed or not: every vertex kept, the closing repeat dropped."""
+    if not isinstance(value, list):
+        raise rd.fail(where, f"expected [[x, y], ...] in metres, {RING_FORM}; got {value!r}")
+    pts = [rd.point(p, f"{where}[{i}]") for i, p in enumerate(value)]
+    try:
+        return open_ring(pts)
+    except RingError as exc:
+        raise rd.fail(where, f"{exc}; expected [[x, y], ...] in metres, {RING_FORM}") from None
+
+
+def _polygons(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[tuple[tuple[float, float], ...], ...]:
+    if not isinstance(value, list):
+        raise rd.fail(where, f"expected a list of polygons [[[x, y], ...], ...], got {kind_of(value)} {value!r}")
+    return tuple(_polygon(rd, p, spec, f"{where}[{k}]") for k, p in enumerate(value))
 
 
 def _table(rd: Reader, value: Any, spec: KeySpec, where: str) -> dict[str, Any]:
@@ -139,7 +170,9 @@ _READERS = {
     Kind.STRING: _string,
     Kind.FILE: _string,
     Kind.POINT: _point,
+    Kind.PLACE: _place,
     Kind.POLYGON: _polygon,
+    Kind.POLYGONS: _polygons,
     Kind.TABLE: _table,
     Kind.TABLES: _tables,
 }

@@ -13,9 +13,20 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any
 
-from ..core.modes import ArcMode, Autopilot, Method, MissionEnd, Normalization, SearchName, SprayMode, Turning
+from ..core.modes import (
+    AltitudeFrame,
+    ArcMode,
+    Autopilot,
+    Method,
+    MissionEnd,
+    Normalization,
+    SearchName,
+    SprayMode,
+    Turning,
+)
 from ..core.search import GeneticSearch
 from ..mission.convert import SprayOutput
+from ..mission.fence import FENCE_TOLERANCE_M
 
 __all__ = ["Kind", "KeySpec", "REQUIRED", "KEYS", "key", "keys_of", "default", "sections", "reference_table"]
 
@@ -28,7 +39,9 @@ class Kind(StrEnum):
     CHOICE = "choice"  # one of ``choices``
     STRING = "string"  # a non-empty string
     POINT = "point"  # [x, y] in local metres
+    PLACE = "place"  # [x, y] in local metres, or { lat, lon } in degrees (a table in ``<section>.<name>``)
     POLYGON = "polygon"  # [[x, y], ...], at least 3 vertices
+    POLYGONS = "polygons"  # [[[x, y], ...], ...]: a list of polygons
     FILE = "file"  # a file name, relative to the mission file
     TABLE = "table"  # a sub-table, its keys in the section ``<section>.<name>``
     TABLES = "tables"  # an array of tables, its keys in the section ``<name>``
@@ -95,7 +108,9 @@ class KeySpec:
             Kind.CHOICE: "one of " + ", ".join(self.choices),
             Kind.STRING: "a non-empty string",
             Kind.POINT: "[x, y] in metres",
-            Kind.POLYGON: "[[x, y], ...] in metres, >= 3 vertices",
+            Kind.PLACE: "[x, y] in metres, or { lat, lon } in degrees (needs [mission] origin)",
+            Kind.POLYGON: "[[x, y], ...] in metres, >= 3 distinct vertices, closed or not",
+            Kind.POLYGONS: "[[[x, y], ...], ...] in metres, each >= 3 distinct vertices, closed or not",
             Kind.FILE: "a file name",
             Kind.TABLE: "a table",
             Kind.TABLES: "an array of tables",
@@ -128,6 +143,14 @@ KEYS: tuple[KeySpec, ...] = (
     ),
     KeySpec("field", "geojson", Kind.FILE, "the field in lat/lon: a GeoJSON file", default_doc="see polygon"),
     KeySpec("field", "kml", Kind.FILE, "the field in lat/lon: a KML file", default_doc="see polygon"),
+    KeySpec(
+        "field",
+        "holes",
+        Kind.POLYGONS,
+        "no-fly / no-spray areas inside the field (ponds, buildings), local metres; added to a file's holes",
+        "m",
+        default_doc="none",
+    ),
     KeySpec(
         "field",
         "pass_angle_deg",
@@ -435,7 +458,7 @@ KEYS: tuple[KeySpec, ...] = (
     KeySpec(
         "mission",
         "home",
-        Kind.POINT,
+        Kind.PLACE,
         "take-off and landing point, inside the flight area",
         "m",
         default_doc="the first pass's start",
@@ -444,11 +467,16 @@ KEYS: tuple[KeySpec, ...] = (
     KeySpec(
         "mission",
         "refill",
-        Kind.POINT,
+        Kind.PLACE,
         "refill / battery-swap point: every sortie takes off and lands here",
         "m",
         default_doc="home",
         attr="refill",
+    ),
+    *(
+        KeySpec(f"mission.{place}", name, Kind.NUMBER, f"{place} {what}", "deg", default=REQUIRED, low=-lim, high=lim)
+        for place in ("home", "refill")
+        for name, what, lim in (("lat", "latitude", 90), ("lon", "longitude", 180))
     ),
     _choice("mission", "autopilot", Autopilot, Autopilot.ARDUPILOT, "the autopilot profile"),
     KeySpec(
@@ -482,6 +510,26 @@ KEYS: tuple[KeySpec, ...] = (
         "waypoints, or arc: one NAV_ARC_WAYPOINT per arc (ArduCopter 4.7+)",
     ),
     _choice("mission", "end", MissionEnd, MissionEnd.RTL, "the last item: RTL or LAND"),
+    _choice(
+        "mission",
+        "altitude_frame",
+        AltitudeFrame,
+        AltitudeFrame.RELATIVE,
+        "altitude above home, or above the terrain (MAV_FRAME_GLOBAL_TERRAIN_ALT: ArduPilot with terrain data; "
+        "not PX4)",
+    ),
+    KeySpec(
+        "mission",
+        "fence_tolerance_m",
+        Kind.NUMBER,
+        "the inclusion fence may reach this far beyond the flight area (fewer corners; doubled, then "
+        "quadrupled, when the zones would not fit otherwise)",
+        "m",
+        default=FENCE_TOLERANCE_M,
+        low=0.05,
+        high=100,
+        attr="fence_tolerance_m",
+    ),
     *(
         KeySpec(
             "mission", name, Kind.WHOLE, f"override the profile's {name}", "items", default_doc=_CAP, low=1, high=100000

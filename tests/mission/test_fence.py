@@ -7,7 +7,8 @@ import pytest
 from shapely.geometry import LineString, Point, Polygon
 
 from gcs_planner.core.obstacles import Zone
-from gcs_planner.mission.fence import FenceCircle, _merge_circles, plan_fence
+from gcs_planner.mission.fence import plan_fence
+from gcs_planner.mission.fence_circles import FenceCircle, merge_circles
 
 
 def _zones(n, seed=2):
@@ -17,7 +18,7 @@ def _zones(n, seed=2):
 
 def test_inclusion_polygon_contains_the_flight_area_within_the_vertex_limit():
     area = Point(50, 50).buffer(60)  # a round flight area: 64 vertices
-    fence = plan_fence(area, [], (), np.empty((0, 2)), fence_capacity=70, max_circles=42, max_vertices=20)
+    fence = plan_fence(area, (), np.empty((0, 2)), fence_capacity=70, max_circles=42, max_vertices=20)
     assert len(fence.inclusion) <= 20
     assert Polygon(fence.inclusion).contains(area)
 
@@ -26,7 +27,7 @@ def test_too_many_zones_are_merged_without_covering_the_route():
     zones = _zones(60)
     route = np.array([[0.0, 100.0], [200.0, 100.0]])  # a line the merged circles must stay off
     area = Polygon([(-10, -10), (210, -10), (210, 210), (-10, 210)])
-    fence = plan_fence(area, [], zones, route, fence_capacity=70, max_circles=42, max_vertices=69)
+    fence = plan_fence(area, zones, route, fence_capacity=70, max_circles=42, max_vertices=69)
     assert fence.item_count <= 70 and len(fence.circles) <= 42
     covered = {n for c in fence.circles for n in c.zones} | set(fence.left_out)
     assert covered == {z.name for z in zones}, "every zone is in the fence or named as left out"
@@ -43,14 +44,14 @@ def test_zones_that_cannot_be_merged_are_named():
     zones = tuple(Zone(f"P{i}", (10.0 * i, 0.0), 1.0) for i in range(10))
     route = np.array([[-5.0, 2.0], [100.0, 2.0]])
     area = Polygon([(-20, -20), (120, -20), (120, 20), (-20, 20)])
-    fence = plan_fence(area, [], zones, route, fence_capacity=10, max_circles=42, max_vertices=69)
+    fence = plan_fence(area, zones, route, fence_capacity=10, max_circles=42, max_vertices=69)
     assert len(fence.circles) == 10 - len(fence.inclusion)
     assert len(fence.left_out) == 10 - len(fence.circles)
 
 
 def _merge_by_scan(zones, route_xy, budget):
     """The plain rule, pair by pair: merge the smallest covering circle clear of the route."""
-    from gcs_planner.mission.fence import FenceCircle, _cover
+    from gcs_planner.mission.fence_circles import _cover
 
     circles = [FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones]
     line = LineString(route_xy)
@@ -76,7 +77,7 @@ def test_merging_picks_the_same_circles_as_a_scan_of_every_pair():
     )
     route = np.array([[0.0, 30.0], [120.0, 30.0], [120.0, 90.0], [0.0, 90.0]])
     want = _merge_by_scan(zones, route, 12)
-    got = _merge_circles([FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones], route, 12)
+    got = merge_circles([FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones], route, 12)
     assert 12 < len(want) < 40, "some pairs merge, others cannot: the route is in the way"
     assert [(c.zones, c.radius_m) for c in got] == [(c.zones, pytest.approx(c.radius_m, abs=1e-12)) for c in want]
 
@@ -90,7 +91,7 @@ def _dense(corners, step_m=0.05):
 
 
 def test_vertex_grid_claims_a_vertex_only_where_one_lies_within_the_radius():
-    from gcs_planner.mission.fence import _VertexGrid
+    from gcs_planner.mission.fence_circles import _VertexGrid
 
     rng = np.random.default_rng(3)
     xy = rng.uniform(0, 50, (400, 2))
@@ -111,6 +112,6 @@ def test_merging_along_a_densely_sampled_route_matches_the_scan():
     )
     route = _dense([(0.0, 30.0), (120.0, 30.0), (120.0, 90.0), (0.0, 90.0)])
     want = _merge_by_scan(zones, route, 12)
-    got = _merge_circles([FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones], route, 12)
+    got = merge_circles([FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones], route, 12)
     assert 12 < len(want) < 40
     assert [(c.zones, c.radius_m) for c in got] == [(c.zones, pytest.approx(c.radius_m, abs=1e-12)) for c in want]
