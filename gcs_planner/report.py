@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .core.coverage import Coverage
+from .core.pass_angle import AngleChoice
 from .core.planner import Plan
 from .core.route import Route
 from .core.segments import Arc
@@ -43,6 +44,8 @@ class PlanReport:
     optimal: bool | None = None
     warnings: tuple[SpecWarning, ...] = ()
     chord_tol_m: float = 0.05
+    pass_angle_deg: float | None = None  # the angle flown
+    angle_choice: AngleChoice | None = None  # how "auto" chose it
 
     def to_json(self) -> dict[str, Any]:
         """The JSON-ready report: plain dicts, lists and numbers."""
@@ -55,7 +58,28 @@ class PlanReport:
         )
         out.update(coverage_report(self.coverage, self.route, self.spray_control))
         out["warnings"] = [{"key": w.key, "message": w.message} for w in self.warnings]
+        if self.pass_angle_deg is not None:
+            out["pass_angle_deg"] = self.pass_angle_deg
+        if self.angle_choice is not None:
+            out["pass_angle_auto"] = pass_angle_report(self.angle_choice)
+        out["headland_rounds"] = len({r.pass_index for r in self.route.segments if r.kind == "pass"}) - len(
+            self.route.plan.passes
+        )
+        out["headland_notes"] = list(self.route.notes)
         return out
+
+
+def pass_angle_report(choice: AngleChoice) -> dict[str, Any]:
+    """How ``pass_angle_deg = "auto"`` chose: the chosen and the default angle's estimates."""
+    return {
+        "chosen_deg": choice.chosen.angle_deg,
+        "estimated_time_s": choice.chosen.time_s,
+        "estimated_passes": choice.chosen.passes,
+        "default_deg": choice.default.angle_deg,
+        "default_estimated_time_s": choice.default.time_s,
+        "default_estimated_passes": choice.default.passes,
+        "candidates": choice.candidates,
+    }
 
 
 def plan_report(

@@ -43,6 +43,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--search", choices=tuple(SearchName), help="override [planner] search")
     p.add_argument("--turning", choices=tuple(Turning), help="override [planner] turning")
     p.add_argument("--spray-control", choices=tuple(SprayMode), help="override [planner] spray_control")
+    p.add_argument("--pass-angle", metavar="auto|DEG", help='override [field] pass_angle_deg (degrees, or "auto")')
     p.add_argument("--plot", metavar="FILE.png|FILE.svg", help="draw the plan")
     p.add_argument(
         "--check-optimal", action="store_true", help="also run the exact solver and report whether the plan is optimal"

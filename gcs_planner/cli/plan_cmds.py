@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from dataclasses import asdict
+import math
+from dataclasses import asdict, replace
 from pathlib import Path
 
 from ..core.route import STRATEGIES, Route
@@ -16,6 +17,7 @@ from ..mission.validate import Finding, validate_bundle
 from ..pipeline import Planned, Stages, checks_for, load_bundle, plan_mission
 from ..report import PlanReport, comparison_rows, litres_report, sortie_report, turning_rows
 from ..spec import MissionSpec, load_mission
+from ..spec.schema import key
 from .render import comparison_table, coverage_table, job_summary, plan_summary, turning_table
 
 __all__ = ["cmd_plan", "cmd_compare", "cmd_export", "cmd_validate", "EXPORTS"]
@@ -51,8 +53,22 @@ def _write_out(out_dir: str, files: dict[str, str]) -> None:
         write_text_atomic(target / name, text)
 
 
+def _with_pass_angle(spec: MissionSpec, value: str | None) -> MissionSpec:
+    """``spec`` with ``--pass-angle`` (degrees or "auto") in place of ``[field] pass_angle_deg``."""
+    if value is None:
+        return spec
+    row = key("field", "pass_angle_deg")
+    try:
+        angle: float | str = "auto" if value == "auto" else float(value)
+    except ValueError:
+        angle = math.nan
+    if angle != "auto" and not (isinstance(angle, float) and row.low <= angle <= row.high):  # type: ignore[operator]
+        raise InputError(spec.source, "--pass-angle", f"expected {row.expected}, got {value!r}")
+    return replace(spec, field=replace(spec.field, pass_angle_deg=angle))
+
+
 def cmd_plan(args: argparse.Namespace) -> int:
-    spec = load_mission(args.mission)
+    spec = _with_pass_angle(load_mission(args.mission), args.pass_angle)
     method = args.method or spec.planner.method
     t0 = time.perf_counter()
     stages = Stages(spec)
@@ -72,6 +88,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         planning_time_s=elapsed,
         optimal=optimal,
         warnings=spec.warnings,
+        pass_angle_deg=math.degrees(stages.problem.pass_angle_rad),
+        angle_choice=stages.problem.angle_choice,
     ).to_json()
     findings = []
     if planned.bundle is not None and planned.fence is not None:

@@ -26,6 +26,24 @@ def _num(value: float | None, fmt: str) -> str:
     return "-" if value is None else format(value, fmt)
 
 
+def _angle_lines(report: dict[str, Any]) -> list[str]:
+    """The pass angle (and how "auto" chose it) and the headland rounds, when the report has them."""
+    out = []
+    auto = report.get("pass_angle_auto")
+    if auto is not None:
+        out.append(
+            f"  pass angle       {auto['chosen_deg']:.1f} deg (auto: about {auto['estimated_time_s']:.0f} s, "
+            f"{auto['estimated_passes']} passes; {auto['default_deg']:g} deg: about "
+            f"{auto['default_estimated_time_s']:.0f} s, {auto['default_estimated_passes']} passes)"
+        )
+    elif "pass_angle_deg" in report:
+        out.append(f"  pass angle       {report['pass_angle_deg']:.1f} deg")
+    if report.get("headland_rounds") or report.get("headland_notes"):
+        out.append(f"  headland         {report['headland_rounds']} round(s) flown")
+        out += [f"  headland         {note}" for note in report.get("headland_notes", [])]
+    return out
+
+
 def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
     """Five-second summary of one plan report: a small table, then the details."""
     avoided = report["avoided_obstacles"]
@@ -66,6 +84,7 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
         table(["", "value", ""], head, frozenset({0, 2})),
         "",
         f"  passes           {report['pass_count']}, flown {_order(report['pass_order'])}",
+        *_angle_lines(report),
         f"  avoided          {', '.join(avoided) or 'none'}"
         + (f" (small-obstacle model: {', '.join(small)})" if small else ""),
         f"  not in the way   {', '.join(not_avoided) or 'none'}",

@@ -14,6 +14,7 @@ __all__ = [
     "Pass",
     "generate_passes",
     "line_offsets",
+    "inset_span",
     "pass_axes",
     "lines_of",
     "fly_lines",
@@ -66,26 +67,38 @@ def pass_axes(pass_angle_rad: float) -> tuple[tuple[float, float], tuple[float, 
 
 
 def generate_passes(
-    field: Polygon, pass_angle_rad: float, swath_width_m: float, min_pass_length_m: float = 1e-6
+    field: Polygon,
+    pass_angle_rad: float,
+    swath_width_m: float,
+    min_pass_length_m: float = 1e-6,
+    *,
+    spacing_m: float | None = None,
+    edge_inset_m: float | None = None,
 ) -> list[Pass]:
-    """Swath centre lines across ``field``, ``swath_width_m`` apart, all oriented along the pass direction.
+    """Swath centre lines across ``field``, ``spacing_m`` apart, all oriented along the pass direction.
 
-    The first line lies half a swath inside the field's edge on the right of the pass direction
-    (the west edge for passes heading north, as in the paper). When the width is not a whole number
-    of swaths, the last line is moved back to half a swath inside the far edge, so no strip is
-    left unsprayed (the last two swaths overlap instead), unless it would come closer than
-    ``MIN_LAST_GAP_FRACTION`` of a swath to its neighbour (see ``line_offsets``). Lines that the field cuts into several
-    pieces give one pass per piece, ordered along the line. Directions alternate pass by pass.
+    ``spacing_m`` defaults to the swath (no overlap); a swath overlap puts the lines closer.
+    The first line lies ``edge_inset_m`` (default half a swath) inside the field's edge on the
+    right of the pass direction (the west edge for passes heading north, as in the paper). When
+    the width is not a whole number of spacings, the last line is moved back to the same inset
+    from the far edge, so no strip is left unsprayed (the last two swaths overlap instead), unless
+    it would come closer than ``MIN_LAST_GAP_FRACTION`` of a spacing to its neighbour (see
+    ``line_offsets``). Lines that the field cuts into several pieces give one pass per piece,
+    ordered along the line. Directions alternate pass by pass.
     """
     if not swath_width_m > 0.0:
         raise ValueError(f"swath_width_m must be > 0, got {swath_width_m!r}")
+    spacing = swath_width_m if spacing_m is None else spacing_m
+    if not spacing > 0.0:
+        raise ValueError(f"spacing_m must be > 0, got {spacing_m!r}")
     u, left = pass_axes(pass_angle_rad)
     n = (-left[0], -left[1])  # lines are numbered from the right-hand edge: x = r_p first at 90 deg
     coords = np.asarray(field.exterior.coords)
     lateral = coords @ np.asarray(n)
     along = coords @ np.asarray(u)
-    t_min, t_max = float(lateral.min()), float(lateral.max())
-    offsets = line_offsets(t_min, t_max, swath_width_m)
+    offsets = line_offsets(
+        *inset_span(float(lateral.min()), float(lateral.max()), swath_width_m, spacing, edge_inset_m)
+    )
     s_lo, s_hi = float(along.min()) - 1.0, float(along.max()) + 1.0
     passes: list[Pass] = []
     for line_index, t in enumerate(offsets):
@@ -121,6 +134,20 @@ def line_offsets(t_min: float, t_max: float, swath_width_m: float) -> list[float
         count = whole if left <= 1e-9 * swath_width_m else whole + 1
         return [min(t_min + half + k * swath_width_m, t_max - half) for k in range(count)]
     return [t_min + left / 2.0 + half + k * swath_width_m for k in range(whole)]
+
+
+def inset_span(
+    t_min: float, t_max: float, swath_width_m: float, spacing_m: float, edge_inset_m: float | None = None
+) -> tuple[float, float, float]:
+    """The span and step ``line_offsets`` takes to put the outer lines ``edge_inset_m`` (default half
+    a swath) inside ``[t_min, t_max]`` with lines ``spacing_m`` apart.
+
+    With the default inset and no overlap (spacing = swath) the span is ``[t_min, t_max]`` itself,
+    exactly (``swath / 2 - swath / 2`` is 0.0 in floating point).
+    """
+    inset = swath_width_m / 2.0 if edge_inset_m is None else edge_inset_m
+    pad = inset - spacing_m / 2.0
+    return t_min + pad, t_max - pad, spacing_m
 
 
 def lines_of(passes: list[Pass]) -> list[list[Pass]]:

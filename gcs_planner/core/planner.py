@@ -6,7 +6,7 @@ import itertools
 import math
 from collections import defaultdict
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from shapely.geometry import Polygon
@@ -19,12 +19,26 @@ from .detours import improved_detour
 from .modes import Method
 from .objective import Objective, Scale
 from .obstacles import Blockage, Zone, find_blockages, is_small
+from .pass_angle import AngleChoice, choose_pass_angle
 from .passes import Pass, boustrophedon, generate_passes
 from .search import ClusterChoices, Evaluate, ExactSearch, Option, Search
 from .segments import Line, Segment, area_between_path_and_axis, path_length, sample_path
 from .traditional import shortest_taut_path
+from .vehicle import VehicleLimits
 
-__all__ = ["Problem", "DetourChoice", "Cluster", "PassPath", "Plan", "plan", "side_choices", "ClusterCache", "METHODS"]
+__all__ = [
+    "Problem",
+    "DetourChoice",
+    "Cluster",
+    "PassPath",
+    "Plan",
+    "plan",
+    "pass_lines",
+    "with_auto_angle",
+    "side_choices",
+    "ClusterCache",
+    "METHODS",
+]
 
 METHODS = tuple(Method)
 SIDE_NAMES = {1: "left", -1: "right"}
@@ -42,6 +56,10 @@ class Problem:
     zones: tuple[Zone, ...]
     margin_m: float
     objective: Objective = field(default_factory=Objective)
+    swath_overlap_pct: float = 0.0  # neighbouring swaths overlap by this share of the swath
+    headland_passes: int = 0  # sprayed rounds along the field's edge (core.headland)
+    headland_first: bool = False  # fly them before the passes (default: after)
+    angle_choice: AngleChoice | None = None  # how ``pass_angle_rad`` was chosen, for "auto"
 
     def __post_init__(self) -> None:
         for name in ("spray_radius_m", "turn_radius_m"):
@@ -50,6 +68,34 @@ class Problem:
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
         if not self.margin_m >= 0.0:
             raise ValueError(f"margin_m must be >= 0, got {self.margin_m!r}")
+        if not 0.0 <= self.swath_overlap_pct < 100.0:
+            raise ValueError(f"swath_overlap_pct must be >= 0 and < 100, got {self.swath_overlap_pct!r}")
+        if self.headland_passes < 0:
+            raise ValueError(f"headland_passes must be >= 0, got {self.headland_passes!r}")
+
+    @property
+    def pass_spacing_m(self) -> float:
+        """Distance between neighbouring swath lines: the swath less its overlap (each still sprays 2 r_p)."""
+        return 2.0 * self.spray_radius_m * (1.0 - self.swath_overlap_pct / 100.0)
+
+    @property
+    def headland_inset_m(self) -> float:
+        """How far inside the field's edge the innermost headland pass flies (0 without headland)."""
+        n = self.headland_passes
+        return 0.0 if n == 0 else (n - 0.5) * self.pass_spacing_m
+
+    def pass_region(self) -> Polygon:
+        """Where the passes run: the field, or with a headland the field inside its innermost
+        headland pass, so the pass ends (and the pump's switching there) lie on the headland's swath."""
+        if self.headland_passes == 0:
+            return self.field
+        region = self.field.buffer(-self.headland_inset_m, join_style="mitre")
+        parts = [g for g in getattr(region, "geoms", [region]) if isinstance(g, Polygon) and not g.is_empty]
+        if not parts:
+            raise PlanningError(
+                f"{self.headland_passes} headland pass(es) leave no room for the passes", key="[field] headland_passes"
+            )
+        return max(parts, key=lambda g: g.area)
 
     @property
     def flight_area(self) -> Polygon:
@@ -159,6 +205,28 @@ class _PassCluster:
 ClusterCache = dict[tuple[int, tuple[float, float]], list["_PassCluster"]]
 
 
+def with_auto_angle(problem: Problem, limits: VehicleLimits) -> Problem:
+    """``problem`` at the pass angle with the least estimated flight time (``pass_angle_deg = "auto"``)."""
+    inset = problem.spray_radius_m if problem.headland_passes == 0 else problem.pass_spacing_m
+    choice = choose_pass_angle(
+        problem.pass_region(), 2.0 * problem.spray_radius_m, problem.pass_spacing_m, inset, limits
+    )
+    return replace(problem, pass_angle_rad=math.radians(choice.angle_deg), angle_choice=choice)
+
+
+def pass_lines(problem: Problem) -> list[Pass]:
+    """The problem's swath lines: in its pass region, ``pass_spacing_m`` apart, the outer ones half a
+    swath inside the field's edge (or one spacing inside the innermost headland pass)."""
+    inset = problem.spray_radius_m if problem.headland_passes == 0 else problem.pass_spacing_m
+    return generate_passes(
+        problem.pass_region(),
+        problem.pass_angle_rad,
+        2.0 * problem.spray_radius_m,
+        spacing_m=problem.pass_spacing_m,
+        edge_inset_m=inset,
+    )
+
+
 def plan(
     problem: Problem,
     method: str = "improved",
@@ -177,7 +245,7 @@ def plan(
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     swath = 2.0 * problem.spray_radius_m
     if passes is None:
-        passes = boustrophedon(generate_passes(problem.field, problem.pass_angle_rad, swath))
+        passes = boustrophedon(pass_lines(problem))
     if not passes:
         raise PlanningError("the field yields no pass: is it narrower than the swath?")
     zones = problem.zones
@@ -240,7 +308,7 @@ def side_choices(problem: Problem) -> tuple[list[ClusterChoices], Evaluate]:
     For tests and benchmarks that compare searches on the same instance.
     """
     swath = 2.0 * problem.spray_radius_m
-    passes = boustrophedon(generate_passes(problem.field, problem.pass_angle_rad, swath))
+    passes = boustrophedon(pass_lines(problem))
     by_pass: dict[int, list[Blockage]] = defaultdict(list)
     for b in find_blockages(passes, list(problem.zones)):
         by_pass[b.pass_index].append(b)

@@ -13,11 +13,12 @@ from shapely.prepared import prep
 from ..errors import PlanningError
 from .clearance import ClearanceChecker
 from .dubins import dubins_shortest
+from .headland import headland_rounds, loop_from, reversed_path
 from .modes import Turning
-from .passes import Pass, fly_lines, generate_passes, lines_of, pass_axes
-from .planner import ClusterCache, Plan, Problem, plan
+from .passes import Pass, fly_lines, lines_of, pass_axes
+from .planner import ClusterCache, Plan, Problem, pass_lines, plan
 from .search import Search
-from .segments import Segment, split_segment
+from .segments import Segment, sample_path, split_segment
 from .turns import STRATEGIES, line_order, turn_segments, turn_speed_radius
 from .vehicle import VehicleLimits
 
@@ -52,6 +53,7 @@ class Route:
     pass_order: tuple[int, ...]
     home: tuple[float, float]
     limits: VehicleLimits
+    notes: tuple[str, ...] = ()  # what the route leaves out that was asked for (headland rounds)
 
     @property
     def total_length_m(self) -> float:
@@ -114,15 +116,39 @@ def plan_route(
     names = STRATEGIES if turning == "auto" else (turning,)
     fitted, reasons = [], []
     cache: ClusterCache = {}  # the detours of each directed pass, planned once for every strategy
+    headland, notes = _headland(problem, limits.turn_radius_m)
     for name in names:
         try:
-            fitted.append(_route(problem, limits, name, method, search, home, cache))
+            fitted.append(replace(_route(problem, limits, name, method, search, home, cache, headland), notes=notes))
         except _DoesNotFit as exc:
             reasons.append(str(exc) if len(names) == 1 else f"{name}: {exc}")
     if not fitted:
         what = f"the {names[0]} turning strategy does not fit" if len(names) == 1 else "no turning strategy fits"
         raise PlanningError(f"{what}: " + "; ".join(reasons), key="[planner] turning")
     return min(fitted, key=lambda r: r.flight_time_s)
+
+
+def _headland(problem: Problem, rz: float) -> tuple[tuple[tuple[Segment, ...], ...], tuple[str, ...]]:
+    """The problem's headland rounds that clear every zone and stay in the flight area, and notes
+    on the ones left out (holes get no rounds of their own)."""
+    if problem.headland_passes == 0:
+        return (), ()
+    checker = ClearanceChecker(problem.zones, problem.flight_area)
+
+    def clear(segs: list[Segment]) -> bool:
+        return checker.zone_violation(segs) is None and not checker.leaves_area(segs)
+
+    rounds, notes = headland_rounds(problem.field, problem.headland_passes, problem.pass_spacing_m, rz, clear)
+    kept = []
+    for r in rounds:
+        hit = checker.zone_violation(r.segments)
+        if hit is not None and hit.zone_index is not None:
+            notes.append(f"headland round {r.number} enters zone {problem.zones[hit.zone_index].name!r}: not flown")
+        elif checker.leaves_area(r.segments):
+            notes.append(f"headland round {r.number} leaves the flight area at a corner: not flown")
+        else:
+            kept.append(r.segments)
+    return tuple(kept), tuple(notes)
 
 
 class _DoesNotFit(Exception):
@@ -146,12 +172,12 @@ def _route(
     search: Search | None,
     home: tuple[float, float] | None,
     cache: ClusterCache | None = None,
+    headland: tuple[tuple[Segment, ...], ...] = (),
 ) -> Route:
-    swath = 2.0 * problem.spray_radius_m
-    lines = lines_of(generate_passes(problem.field, problem.pass_angle_rad, swath))
+    lines = lines_of(pass_lines(problem))
     if not lines:
         raise PlanningError("the field yields no pass: is it narrower than the swath?")
-    order = line_order(strategy, len(lines), problem.spray_radius_m, limits.turn_radius_m)
+    order = line_order(strategy, len(lines), problem.pass_spacing_m / 2.0, limits.turn_radius_m)
     passes = fly_lines(lines, list(order.order))
     p = plan(problem, method, search, passes, cache)
     _, normal = pass_axes(problem.pass_angle_rad)
@@ -162,12 +188,15 @@ def _route(
     first = p.passes[0]
     start_xy = first.segments[0].start
     home_xy = start_xy if home is None else home
-    if math.dist(home_xy, start_xy) > 1e-9:
-        heading = math.atan2(start_xy[1] - home_xy[1], start_xy[0] - home_xy[0])
-        path = turn_segments((*home_xy, heading), _pose(first.pass_, start_xy), rz)
-        if not router.clear(path):
-            path = router.connect((*home_xy, heading), _pose(first.pass_, start_xy), "transit")
-        out += [RouteSegment(s, v, False, "transit") for s in path]
+    loops = list(headland)
+    round_index = 1 + max(pp.pass_.index for pp in p.passes)  # headland rounds number on after the passes
+    first_pose = _pose(first.pass_, start_xy)
+    if loops and problem.headland_first:
+        pieces, pose = _headland_pieces(router, loops, _pose_towards(home_xy, start_xy), round_index, v, home_xy)
+        out += pieces
+        out += [RouteSegment(s, v, False, "turn") for s in router.connect(pose, first_pose, "way to the first pass")]
+    elif math.dist(home_xy, start_xy) > 1e-9:
+        out += [RouteSegment(s, v, False, "transit") for s in _from_home(router, home_xy, first_pose)]
     for i, pp in enumerate(p.passes):
         out += [RouteSegment(s, v, True, "pass", pass_index=pp.pass_.index) for s in pp.segments]
         if i + 1 == len(p.passes):
@@ -184,12 +213,70 @@ def _route(
             path, speed = router.connect(a_pose, b_pose, f"turn after pass {a.index}"), v
         out += [RouteSegment(s, speed, False, "turn") for s in path]
     last = p.passes[-1]
-    back = router.home(last.segments[-1].end, last.pass_, home_xy)
+    end_pose = _pose(last.pass_, last.segments[-1].end)
+    if loops and not problem.headland_first:
+        pieces, end_pose = _headland_pieces(router, loops[::-1], end_pose, round_index, v)
+        out += pieces
+    back = router.home_from(end_pose, home_xy)
     out += [RouteSegment(s, v, False, "return") for s in back]
     out = _brake_before_slow_pieces(out, limits)
     route = Route(strategy, p, tuple(out), tuple(pp.pass_.index for pp in p.passes), home_xy, limits)
     _check_fits(route, problem)
     return route
+
+
+def _pose_towards(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, float, float]:
+    """Point ``a`` heading for ``b``."""
+    return (a[0], a[1], math.atan2(b[1] - a[1], b[0] - a[0]))
+
+
+def _from_home(router: _Router, home_xy: tuple[float, float], pose: tuple[float, float, float]) -> list[Segment]:
+    """Take-off transit: from home, heading for ``pose``'s point, to ``pose``."""
+    path = turn_segments(_pose_towards(home_xy, pose[:2]), pose, router.rz)
+    return path if router.clear(path) else router.connect(_pose_towards(home_xy, pose[:2]), pose, "transit")
+
+
+def _headland_pieces(
+    router: _Router,
+    loops: list[tuple[Segment, ...]],
+    pose: tuple[float, float, float],
+    first_index: int,
+    speed_m_s: float,
+    home_xy: tuple[float, float] | None = None,
+) -> tuple[list[RouteSegment], tuple[float, float, float]]:
+    """The headland rounds flown one after the other from ``pose`` (from home, at ``home_xy``,
+    when given), each entered where the connection to it is shortest; and the pose they end in.
+
+    Each round is sprayed as its own pass (index ``first_index`` + its position); the connections
+    are turns (pump off), planned by the router, so they clear every zone.
+    """
+    out: list[RouteSegment] = []
+    for k, loop in enumerate(loops):
+        flown = _entry(loop, pose, router.rz)
+        start = (*flown[0].start, flown[0].start_heading_rad)
+        if k == 0 and home_xy is not None:
+            if math.dist(home_xy, start[:2]) > 1e-9:
+                out += [RouteSegment(s, speed_m_s, False, "transit") for s in _from_home(router, home_xy, start)]
+        else:
+            out += [RouteSegment(s, speed_m_s, False, "turn") for s in router.connect(pose, start, "headland")]
+        out += [RouteSegment(s, speed_m_s, True, "pass", pass_index=first_index + k) for s in flown]
+        pose = (*flown[-1].end, flown[-1].end_heading_rad)
+    return out, pose
+
+
+def _entry(loop: tuple[Segment, ...], pose: tuple[float, float, float], rz: float) -> list[Segment]:
+    """``loop`` (either way round) from the point where the Dubins path from ``pose`` to it is
+    shortest, among the point nearest to ``pose`` and points up to 8 turn radii on from it."""
+    best: list[Segment] = []
+    best_len = math.inf
+    for way in (list(loop), reversed_path(loop)):
+        near = LineString(sample_path(way, 0.05)).project(Point(pose[:2]))
+        for j in range(9):
+            flown = loop_from(way, near + j * rz)
+            length = dubins_shortest(pose, (*flown[0].start, flown[0].start_heading_rad), rz).length_m
+            if length < best_len - 1e-9:
+                best, best_len = flown, length
+    return best
 
 
 def _brake_before_slow_pieces(out: list[RouteSegment], limits: VehicleLimits) -> list[RouteSegment]:
@@ -305,9 +392,12 @@ class _Router:
 
     def home(self, from_xy: tuple[float, float], last: Pass, home: tuple[float, float]) -> list[Segment]:
         """Back home from the end of the last pass (any arrival heading)."""
-        if math.dist(from_xy, home) < 1e-9:
+        return self.home_from(_pose(last, from_xy), home)
+
+    def home_from(self, start: tuple[float, float, float], home: tuple[float, float]) -> list[Segment]:
+        """Back home from pose ``start`` (any arrival heading)."""
+        if math.dist(start[:2], home) < 1e-9:
             return []
-        start = _pose(last, from_xy)
         direct = self._leg(start, home)
         if self.clear(direct):
             return direct

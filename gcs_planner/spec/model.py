@@ -8,11 +8,13 @@ from dataclasses import dataclass, field
 import shapely
 from shapely.geometry import Polygon
 
+from ..core.headland import HeadlandOrder
 from ..core.modes import Normalization as NormalizationName
 from ..core.modes import SearchName
 from ..core.objective import ArctanNormalization, Normalization, Objective, RelativeNormalization
 from ..core.obstacles import Zone
-from ..core.planner import Problem
+from ..core.pass_angle import DEFAULT_ANGLE_DEG
+from ..core.planner import Problem, with_auto_angle
 from ..core.search import ExactSearch, GeneticSearch, Search
 from ..core.sorties import Application, SortieLimits
 from ..core.spray import SprayControl
@@ -47,10 +49,12 @@ NORMALIZATIONS: dict[str, Normalization] = {
 @dataclass(frozen=True, slots=True)
 class FieldSpec:
     polygon: tuple[tuple[float, float], ...]  # local metres
-    pass_angle_deg: float = default("field", "pass_angle_deg")
+    pass_angle_deg: float | str = default("field", "pass_angle_deg")  # degrees, or "auto"
     margin_m: float | None = default("field", "margin")  # None: 2 x the turn radius
     holes: tuple[tuple[tuple[float, float], ...], ...] = ()  # no-fly / no-spray areas, local metres
     parts: int = 1  # polygons in a MultiPolygon field (only single-part fields are planned)
+    headland_passes: int = default("field", "headland_passes")
+    headland_order: str = default("field", "headland_order")
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,6 +77,7 @@ class VehicleSpec:
     flight_time_min: float | None = default("vehicle", "flight_time_min")  # None: no endurance limit
     reserve_l: float = default("vehicle", "reserve_l")
     reserve_min: float = default("vehicle", "reserve_min")
+    swath_overlap_pct: float = default("vehicle", "swath_overlap_pct")
 
     def limits(self) -> VehicleLimits:
         """The limits every planning stage shares."""
@@ -158,10 +163,12 @@ class MissionSpec:
         return tuple(zones)
 
     def problem(self) -> Problem:
-        """The pure planning problem this file describes."""
-        return Problem(
+        """The pure planning problem this file describes (``pass_angle_deg = "auto"`` resolved)."""
+        problem = Problem(
             field=Polygon(self.field.polygon),
-            pass_angle_rad=math.radians(self.field.pass_angle_deg),
+            pass_angle_rad=math.radians(
+                DEFAULT_ANGLE_DEG if self.field.pass_angle_deg == "auto" else float(self.field.pass_angle_deg)
+            ),
             spray_radius_m=self.vehicle.spray_radius_m,
             turn_radius_m=self.vehicle.limits().turn_radius_m,
             zones=self.zones(),
@@ -169,7 +176,11 @@ class MissionSpec:
             objective=Objective(
                 self.planner.w_length, self.planner.w_overlap_skip, NORMALIZATIONS[self.planner.normalization]
             ),
+            swath_overlap_pct=self.vehicle.swath_overlap_pct,
+            headland_passes=self.field.headland_passes,
+            headland_first=self.field.headland_order == HeadlandOrder.FIRST,
         )
+        return with_auto_angle(problem, self.vehicle.limits()) if self.field.pass_angle_deg == "auto" else problem
 
     def frame(self) -> LocalFrame | None:
         """The local frame at ``[mission] origin``; None when the file has none (no mission files)."""

@@ -93,7 +93,8 @@ def check_plausible(spec: MissionSpec, rd: Reader, field_key: str) -> None:
             f"speed^2 / max_lateral_accel gives a {limits.turn_radius_m:.3g} m turn radius, over the "
             f"{MAX_TURN_RADIUS_M:g} m limit",
         )
-    _, normal = pass_axes(math.radians(spec.field.pass_angle_deg))
+    angle = spec.field.pass_angle_deg
+    _, normal = pass_axes(math.radians(90.0 if angle == "auto" else float(angle)))  # "auto": bounded at 90 deg
     across = np.asarray(spec.field.polygon) @ np.asarray(normal)
     width = float(across.max() - across.min())
     swath = 2.0 * v.spray_radius_m

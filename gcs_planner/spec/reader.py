@@ -91,6 +91,14 @@ def _number(rd: Reader, value: Any, spec: KeySpec, where: str) -> float | int:
     return int(value) if whole else float(value)
 
 
+def _angle(rd: Reader, value: Any, spec: KeySpec, where: str) -> float | str:
+    if value == "auto":
+        return "auto"
+    if isinstance(value, str):
+        raise rd.fail(where, f"expected {spec.expected}, got {value!r}")
+    return _number(rd, value, spec, where)
+
+
 def _choice(rd: Reader, value: Any, spec: KeySpec, where: str) -> Any:
     for c in spec.choices:
         if isinstance(value, str) and c == value:
@@ -135,6 +143,7 @@ _EMPTY: dict[Kind, Any] = {Kind.TABLE: dict, Kind.TABLES: list}
 _READERS = {
     Kind.NUMBER: _number,
     Kind.WHOLE: _number,
+    Kind.ANGLE: _angle,
     Kind.CHOICE: _choice,
     Kind.STRING: _string,
     Kind.FILE: _string,

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any
 
+from ..core.headland import HeadlandOrder
 from ..core.modes import ArcMode, Autopilot, Method, MissionEnd, Normalization, SearchName, SprayMode, Turning
 from ..core.search import GeneticSearch
 from ..mission.convert import SprayOutput
@@ -25,6 +26,7 @@ class Kind(StrEnum):
 
     NUMBER = "number"  # a finite int or float
     WHOLE = "whole"  # an integer
+    ANGLE = "angle"  # a number within the bounds, or the string "auto"
     CHOICE = "choice"  # one of ``choices``
     STRING = "string"  # a non-empty string
     POINT = "point"  # [x, y] in local metres
@@ -84,6 +86,9 @@ class KeySpec:
     @property
     def expected(self) -> str:
         """The expected form, for error messages and the README."""
+        if self.kind is Kind.ANGLE:
+            number = KeySpec(self.section, self.name, Kind.NUMBER, self.doc, self.unit, low=self.low, high=self.high)
+            return f'{number.expected} or "auto"'
         if self.kind in (Kind.NUMBER, Kind.WHOLE):
             what = "a number" if self.kind is Kind.NUMBER else "a whole number"
             fmt = ",.0f" if self.kind is Kind.WHOLE else "g"
@@ -131,13 +136,26 @@ KEYS: tuple[KeySpec, ...] = (
     KeySpec(
         "field",
         "pass_angle_deg",
-        Kind.NUMBER,
-        "pass direction, counter-clockwise from +x (east)",
+        Kind.ANGLE,
+        'pass direction, counter-clockwise from +x (east); "auto": the angle with the least estimated flight time',
         "deg",
         default=90.0,
         low=-360,
         high=360,
         attr="pass_angle_deg",
+    ),
+    KeySpec(
+        "field",
+        "headland_passes",
+        Kind.WHOLE,
+        "sprayed rounds along the field's edge (r_p, 3 r_p, ... inside it, corners at the turn radius)",
+        default=0,
+        low=0,
+        high=20,
+        attr="headland_passes",
+    ),
+    _choice(
+        "field", "headland_order", HeadlandOrder, HeadlandOrder.LAST, "fly the headland before or after the passes"
     ),
     KeySpec(
         "field",
@@ -162,6 +180,17 @@ KEYS: tuple[KeySpec, ...] = (
         low_open=True,
         high=100,
         attr="spray_radius_m",
+    ),
+    KeySpec(
+        "vehicle",
+        "swath_overlap_pct",
+        Kind.NUMBER,
+        "neighbouring swaths overlap by this share: passes 2 r_p (1 - overlap) apart, each still 2 r_p wide",
+        "%",
+        default=0.0,
+        low=0,
+        high=50,
+        attr="swath_overlap_pct",
     ),
     KeySpec(
         "vehicle",
