@@ -152,6 +152,12 @@ class Stages:
         spec = self.spec
         if not spec.split_into_sorties:
             return None
+        if self.problem.headland_passes:  # the splitter cuts and resumes straight passes only
+            raise InputError(
+                spec.source,
+                "[field] headland_passes",
+                "not supported yet with tank_l or flight_time_min (sorties): expected 0 in a split job",
+            )
         frame = spec.frame()
         profile, settings = spec.profile(), spec.mission_settings()
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 import math
+import time
 from dataclasses import asdict, replace
 from pathlib import Path
 
