@@ -1,12 +1,13 @@
 """Safety corpus at scale: thousands of seeded random fields through the whole job.
 
 Prints a table (planned / refused / violations / worst clearance, by field kind and layout) and
-writes JSON. Usage: python bench/safety.py [--count 2000] [--start 0] [--jobs 2] [--json FILE]
+writes JSON. Usage: python bench/safety.py [--count 2000] [--start 0] [--jobs 2] [--headland N] [--json FILE]
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import time
@@ -22,12 +23,14 @@ def main() -> None:
     ap.add_argument("--count", type=int, default=2000)
     ap.add_argument("--start", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--headland", type=int, default=0, help="[field] headland_passes for every field")
     ap.add_argument("--json", default="bench/safety.json")
     args = ap.parse_args()
     t0 = time.perf_counter()
     seeds = range(args.start, args.start + args.count)
     with ProcessPoolExecutor(args.jobs) as pool:
-        outcomes: list[Outcome] = list(pool.map(check_field, seeds, chunksize=8))
+        check = functools.partial(check_field, headland_passes=args.headland)
+        outcomes: list[Outcome] = list(pool.map(check, seeds, chunksize=8))
     wall = time.perf_counter() - t0
     rows = []
     for key in sorted({(o.kind, o.layout) for o in outcomes}):

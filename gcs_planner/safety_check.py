@@ -39,12 +39,14 @@ class Outcome:
     detail: str  # the refusal's message or the findings
 
 
-def check_field(seed: int) -> Outcome:
-    """Plan random field ``seed`` and check the route and the mission against every zone."""
+def check_field(seed: int, headland_passes: int = 0) -> Outcome:
+    """Plan random field ``seed`` (with ``headland_passes`` rounds) and check the route and the
+    mission against every zone."""
     rf = random_field(seed)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / f"field_{seed}.toml"
-        path.write_text(rf.toml.replace("[field]", _CAPACITY + "\n[field]", 1))
+        field = _CAPACITY + "\n[field]" + (f"\nheadland_passes = {headland_passes}" if headland_passes else "")
+        path.write_text(rf.toml.replace("[field]", field, 1))
         for name, text in rf.side_files.items():
             (Path(tmp) / name).write_text(text)
         try:
