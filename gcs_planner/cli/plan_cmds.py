@@ -17,6 +17,7 @@ from ..mission.validate import Finding, validate_bundle
 from ..pipeline import Planned, Stages, checks_for, load_bundle, plan_mission
 from ..report import PlanReport, comparison_rows, litres_report, sortie_report, turning_rows
 from ..spec import MissionSpec, load_mission
+from ..spec.reader import Reader
 from ..spec.schema import key
 from .render import comparison_table, coverage_table, job_summary, plan_summary, turning_table
 
@@ -54,16 +55,16 @@ def _write_out(out_dir: str, files: dict[str, str]) -> None:
 
 
 def _with_pass_angle(spec: MissionSpec, value: str | None) -> MissionSpec:
-    """``spec`` with ``--pass-angle`` (degrees or "auto") in place of ``[field] pass_angle_deg``."""
+    """``spec`` with ``--pass-angle`` (degrees or "auto") in place of ``[field] pass_angle_deg``,
+    checked by the key's own schema row."""
     if value is None:
         return spec
-    row = key("field", "pass_angle_deg")
+    raw: str | float = value
     try:
-        angle: float | str = "auto" if value == "auto" else float(value)
+        raw = float(value)
     except ValueError:
-        angle = math.nan
-    if angle != "auto" and not (isinstance(angle, float) and row.low <= angle <= row.high):  # type: ignore[operator]
-        raise InputError(spec.source, "--pass-angle", f"expected {row.expected}, got {value!r}")
+        pass
+    angle = Reader(spec.source).get({"pass_angle_deg": raw}, key("field", "pass_angle_deg"), "--pass-angle")
     return replace(spec, field=replace(spec.field, pass_angle_deg=angle))
 
 

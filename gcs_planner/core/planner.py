@@ -84,6 +84,12 @@ class Problem:
         n = self.headland_passes
         return 0.0 if n == 0 else (n - 0.5) * self.pass_spacing_m
 
+    @property
+    def line_inset_m(self) -> float:
+        """How far inside the pass region's edge the outer swath lines lie: half a swath, or with a
+        headland one spacing (the region's edge is then the innermost round's centre line)."""
+        return self.spray_radius_m if self.headland_passes == 0 else self.pass_spacing_m
+
     def pass_region(self) -> Polygon:
         """Where the passes run: the field, or with a headland the field inside its innermost
         headland pass, so the pass ends (and the pump's switching there) lie on the headland's swath."""
@@ -207,9 +213,8 @@ ClusterCache = dict[tuple[int, tuple[float, float]], list["_PassCluster"]]
 
 def with_auto_angle(problem: Problem, limits: VehicleLimits) -> Problem:
     """``problem`` at the pass angle with the least estimated flight time (``pass_angle_deg = "auto"``)."""
-    inset = problem.spray_radius_m if problem.headland_passes == 0 else problem.pass_spacing_m
     choice = choose_pass_angle(
-        problem.pass_region(), 2.0 * problem.spray_radius_m, problem.pass_spacing_m, inset, limits
+        problem.pass_region(), 2.0 * problem.spray_radius_m, problem.pass_spacing_m, problem.line_inset_m, limits
     )
     return replace(problem, pass_angle_rad=math.radians(choice.angle_deg), angle_choice=choice)
 
@@ -217,13 +222,12 @@ def with_auto_angle(problem: Problem, limits: VehicleLimits) -> Problem:
 def pass_lines(problem: Problem) -> list[Pass]:
     """The problem's swath lines: in its pass region, ``pass_spacing_m`` apart, the outer ones half a
     swath inside the field's edge (or one spacing inside the innermost headland pass)."""
-    inset = problem.spray_radius_m if problem.headland_passes == 0 else problem.pass_spacing_m
     return generate_passes(
         problem.pass_region(),
         problem.pass_angle_rad,
         2.0 * problem.spray_radius_m,
         spacing_m=problem.pass_spacing_m,
-        edge_inset_m=inset,
+        edge_inset_m=problem.line_inset_m,
     )
 
 

@@ -6,18 +6,10 @@ import pytest
 
 from gcs_planner.cli import main
 from gcs_planner.spec.parse import parse_mission
+from tests.cli.test_cli import BASE
 from tests.conftest import MISSIONS, run_cli
 
 RECT = str(MISSIONS / "coverage" / "rect_60x40.toml")
-BASE = """
-[field]
-polygon = [[0, 0], [60, 0], [60, 40], [0, 40]]
-[vehicle]
-spray_radius = 2.0
-speed = 4.0
-min_turn_radius = 2.0
-max_lateral_accel = 8.0
-"""
 BAD = {
     "angle_word": (BASE.replace("[vehicle]", 'pass_angle_deg = "north"\n[vehicle]'), "[field] pass_angle_deg", "auto"),
     "headland_negative": (
