@@ -14,7 +14,16 @@ from shapely.geometry.polygon import orient
 
 from .segments import Arc, Line, Segment, path_length, sample_path, split_segment
 
-__all__ = ["HeadlandOrder", "HeadlandRound", "headland_rounds", "filleted_loop", "loop_from", "reversed_path"]
+__all__ = [
+    "HeadlandOrder",
+    "HeadlandRound",
+    "Piece",
+    "headland_rounds",
+    "filleted_loop",
+    "loop_from",
+    "reversed_path",
+    "cut",
+]
 
 _MIN_EDGE_M = 1e-6
 _SIMPLIFY_M = 1e-3  # vertices this close to a straight line are dropped before the corners are rounded
@@ -215,26 +224,49 @@ def _loop(
     return out
 
 
-def reversed_path(segments: Sequence[Segment]) -> list[Segment]:
+Piece = tuple[Segment, bool]  # a piece of a round, and whether it is sprayed (off where it goes round a zone)
+
+
+def reversed_path(pieces: Sequence[Piece]) -> list[Piece]:
     """The same path flown the other way."""
     return [
-        Line(sg.end, sg.start)
-        if isinstance(sg, Line)
-        else Arc(sg.center, sg.radius_m, sg.start_angle_rad + sg.sweep_rad, -sg.sweep_rad)
-        for sg in reversed(segments)
+        (
+            Line(sg.end, sg.start)
+            if isinstance(sg, Line)
+            else Arc(sg.center, sg.radius_m, sg.start_angle_rad + sg.sweep_rad, -sg.sweep_rad),
+            sprayed,
+        )
+        for sg, sprayed in reversed(pieces)
     ]
 
 
-def loop_from(loop: Sequence[Segment], at_m: float) -> list[Segment]:
+def loop_from(loop: Sequence[Piece], at_m: float) -> list[Piece]:
     """The closed ``loop`` flown from ``at_m`` metres along it, once round, back to that point."""
-    total = path_length(loop)
+    total = sum(sg.length_m for sg, _ in loop)
     at = at_m % total if total > 0 else 0.0
     pos = 0.0
-    for k, seg in enumerate(loop):
-        if at < pos + seg.length_m - 1e-9:
+    for k, (sg, sprayed) in enumerate(loop):
+        if at < pos + sg.length_m - 1e-9:
             if at <= pos + 1e-9:
                 return [*loop[k:], *loop[:k]]
-            head, tail = split_segment(seg, at - pos)
-            return [tail, *loop[k + 1 :], *loop[:k], head]
-        pos += seg.length_m
+            head, tail = split_segment(sg, at - pos)
+            return [(tail, sprayed), *loop[k + 1 :], *loop[:k], (head, sprayed)]
+        pos += sg.length_m
     return list(loop)
+
+
+def cut(path: Sequence[Piece], from_m: float, to_m: float) -> list[Piece]:
+    """The stretch of ``path`` from ``from_m`` to ``to_m`` metres along it."""
+    out: list[Piece] = []
+    pos = 0.0
+    for sg, sprayed in path:
+        lo, hi = max(from_m, pos), min(to_m, pos + sg.length_m)
+        if hi - lo > 1e-9:
+            piece = sg
+            if hi < pos + sg.length_m - 1e-9:
+                piece = split_segment(piece, hi - pos)[0]
+            if lo > pos + 1e-9:
+                piece = split_segment(piece, lo - pos)[1]
+            out.append((piece, sprayed))
+        pos += sg.length_m
+    return out

@@ -13,12 +13,12 @@ from shapely.prepared import prep
 from ..errors import PlanningError
 from .clearance import ClearanceChecker
 from .dubins import dubins_shortest
-from .headland import headland_rounds, loop_from, reversed_path
+from .headland import Piece, cut, headland_rounds, loop_from, reversed_path
 from .modes import Turning
 from .passes import Pass, fly_lines, lines_of, pass_axes
 from .planner import ClusterCache, Plan, Problem, pass_lines, plan
 from .search import Search
-from .segments import Segment, sample_path, split_segment
+from .segments import Segment, points_along, sample_path, split_segment
 from .turns import STRATEGIES, line_order, turn_segments, turn_speed_radius
 from .vehicle import VehicleLimits
 
@@ -128,27 +128,59 @@ def plan_route(
     return min(fitted, key=lambda r: r.flight_time_s)
 
 
-def _headland(problem: Problem, rz: float) -> tuple[tuple[tuple[Segment, ...], ...], tuple[str, ...]]:
-    """The problem's headland rounds that clear every zone and stay in the flight area, and notes
-    on the ones left out (holes get no rounds of their own)."""
+def _headland(problem: Problem, rz: float) -> tuple[tuple[tuple[Piece, ...], ...], tuple[str, ...]]:
+    """The problem's headland rounds as closed loops that stay in the flight area, going round the
+    zones on them (spray off), and notes on the rounds left out (holes get no rounds of their own)."""
     if problem.headland_passes == 0:
         return (), ()
-    checker = ClearanceChecker(problem.zones, problem.flight_area)
-
-    def clear(segs: list[Segment]) -> bool:
-        return checker.zone_violation(segs) is None and not checker.leaves_area(segs)
-
-    rounds, notes = headland_rounds(problem.field, problem.headland_passes, problem.pass_spacing_m, rz, clear)
+    router = _Router(problem, rz)
+    rounds, notes = headland_rounds(problem.field, problem.headland_passes, problem.pass_spacing_m, rz, router.clear)
     kept = []
     for r in rounds:
-        hit = checker.zone_violation(r.segments)
-        if hit is not None and hit.zone_index is not None:
-            notes.append(f"headland round {r.number} enters zone {problem.zones[hit.zone_index].name!r}: not flown")
-        elif checker.leaves_area(r.segments):
+        if router.checker.leaves_area(r.segments):
             notes.append(f"headland round {r.number} leaves the flight area at a corner: not flown")
-        else:
-            kept.append(r.segments)
+            continue
+        try:
+            kept.append(tuple(_around_zones(router, [(s, True) for s in r.segments])))
+        except _DoesNotFit as exc:
+            notes.append(f"headland round {r.number}: {exc}: not flown")
     return tuple(kept), tuple(notes)
+
+
+_MAX_ROUND_DETOURS = 64
+_ROUND_CLEAR_RZ = (1.5, 3.0, 5.0)  # a round leaves off this many turn radii beyond a zone to go round it
+
+
+def _around_zones(router: _Router, loop: list[Piece]) -> list[Piece]:
+    """``loop`` with each stretch near a zone in its way replaced by the router's clear connection
+    round it (spray off): the round resumes on its own line beyond the zone. The stretch left off
+    is the shortest of ``_ROUND_CLEAR_RZ`` that the router finds a way round."""
+    for _ in range(_MAX_ROUND_DETOURS):
+        hit = router.checker.zone_violation([sg for sg, _ in loop])
+        if hit is None or hit.zone_index is None:
+            return loop
+        z = router.checker.zones[hit.zone_index]
+        total = sum(sg.length_m for sg, _ in loop)
+        d = np.arange(0.0, total, 0.25)
+        dist = np.hypot(*(points_along([sg for sg, _ in loop], d) - np.asarray(z.center)).T)
+        far = int(np.argmax(dist))
+        loop = loop_from(loop, float(d[far]))  # start far from the zone: the stretch near it is inside
+        d = (d - d[far]) % total
+        for k, lead in enumerate(_ROUND_CLEAR_RZ):
+            near = d[dist < z.radius_m + lead * router.rz]
+            before, after = cut(loop, 0.0, float(near.min())), cut(loop, float(near.max()), total)
+            if not before or not after:
+                raise _DoesNotFit(f"zone {z.name!r} is in the way of all of it")
+            a, b = before[-1][0], after[0][0]
+            try:
+                way = router.connect((*a.end, a.end_heading_rad), (*b.start, b.start_heading_rad), "round")
+            except _DoesNotFit:
+                if k + 1 == len(_ROUND_CLEAR_RZ):
+                    raise _DoesNotFit(f"no clear way round zone {z.name!r}") from None
+                continue
+            loop = before + [(sg, False) for sg in way] + after
+            break
+    raise _DoesNotFit("too many zones in the way")
 
 
 class _DoesNotFit(Exception):
@@ -172,7 +204,7 @@ def _route(
     search: Search | None,
     home: tuple[float, float] | None,
     cache: ClusterCache | None = None,
-    headland: tuple[tuple[Segment, ...], ...] = (),
+    headland: tuple[tuple[Piece, ...], ...] = (),
 ) -> Route:
     lines = lines_of(pass_lines(problem))
     if not lines:
@@ -238,7 +270,7 @@ def _from_home(router: _Router, home_xy: tuple[float, float], pose: tuple[float,
 
 def _headland_pieces(
     router: _Router,
-    loops: list[tuple[Segment, ...]],
+    loops: list[tuple[Piece, ...]],
     pose: tuple[float, float, float],
     first_index: int,
     speed_m_s: float,
@@ -247,33 +279,41 @@ def _headland_pieces(
     """The headland rounds flown one after the other from ``pose`` (from home, at ``home_xy``,
     when given), each entered where the connection to it is shortest; and the pose they end in.
 
-    Each round is sprayed as its own pass (index ``first_index`` + its position); the connections
-    are turns (pump off), planned by the router, so they clear every zone.
+    Each round is sprayed as its own pass (index ``first_index`` + its position); the connections,
+    and the ways round zones on a round, are turns (pump off) planned by the router, so they clear
+    every zone.
     """
     out: list[RouteSegment] = []
     for k, loop in enumerate(loops):
         flown = _entry(loop, pose, router.rz)
-        start = (*flown[0].start, flown[0].start_heading_rad)
+        first, last = flown[0][0], flown[-1][0]
+        start = (*first.start, first.start_heading_rad)
         if k == 0 and home_xy is not None:
             if math.dist(home_xy, start[:2]) > 1e-9:
                 out += [RouteSegment(s, speed_m_s, False, "transit") for s in _from_home(router, home_xy, start)]
         else:
             out += [RouteSegment(s, speed_m_s, False, "turn") for s in router.connect(pose, start, "headland")]
-        out += [RouteSegment(s, speed_m_s, True, "pass", pass_index=first_index + k) for s in flown]
-        pose = (*flown[-1].end, flown[-1].end_heading_rad)
+        out += [
+            RouteSegment(s, speed_m_s, True, "pass", pass_index=first_index + k)
+            if sprayed
+            else RouteSegment(s, speed_m_s, False, "turn")
+            for s, sprayed in flown
+        ]
+        pose = (*last.end, last.end_heading_rad)
     return out, pose
 
 
-def _entry(loop: tuple[Segment, ...], pose: tuple[float, float, float], rz: float) -> list[Segment]:
+def _entry(loop: tuple[Piece, ...], pose: tuple[float, float, float], rz: float) -> list[Piece]:
     """``loop`` (either way round) from the point where the Dubins path from ``pose`` to it is
     shortest, among the point nearest to ``pose`` and points up to 8 turn radii on from it."""
-    best: list[Segment] = []
+    best: list[Piece] = []
     best_len = math.inf
     for way in (list(loop), reversed_path(loop)):
-        near = LineString(sample_path(way, 0.05)).project(Point(pose[:2]))
+        near = LineString(sample_path([sg for sg, _ in way], 0.05)).project(Point(pose[:2]))
         for j in range(9):
             flown = loop_from(way, near + j * rz)
-            length = dubins_shortest(pose, (*flown[0].start, flown[0].start_heading_rad), rz).length_m
+            s0 = flown[0][0]
+            length = dubins_shortest(pose, (*s0.start, s0.start_heading_rad), rz).length_m
             if length < best_len - 1e-9:
                 best, best_len = flown, length
     return best

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from shapely.geometry import LineString, Point, Polygon, box
 
-from gcs_planner.core.headland import filleted_loop, headland_rounds, loop_from, reversed_path
+from gcs_planner.core.headland import cut, filleted_loop, headland_rounds, loop_from, reversed_path
 from gcs_planner.core.obstacles import Zone
 from gcs_planner.core.planner import Problem, pass_lines
 from gcs_planner.core.route import plan_route
@@ -70,15 +70,21 @@ def test_a_round_that_cannot_follow_the_field_is_left_out_with_a_reason():
     assert [r.number for r in rounds] == [1] and len(notes) == 2 and all("nothing" in n for n in notes)
 
 
-def test_loop_from_and_reversed_path_fly_the_same_loop():
+def test_loop_from_reversed_path_and_cut_fly_the_same_loop():
     (r,) = headland_rounds(L_FIELD, 1, 4.0, 3.0)[0]
+    loop = [(s, True) for s in r.segments]
     for at in (0.0, 11.3, r.length_m - 0.5):
-        segs = loop_from(r.segments, at)
+        segs = [s for s, _ in loop_from(loop, at)]
         _closed(segs)
         assert path_length(segs) == pytest.approx(r.length_m)
-    back = reversed_path(r.segments)
+    back = [s for s, _ in reversed_path(loop)]
     _closed(back)
     assert path_length(back) == pytest.approx(r.length_m)
+    part = [s for s, _ in cut(loop, 5.5, 70.25)]
+    assert (
+        path_length(part) == pytest.approx(64.75) and math.dist(part[0].start, loop_from(loop, 5.5)[0][0].start) < 1e-9
+    )
+    assert_tangent_continuous(part)
     assert filleted_loop(Polygon([(0, 0), (1, 0), (0.5, 0.2)]), 5.0) is None
 
 
@@ -123,8 +129,11 @@ def test_the_route_flies_the_rounds_connected_clear_of_every_zone(first):
     assert_inside(xy, problem.flight_area)
     kinds = [(r.kind, r.pass_index) for r in route.segments]
     headland = sorted({k for kind, k in kinds if kind == "pass" and k >= len(route.plan.passes)})
-    assert len(headland) + len(route.notes) == 2  # each round flown, or said why not
-    assert all("pole" in n for n in route.notes)  # round 1 passes over the pole at the edge
+    assert len(headland) == 2 and route.notes == ()  # both rounds flown, round 1 round the pole at the edge
+    on_round_1 = [r for r in route.segments if r.pass_index == headland[0 if first else 1]]
+    near_pole = [r for r in route.segments if r.segment.distance_to((30.0, 1.0)) < 1.2 + 2.0]
+    assert near_pole and not any(r.spraying for r in near_pole)  # gone round with the spray off
+    assert sum(r.segment.length_m for r in on_round_1) > 150.0  # the rest of the round is sprayed
     first_pass = next(i for i, (kind, k) in enumerate(kinds) if kind == "pass" and k < len(route.plan.passes))
     on_headland = [i for i, (kind, k) in enumerate(kinds) if kind == "pass" and k in headland]
     assert (max(on_headland) < first_pass) if first else (min(on_headland) > first_pass)
