@@ -119,7 +119,8 @@ def plan_route(
     headland, notes = _headland(problem, limits.turn_radius_m)
     for name in names:
         try:
-            fitted.append(replace(_route(problem, limits, name, method, search, home, cache, headland), notes=notes))
+            route = _route(problem, limits, name, method, search, home, cache, headland)
+            fitted.append(replace(route, notes=notes + route.notes))
         except _DoesNotFit as exc:
             reasons.append(str(exc) if len(names) == 1 else f"{name}: {exc}")
     if not fitted:
@@ -128,7 +129,7 @@ def plan_route(
     return min(fitted, key=lambda r: r.flight_time_s)
 
 
-def _headland(problem: Problem, rz: float) -> tuple[tuple[tuple[Piece, ...], ...], tuple[str, ...]]:
+def _headland(problem: Problem, rz: float) -> tuple[tuple[Round, ...], tuple[str, ...]]:
     """The problem's headland rounds as closed loops that stay in the flight area, going round the
     zones on them (spray off), and notes on the rounds left out (holes get no rounds of their own)."""
     if problem.headland_passes == 0:
@@ -141,12 +142,13 @@ def _headland(problem: Problem, rz: float) -> tuple[tuple[tuple[Piece, ...], ...
             notes.append(f"headland round {r.number} leaves the flight area at a corner: not flown")
             continue
         try:
-            kept.append(tuple(_around_zones(router, [(s, True) for s in r.segments])))
+            kept.append((r.number, tuple(_around_zones(router, [(s, True) for s in r.segments]))))
         except _DoesNotFit as exc:
             notes.append(f"headland round {r.number}: {exc}: not flown")
     return tuple(kept), tuple(notes)
 
 
+Round = tuple[int, tuple[Piece, ...]]  # a headland round's number (1 = outermost) and its closed loop
 _MAX_ROUND_DETOURS = 64
 _ROUND_CLEAR_RZ = (1.5, 3.0, 5.0)  # a round leaves off this many turn radii beyond a zone to go round it
 
@@ -204,7 +206,7 @@ def _route(
     search: Search | None,
     home: tuple[float, float] | None,
     cache: ClusterCache | None = None,
-    headland: tuple[tuple[Piece, ...], ...] = (),
+    headland: tuple[Round, ...] = (),
 ) -> Route:
     lines = lines_of(pass_lines(problem))
     if not lines:
@@ -223,9 +225,13 @@ def _route(
     loops = list(headland)
     round_index = 1 + max(pp.pass_.index for pp in p.passes)  # headland rounds number on after the passes
     first_pose = _pose(first.pass_, start_xy)
+    skipped: list[str] = []
     if loops and problem.headland_first:
-        pieces, pose = _headland_pieces(router, loops, _pose_towards(home_xy, start_xy), round_index, v, home_xy)
+        pieces, pose, skipped = _headland_pieces(
+            router, loops, _pose_towards(home_xy, start_xy), round_index, v, home_xy
+        )
         out += pieces
+    if out:
         out += [RouteSegment(s, v, False, "turn") for s in router.connect(pose, first_pose, "way to the first pass")]
     elif math.dist(home_xy, start_xy) > 1e-9:
         out += [RouteSegment(s, v, False, "transit") for s in _from_home(router, home_xy, first_pose)]
@@ -247,12 +253,13 @@ def _route(
     last = p.passes[-1]
     end_pose = _pose(last.pass_, last.segments[-1].end)
     if loops and not problem.headland_first:
-        pieces, end_pose = _headland_pieces(router, loops[::-1], end_pose, round_index, v)
+        pieces, end_pose, skipped = _headland_pieces(router, loops[::-1], end_pose, round_index, v)
         out += pieces
     back = router.home_from(end_pose, home_xy)
     out += [RouteSegment(s, v, False, "return") for s in back]
     out = _brake_before_slow_pieces(out, limits)
-    route = Route(strategy, p, tuple(out), tuple(pp.pass_.index for pp in p.passes), home_xy, limits)
+    pass_order = tuple(pp.pass_.index for pp in p.passes)
+    route = Route(strategy, p, tuple(out), pass_order, home_xy, limits, tuple(skipped))
     _check_fits(route, problem)
     return route
 
@@ -270,29 +277,35 @@ def _from_home(router: _Router, home_xy: tuple[float, float], pose: tuple[float,
 
 def _headland_pieces(
     router: _Router,
-    loops: list[tuple[Piece, ...]],
+    loops: list[Round],
     pose: tuple[float, float, float],
     first_index: int,
     speed_m_s: float,
     home_xy: tuple[float, float] | None = None,
-) -> tuple[list[RouteSegment], tuple[float, float, float]]:
+) -> tuple[list[RouteSegment], tuple[float, float, float], list[str]]:
     """The headland rounds flown one after the other from ``pose`` (from home, at ``home_xy``,
     when given), each entered where the connection to it is shortest; and the pose they end in.
 
     Each round is sprayed as its own pass (index ``first_index`` + its position); the connections,
     and the ways round zones on a round, are turns (pump off) planned by the router, so they clear
-    every zone.
+    every zone. A round with no clear way onto it is left out (and said so in the notes returned).
     """
     out: list[RouteSegment] = []
-    for k, loop in enumerate(loops):
+    notes: list[str] = []
+    for k, (number, loop) in enumerate(loops):
         flown = _entry(loop, pose, router.rz)
         first, last = flown[0][0], flown[-1][0]
         start = (*first.start, first.start_heading_rad)
-        if k == 0 and home_xy is not None:
-            if math.dist(home_xy, start[:2]) > 1e-9:
-                out += [RouteSegment(s, speed_m_s, False, "transit") for s in _from_home(router, home_xy, start)]
-        else:
-            out += [RouteSegment(s, speed_m_s, False, "turn") for s in router.connect(pose, start, "headland")]
+        try:
+            if not out and home_xy is not None:
+                way = _from_home(router, home_xy, start) if math.dist(home_xy, start[:2]) > 1e-9 else []
+            else:
+                way = router.connect(pose, start, "headland")
+        except _DoesNotFit:
+            notes.append(f"headland round {number}: no clear way onto it from the route: not flown")
+            continue
+        kind = "transit" if not out and home_xy is not None else "turn"
+        out += [RouteSegment(s, speed_m_s, False, kind) for s in way]
         out += [
             RouteSegment(s, speed_m_s, True, "pass", pass_index=first_index + k)
             if sprayed
@@ -300,7 +313,7 @@ def _headland_pieces(
             for s, sprayed in flown
         ]
         pose = (*last.end, last.end_heading_rad)
-    return out, pose
+    return out, pose, notes
 
 
 def _entry(loop: tuple[Piece, ...], pose: tuple[float, float, float], rz: float) -> list[Piece]:
