@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections import defaultdict
@@ -9,6 +10,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+import shapely
 from shapely.geometry import Polygon
 
 from ..errors import PlanningError
@@ -213,10 +215,19 @@ ClusterCache = dict[tuple[int, tuple[float, float]], list["_PassCluster"]]
 
 def with_auto_angle(problem: Problem, limits: VehicleLimits) -> Problem:
     """``problem`` at the pass angle with the least estimated flight time (``pass_angle_deg = "auto"``)."""
-    choice = choose_pass_angle(
-        problem.pass_region(), 2.0 * problem.spray_radius_m, problem.pass_spacing_m, problem.line_inset_m, limits
-    )
+    region = shapely.to_wkb(problem.pass_region())
+    choice = _auto_angle(region, 2.0 * problem.spray_radius_m, problem.pass_spacing_m, problem.line_inset_m, limits)
     return replace(problem, pass_angle_rad=math.radians(choice.angle_deg), angle_choice=choice)
+
+
+@functools.lru_cache(maxsize=16)
+def _auto_angle(
+    region_wkb: bytes, swath_m: float, spacing_m: float, inset_m: float, limits: VehicleLimits
+) -> AngleChoice:
+    """``choose_pass_angle`` once per field and vehicle: every command stage asks the spec again."""
+    region = shapely.from_wkb(region_wkb)
+    assert isinstance(region, Polygon)
+    return choose_pass_angle(region, swath_m, spacing_m, inset_m, limits)
 
 
 def pass_lines(problem: Problem) -> list[Pass]:
