@@ -99,11 +99,12 @@ class Problem:
             return self.field
         region = self.field.buffer(-self.headland_inset_m, join_style="mitre")
         parts = [g for g in getattr(region, "geoms", [region]) if isinstance(g, Polygon) and not g.is_empty]
-        if not parts:
+        if len(parts) != 1:
+            what = "no room for the passes" if not parts else f"the passes {len(parts)} separate areas (a narrow waist)"
             raise PlanningError(
-                f"{self.headland_passes} headland pass(es) leave no room for the passes", key="[field] headland_passes"
+                f"{self.headland_passes} headland pass(es) leave {what}: expected fewer", key="[field] headland_passes"
             )
-        return max(parts, key=lambda g: g.area)
+        return parts[0]
 
     @property
     def flight_area(self) -> Polygon:

@@ -19,6 +19,7 @@ from ..core.search import ExactSearch, GeneticSearch, Search
 from ..core.sorties import Application, SortieLimits
 from ..core.spray import SprayControl
 from ..core.vehicle import VehicleLimits
+from ..errors import InputError, PlanningError
 from ..geo import LocalFrame
 from ..mission.convert import MissionSettings, SprayOutput
 from ..mission.profiles import PROFILES, AutopilotProfile
@@ -180,7 +181,12 @@ class MissionSpec:
             headland_passes=self.field.headland_passes,
             headland_first=self.field.headland_order == HeadlandOrder.FIRST,
         )
-        return with_auto_angle(problem, self.vehicle.limits()) if self.field.pass_angle_deg == "auto" else problem
+        if self.field.pass_angle_deg != "auto":
+            return problem
+        try:
+            return with_auto_angle(problem, self.vehicle.limits())
+        except PlanningError as exc:  # the headland leaves no single area for the passes
+            raise InputError(self.source, exc.key or "[field] pass_angle_deg", str(exc)) from None
 
     def frame(self) -> LocalFrame | None:
         """The local frame at ``[mission] origin``; None when the file has none (no mission files)."""

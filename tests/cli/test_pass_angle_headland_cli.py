@@ -10,7 +10,15 @@ from tests.cli.test_cli import BASE
 from tests.conftest import MISSIONS, run_cli
 
 RECT = str(MISSIONS / "coverage" / "rect_60x40.toml")
+U_FIELD = "polygon = [[0, 0], [40, 0], [40, 40], [22, 40], [22, 5], [18, 5], [18, 40], [0, 40]]"
+WAIST = BASE.replace("polygon = [[0, 0], [20, 0], [20, 30], [0, 30]]", U_FIELD + "\nheadland_passes = 2")
 BAD = {
+    "headland_waist": (WAIST, "[field] headland_passes", "2 separate areas"),
+    "headland_waist_auto": (
+        WAIST.replace("[vehicle]", 'pass_angle_deg = "auto"\n[vehicle]'),
+        "[field] headland",
+        "separate",
+    ),
     "angle_word": (BASE.replace("[vehicle]", 'pass_angle_deg = "north"\n[vehicle]'), "[field] pass_angle_deg", "auto"),
     "headland_negative": (
         BASE.replace("[vehicle]", "headland_passes = -1\n[vehicle]"),

@@ -13,7 +13,7 @@ from gcs_planner.core.planner import Problem, pass_lines
 from gcs_planner.core.route import plan_route
 from gcs_planner.core.segments import Arc, path_length, sample_path
 from gcs_planner.core.vehicle import VehicleLimits
-from gcs_planner.errors import InputError
+from gcs_planner.errors import InputError, PlanningError
 from gcs_planner.pipeline import Stages, plan_mission
 from gcs_planner.spec import load_mission
 from tests.checkers import assert_inside, assert_path_clears_zones, assert_tangent_continuous, assert_turn_radius
@@ -151,6 +151,15 @@ def test_headland_and_overlap_are_in_the_coverage_figures():
     assert p1.coverage.overlap_area_m2 > 0.4 * 40 * 10
     sprayed_idx = {r.pass_index for r in p1.route.segments if r.spraying}
     assert len(sprayed_idx) == len(p1.route.plan.passes) + 1  # the round is sprayed as a pass of its own
+
+
+def test_a_headland_that_leaves_no_single_pass_area_is_refused_with_the_key():
+    waist = Polygon([(0, 0), (40, 0), (40, 40), (22, 40), (22, 5), (18, 5), (18, 40), (0, 40)])  # a U
+    for n, what in ((2, "2 separate areas"), (3, "no room")):
+        problem = Problem(waist, math.pi / 2, 2.0, 2.0, (), 4.0, headland_passes=n)
+        with pytest.raises(PlanningError, match=what) as err:
+            problem.pass_region()
+        assert err.value.key == "[field] headland_passes"
 
 
 def test_a_split_job_refuses_a_headland_with_a_one_line_reason():
