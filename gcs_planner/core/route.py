@@ -479,9 +479,10 @@ def _check_fits(route: Route, problem: Problem) -> None:
     outside = [r.kind for r in route.segments if checker.leaves_area([r.segment])]
     if outside:
         raise _DoesNotFit(f"the {outside[0]} leaves the flight area (field + margin)")
+    planned = {pp.pass_.index for pp in route.plan.passes}
     for r in route.segments:
-        if r.kind == "pass":
-            continue  # the detours were checked when they were planned
+        if r.kind == "pass" and r.pass_index in planned:
+            continue  # the detours were checked when they were planned (headland rounds are checked here)
         hit = checker.zone_violation([r.segment])
         if hit is not None and hit.zone_index is not None:
             raise _DoesNotFit(f"a {r.kind} enters zone {problem.zones[hit.zone_index].name!r}")
