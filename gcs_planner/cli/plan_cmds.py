@@ -92,6 +92,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         pass_angle_deg=math.degrees(stages.problem.pass_angle_rad),
         angle_choice=stages.problem.angle_choice,
     ).to_json()
+    if spec.field.headland_passes and spec.field.holes:
+        report["headland_notes"].append("the holes get no headland rounds of their own (not implemented yet)")
     findings = []
     if planned.bundle is not None and planned.fence is not None:
         findings = validate_bundle(planned.bundle, checks_for(spec))

@@ -5,6 +5,7 @@ import json
 import pytest
 
 from gcs_planner.cli import main
+from gcs_planner.corpus import random_field
 from gcs_planner.spec.parse import parse_mission
 from tests.cli.test_cli import BASE
 from tests.conftest import MISSIONS, run_cli
@@ -93,3 +94,16 @@ def test_the_command_as_a_user_runs_it():
     assert r.returncode == 0, r.stderr
     assert "passes           10," in r.stdout and "pass angle       0.0 deg (auto:" in r.stdout
     assert "15 passes" in r.stdout
+
+
+def test_a_field_with_holes_is_told_they_get_no_rounds_of_their_own(tmp_path, capsys):
+    rf = random_field(3, "holed", "isolated")
+    for name, text in rf.side_files.items():
+        (tmp_path / name).write_text(text)
+    path = tmp_path / "holed.toml"
+    capacity = "mission_capacity = 100000\nfence_capacity = 100000\nmax_fence_vertices = 100000\n"
+    path.write_text(rf.toml.replace("[field]", capacity + "[field]\nheadland_passes = 1", 1))
+    code = main(["plan", str(path), "--json", "--force"])
+    report = json.loads(capsys.readouterr().out.splitlines()[0])
+    assert code in (0, 1) and report.get("headland_rounds") is not None, report
+    assert any("holes get no headland rounds" in n for n in report["headland_notes"])
