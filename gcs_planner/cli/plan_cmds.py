@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 import warnings
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 from ..core.route import STRATEGIES, Route
@@ -17,6 +18,8 @@ from ..mission.validate import Finding, validate_bundle
 from ..pipeline import Planned, Stages, checks_for, load_bundle, plan_mission, sprayer_for
 from ..report import PlanReport, comparison_rows, litres_report, sortie_report, turning_rows
 from ..spec import MissionSpec, load_mission
+from ..spec.reader import Reader
+from ..spec.schema import key
 from .render import comparison_table, coverage_table, job_summary, plan_summary, turning_table
 
 __all__ = ["cmd_plan", "cmd_compare", "cmd_export", "cmd_validate", "EXPORTS"]
@@ -52,8 +55,22 @@ def _write_out(out_dir: str, files: dict[str, str]) -> None:
         write_text_atomic(target / name, text)
 
 
+def _with_pass_angle(spec: MissionSpec, value: str | None) -> MissionSpec:
+    """``spec`` with ``--pass-angle`` (degrees or "auto") in place of ``[field] pass_angle_deg``,
+    checked by the key's own schema row."""
+    if value is None:
+        return spec
+    raw: str | float = value
+    try:
+        raw = float(value)
+    except ValueError:
+        pass
+    angle = Reader(spec.source).get({"pass_angle_deg": raw}, key("field", "pass_angle_deg"), "--pass-angle")
+    return replace(spec, field=replace(spec.field, pass_angle_deg=angle))
+
+
 def cmd_plan(args: argparse.Namespace) -> int:
-    spec = load_mission(args.mission)
+    spec = _with_pass_angle(load_mission(args.mission), args.pass_angle)
     method = args.method or spec.planner.method
     t0 = time.perf_counter()
     stages = Stages(spec)
@@ -73,7 +90,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
         planning_time_s=elapsed,
         optimal=optimal,
         warnings=spec.warnings,
+        pass_angle_deg=math.degrees(stages.problem.pass_angle_rad),
+        angle_choice=stages.problem.angle_choice,
     ).to_json()
+    if spec.field.headland_passes and spec.field.holes:
+        report["headland_notes"].append("the holes get no headland rounds of their own (not implemented yet)")
     findings = []
     if planned.bundle is not None and planned.fence is not None:
         findings = validate_bundle(planned.bundle, checks_for(spec))

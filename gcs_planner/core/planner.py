@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections import defaultdict
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
+import shapely
 from shapely.geometry import Polygon
 
 from ..errors import PlanningError
@@ -19,12 +21,26 @@ from .detours import improved_detour
 from .modes import Method
 from .objective import Objective, Scale
 from .obstacles import Blockage, Zone, find_blockages, is_small
+from .pass_angle import AngleChoice, choose_pass_angle
 from .passes import Pass, boustrophedon, generate_passes
 from .search import ClusterChoices, Evaluate, ExactSearch, Option, Search
 from .segments import Line, Segment, area_between_path_and_axis, path_length, sample_path
 from .traditional import shortest_taut_path
+from .vehicle import VehicleLimits
 
-__all__ = ["Problem", "DetourChoice", "Cluster", "PassPath", "Plan", "plan", "side_choices", "ClusterCache", "METHODS"]
+__all__ = [
+    "Problem",
+    "DetourChoice",
+    "Cluster",
+    "PassPath",
+    "Plan",
+    "plan",
+    "pass_lines",
+    "with_auto_angle",
+    "side_choices",
+    "ClusterCache",
+    "METHODS",
+]
 
 METHODS = tuple(Method)
 SIDE_NAMES = {1: "left", -1: "right"}
@@ -42,6 +58,10 @@ class Problem:
     zones: tuple[Zone, ...]
     margin_m: float
     objective: Objective = field(default_factory=Objective)
+    swath_overlap_pct: float = 0.0  # neighbouring swaths overlap by this share of the swath
+    headland_passes: int = 0  # sprayed rounds along the field's edge (core.headland)
+    headland_first: bool = False  # fly them before the passes (default: after)
+    angle_choice: AngleChoice | None = None  # how ``pass_angle_rad`` was chosen, for "auto"
 
     def __post_init__(self) -> None:
         for name in ("spray_radius_m", "turn_radius_m"):
@@ -50,6 +70,41 @@ class Problem:
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
         if not self.margin_m >= 0.0:
             raise ValueError(f"margin_m must be >= 0, got {self.margin_m!r}")
+        if not 0.0 <= self.swath_overlap_pct < 100.0:
+            raise ValueError(f"swath_overlap_pct must be >= 0 and < 100, got {self.swath_overlap_pct!r}")
+        if self.headland_passes < 0:
+            raise ValueError(f"headland_passes must be >= 0, got {self.headland_passes!r}")
+
+    @property
+    def pass_spacing_m(self) -> float:
+        """Distance between neighbouring swath lines: the swath less its overlap (each still sprays 2 r_p)."""
+        return 2.0 * self.spray_radius_m * (1.0 - self.swath_overlap_pct / 100.0)
+
+    @property
+    def headland_inset_m(self) -> float:
+        """How far inside the field's edge the innermost headland pass flies (0 without headland)."""
+        n = self.headland_passes
+        return 0.0 if n == 0 else (n - 0.5) * self.pass_spacing_m
+
+    @property
+    def line_inset_m(self) -> float:
+        """How far inside the pass region's edge the outer swath lines lie: half a swath, or with a
+        headland one spacing (the region's edge is then the innermost round's centre line)."""
+        return self.spray_radius_m if self.headland_passes == 0 else self.pass_spacing_m
+
+    def pass_region(self) -> Polygon:
+        """Where the passes run: the field, or with a headland the field inside its innermost
+        headland pass, so the pass ends (and the pump's switching there) lie on the headland's swath."""
+        if self.headland_passes == 0:
+            return self.field
+        region = self.field.buffer(-self.headland_inset_m, join_style="mitre")
+        parts = [g for g in getattr(region, "geoms", [region]) if isinstance(g, Polygon) and not g.is_empty]
+        if len(parts) != 1:
+            what = "no room for the passes" if not parts else f"the passes {len(parts)} separate areas (a narrow waist)"
+            raise PlanningError(
+                f"{self.headland_passes} headland pass(es) leave {what}: expected fewer", key="[field] headland_passes"
+            )
+        return parts[0]
 
     @property
     def flight_area(self) -> Polygon:
@@ -159,6 +214,35 @@ class _PassCluster:
 ClusterCache = dict[tuple[int, tuple[float, float]], list["_PassCluster"]]
 
 
+def with_auto_angle(problem: Problem, limits: VehicleLimits) -> Problem:
+    """``problem`` at the pass angle with the least estimated flight time (``pass_angle_deg = "auto"``)."""
+    region = shapely.to_wkb(problem.pass_region())
+    choice = _auto_angle(region, 2.0 * problem.spray_radius_m, problem.pass_spacing_m, problem.line_inset_m, limits)
+    return replace(problem, pass_angle_rad=math.radians(choice.angle_deg), angle_choice=choice)
+
+
+@functools.lru_cache(maxsize=16)
+def _auto_angle(
+    region_wkb: bytes, swath_m: float, spacing_m: float, inset_m: float, limits: VehicleLimits
+) -> AngleChoice:
+    """``choose_pass_angle`` once per field and vehicle: every command stage asks the spec again."""
+    region = shapely.from_wkb(region_wkb)
+    assert isinstance(region, Polygon)
+    return choose_pass_angle(region, swath_m, spacing_m, inset_m, limits)
+
+
+def pass_lines(problem: Problem) -> list[Pass]:
+    """The problem's swath lines: in its pass region, ``pass_spacing_m`` apart, the outer ones half a
+    swath inside the field's edge (or one spacing inside the innermost headland pass)."""
+    return generate_passes(
+        problem.pass_region(),
+        problem.pass_angle_rad,
+        2.0 * problem.spray_radius_m,
+        spacing_m=problem.pass_spacing_m,
+        edge_inset_m=problem.line_inset_m,
+    )
+
+
 def plan(
     problem: Problem,
     method: str = "improved",
@@ -177,7 +261,7 @@ def plan(
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     swath = 2.0 * problem.spray_radius_m
     if passes is None:
-        passes = boustrophedon(generate_passes(problem.field, problem.pass_angle_rad, swath))
+        passes = boustrophedon(pass_lines(problem))
     if not passes:
         raise PlanningError("the field yields no pass: is it narrower than the swath?")
     zones = problem.zones
@@ -240,7 +324,7 @@ def side_choices(problem: Problem) -> tuple[list[ClusterChoices], Evaluate]:
     For tests and benchmarks that compare searches on the same instance.
     """
     swath = 2.0 * problem.spray_radius_m
-    passes = boustrophedon(generate_passes(problem.field, problem.pass_angle_rad, swath))
+    passes = boustrophedon(pass_lines(problem))
     by_pass: dict[int, list[Blockage]] = defaultdict(list)
     for b in find_blockages(passes, list(problem.zones)):
         by_pass[b.pass_index].append(b)

@@ -13,11 +13,12 @@ from shapely.prepared import prep
 from ..errors import PlanningError
 from .clearance import ClearanceChecker
 from .dubins import dubins_shortest
+from .headland import Piece, cut, headland_rounds, loop_from, reversed_path
 from .modes import Turning
-from .passes import Pass, fly_lines, generate_passes, lines_of, pass_axes
-from .planner import ClusterCache, Plan, Problem, plan
+from .passes import Pass, fly_lines, lines_of, pass_axes
+from .planner import ClusterCache, Plan, Problem, pass_lines, plan
 from .search import Search
-from .segments import Segment, split_segment
+from .segments import Segment, points_along, sample_path, split_segment
 from .turns import STRATEGIES, line_order, turn_segments, turn_speed_radius
 from .vehicle import VehicleLimits
 
@@ -52,6 +53,7 @@ class Route:
     pass_order: tuple[int, ...]
     home: tuple[float, float]
     limits: VehicleLimits
+    notes: tuple[str, ...] = ()  # what the route leaves out that was asked for (headland rounds)
 
     @property
     def total_length_m(self) -> float:
@@ -114,15 +116,73 @@ def plan_route(
     names = STRATEGIES if turning == "auto" else (turning,)
     fitted, reasons = [], []
     cache: ClusterCache = {}  # the detours of each directed pass, planned once for every strategy
+    headland, notes = _headland(problem, limits.turn_radius_m)
     for name in names:
         try:
-            fitted.append(_route(problem, limits, name, method, search, home, cache))
+            route = _route(problem, limits, name, method, search, home, cache, headland)
+            fitted.append(replace(route, notes=notes + route.notes))
         except _DoesNotFit as exc:
             reasons.append(str(exc) if len(names) == 1 else f"{name}: {exc}")
     if not fitted:
         what = f"the {names[0]} turning strategy does not fit" if len(names) == 1 else "no turning strategy fits"
         raise PlanningError(f"{what}: " + "; ".join(reasons), key="[planner] turning")
     return min(fitted, key=lambda r: r.flight_time_s)
+
+
+def _headland(problem: Problem, rz: float) -> tuple[tuple[Round, ...], tuple[str, ...]]:
+    """The problem's headland rounds as closed loops that stay in the flight area, going round the
+    zones on them (spray off), and notes on the rounds left out (holes get no rounds of their own)."""
+    if problem.headland_passes == 0:
+        return (), ()
+    router = _Router(problem, rz)
+    rounds, notes = headland_rounds(problem.field, problem.headland_passes, problem.pass_spacing_m, rz, router.clear)
+    kept = []
+    for r in rounds:
+        if router.checker.leaves_area(r.segments):
+            notes.append(f"headland round {r.number} leaves the flight area at a corner: not flown")
+            continue
+        try:
+            kept.append((r.number, tuple(_around_zones(router, [(s, True) for s in r.segments]))))
+        except _DoesNotFit as exc:
+            notes.append(f"headland round {r.number}: {exc}: not flown")
+    return tuple(kept), tuple(notes)
+
+
+Round = tuple[int, tuple[Piece, ...]]  # a headland round's number (1 = outermost) and its closed loop
+_MAX_ROUND_DETOURS = 64
+_ROUND_CLEAR_RZ = (1.5, 3.0, 5.0)  # a round leaves off this many turn radii beyond a zone to go round it
+
+
+def _around_zones(router: _Router, loop: list[Piece]) -> list[Piece]:
+    """``loop`` with each stretch near a zone in its way replaced by the router's clear connection
+    round it (spray off): the round resumes on its own line beyond the zone. The stretch left off
+    is the shortest of ``_ROUND_CLEAR_RZ`` that the router finds a way round."""
+    for _ in range(_MAX_ROUND_DETOURS):
+        hit = router.checker.zone_violation([sg for sg, _ in loop])
+        if hit is None or hit.zone_index is None:
+            return loop
+        z = router.checker.zones[hit.zone_index]
+        total = sum(sg.length_m for sg, _ in loop)
+        d = np.arange(0.0, total, 0.25)
+        dist = np.hypot(*(points_along([sg for sg, _ in loop], d) - np.asarray(z.center)).T)
+        far = int(np.argmax(dist))
+        loop = loop_from(loop, float(d[far]))  # start far from the zone: the stretch near it is inside
+        d = (d - d[far]) % total
+        for k, lead in enumerate(_ROUND_CLEAR_RZ):
+            near = d[dist < z.radius_m + lead * router.rz]
+            before, after = cut(loop, 0.0, float(near.min())), cut(loop, float(near.max()), total)
+            if not before or not after:
+                raise _DoesNotFit(f"zone {z.name!r} is in the way of all of it")
+            a, b = before[-1][0], after[0][0]
+            try:
+                way = router.connect((*a.end, a.end_heading_rad), (*b.start, b.start_heading_rad), "round")
+            except _DoesNotFit:
+                if k + 1 == len(_ROUND_CLEAR_RZ):
+                    raise _DoesNotFit(f"no clear way round zone {z.name!r}") from None
+                continue
+            loop = before + [(sg, False) for sg in way] + after
+            break
+    raise _DoesNotFit("too many zones in the way")
 
 
 class _DoesNotFit(Exception):
@@ -146,12 +206,12 @@ def _route(
     search: Search | None,
     home: tuple[float, float] | None,
     cache: ClusterCache | None = None,
+    headland: tuple[Round, ...] = (),
 ) -> Route:
-    swath = 2.0 * problem.spray_radius_m
-    lines = lines_of(generate_passes(problem.field, problem.pass_angle_rad, swath))
+    lines = lines_of(pass_lines(problem))
     if not lines:
         raise PlanningError("the field yields no pass: is it narrower than the swath?")
-    order = line_order(strategy, len(lines), problem.spray_radius_m, limits.turn_radius_m)
+    order = line_order(strategy, len(lines), problem.pass_spacing_m / 2.0, limits.turn_radius_m)
     passes = fly_lines(lines, list(order.order))
     p = plan(problem, method, search, passes, cache)
     _, normal = pass_axes(problem.pass_angle_rad)
@@ -162,12 +222,19 @@ def _route(
     first = p.passes[0]
     start_xy = first.segments[0].start
     home_xy = start_xy if home is None else home
-    if math.dist(home_xy, start_xy) > 1e-9:
-        heading = math.atan2(start_xy[1] - home_xy[1], start_xy[0] - home_xy[0])
-        path = turn_segments((*home_xy, heading), _pose(first.pass_, start_xy), rz)
-        if not router.clear(path):
-            path = router.connect((*home_xy, heading), _pose(first.pass_, start_xy), "transit")
-        out += [RouteSegment(s, v, False, "transit") for s in path]
+    loops = list(headland)
+    round_index = 1 + max(pp.pass_.index for pp in p.passes)  # headland rounds number on after the passes
+    first_pose = _pose(first.pass_, start_xy)
+    skipped: list[str] = []
+    if loops and problem.headland_first:
+        pieces, pose, skipped = _headland_pieces(
+            router, loops, _pose_towards(home_xy, start_xy), round_index, v, home_xy
+        )
+        out += pieces
+    if out:
+        out += [RouteSegment(s, v, False, "turn") for s in router.connect(pose, first_pose, "way to the first pass")]
+    elif math.dist(home_xy, start_xy) > 1e-9:
+        out += [RouteSegment(s, v, False, "transit") for s in _from_home(router, home_xy, first_pose)]
     for i, pp in enumerate(p.passes):
         out += [RouteSegment(s, v, True, "pass", pass_index=pp.pass_.index) for s in pp.segments]
         if i + 1 == len(p.passes):
@@ -184,12 +251,85 @@ def _route(
             path, speed = router.connect(a_pose, b_pose, f"turn after pass {a.index}"), v
         out += [RouteSegment(s, speed, False, "turn") for s in path]
     last = p.passes[-1]
-    back = router.home(last.segments[-1].end, last.pass_, home_xy)
+    end_pose = _pose(last.pass_, last.segments[-1].end)
+    if loops and not problem.headland_first:
+        pieces, end_pose, skipped = _headland_pieces(router, loops[::-1], end_pose, round_index, v)
+        out += pieces
+    back = router.home_from(end_pose, home_xy)
     out += [RouteSegment(s, v, False, "return") for s in back]
     out = _brake_before_slow_pieces(out, limits)
-    route = Route(strategy, p, tuple(out), tuple(pp.pass_.index for pp in p.passes), home_xy, limits)
+    pass_order = tuple(pp.pass_.index for pp in p.passes)
+    route = Route(strategy, p, tuple(out), pass_order, home_xy, limits, tuple(skipped))
     _check_fits(route, problem)
     return route
+
+
+def _pose_towards(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, float, float]:
+    """Point ``a`` heading for ``b``."""
+    return (a[0], a[1], math.atan2(b[1] - a[1], b[0] - a[0]))
+
+
+def _from_home(router: _Router, home_xy: tuple[float, float], pose: tuple[float, float, float]) -> list[Segment]:
+    """Take-off transit: from home, heading for ``pose``'s point, to ``pose``."""
+    path = turn_segments(_pose_towards(home_xy, pose[:2]), pose, router.rz)
+    return path if router.clear(path) else router.connect(_pose_towards(home_xy, pose[:2]), pose, "transit")
+
+
+def _headland_pieces(
+    router: _Router,
+    loops: list[Round],
+    pose: tuple[float, float, float],
+    first_index: int,
+    speed_m_s: float,
+    home_xy: tuple[float, float] | None = None,
+) -> tuple[list[RouteSegment], tuple[float, float, float], list[str]]:
+    """The headland rounds flown one after the other from ``pose`` (from home, at ``home_xy``,
+    when given), each entered where the connection to it is shortest; and the pose they end in.
+
+    Each round is sprayed as its own pass (index ``first_index`` + its position); the connections,
+    and the ways round zones on a round, are turns (pump off) planned by the router, so they clear
+    every zone. A round with no clear way onto it is left out (and said so in the notes returned).
+    """
+    out: list[RouteSegment] = []
+    notes: list[str] = []
+    for k, (number, loop) in enumerate(loops):
+        flown = _entry(loop, pose, router.rz)
+        first, last = flown[0][0], flown[-1][0]
+        start = (*first.start, first.start_heading_rad)
+        try:
+            if not out and home_xy is not None:
+                way = _from_home(router, home_xy, start) if math.dist(home_xy, start[:2]) > 1e-9 else []
+            else:
+                way = router.connect(pose, start, "headland")
+        except _DoesNotFit:
+            notes.append(f"headland round {number}: no clear way onto it from the route: not flown")
+            continue
+        kind = "transit" if not out and home_xy is not None else "turn"
+        out += [RouteSegment(s, speed_m_s, False, kind) for s in way]
+        out += [
+            RouteSegment(s, speed_m_s, True, "pass", pass_index=first_index + k)
+            if sprayed
+            else RouteSegment(s, speed_m_s, False, "turn")
+            for s, sprayed in flown
+        ]
+        pose = (*last.end, last.end_heading_rad)
+    return out, pose, notes
+
+
+def _entry(loop: tuple[Piece, ...], pose: tuple[float, float, float], rz: float) -> list[Piece]:
+    """``loop`` (either way round) from the point where the Dubins path from ``pose`` to it is
+    shortest, among the point nearest to ``pose`` and points up to 8 turn radii on from it."""
+    best: list[Piece] = []
+    best_len = math.inf
+    for way in (list(loop), reversed_path(loop)):
+        near = LineString(sample_path([sg for sg, _ in way], 0.05)).project(Point(pose[:2]))
+        for j in range(9):
+            flown = loop_from(way, near + j * rz)
+            s0 = flown[0][0]
+            length = dubins_shortest(pose, (*s0.start, s0.start_heading_rad), rz).length_m
+            if length < best_len - 1e-9:
+                best, best_len = flown, length
+    return best
 
 
 def _brake_before_slow_pieces(out: list[RouteSegment], limits: VehicleLimits) -> list[RouteSegment]:
@@ -305,9 +445,12 @@ class _Router:
 
     def home(self, from_xy: tuple[float, float], last: Pass, home: tuple[float, float]) -> list[Segment]:
         """Back home from the end of the last pass (any arrival heading)."""
-        if math.dist(from_xy, home) < 1e-9:
+        return self.home_from(_pose(last, from_xy), home)
+
+    def home_from(self, start: tuple[float, float, float], home: tuple[float, float]) -> list[Segment]:
+        """Back home from pose ``start`` (any arrival heading)."""
+        if math.dist(start[:2], home) < 1e-9:
             return []
-        start = _pose(last, from_xy)
         direct = self._leg(start, home)
         if self.clear(direct):
             return direct
@@ -336,9 +479,10 @@ def _check_fits(route: Route, problem: Problem) -> None:
     outside = [r.kind for r in route.segments if checker.leaves_area([r.segment])]
     if outside:
         raise _DoesNotFit(f"the {outside[0]} leaves the flight area (field + margin)")
+    planned = {pp.pass_.index for pp in route.plan.passes}
     for r in route.segments:
-        if r.kind == "pass":
-            continue  # the detours were checked when they were planned
+        if r.kind == "pass" and r.pass_index in planned:
+            continue  # the detours were checked when they were planned (headland rounds are checked here)
         hit = checker.zone_violation([r.segment])
         if hit is not None and hit.zone_index is not None:
             raise _DoesNotFit(f"a {r.kind} enters zone {problem.zones[hit.zone_index].name!r}")
