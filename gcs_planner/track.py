@@ -3,19 +3,39 @@
 from __future__ import annotations
 
 import csv
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import shapely
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
 
-from .core.coverage import measure_coverage, target_area
+from .core.coverage import footprint, footprints, target_area
 from .core.obstacles import Zone
 from .core.segments import Line
+from .core.sorties import SortieJob
 from .errors import InputError
 
-__all__ = ["Track", "ZoneClearance", "flown_clearance", "read_track", "track_summary", "zone_clearance"]
+__all__ = [
+    "FlownCover",
+    "Seam",
+    "job_seams",
+    "planned_swaths",
+    "seam_cover",
+    "Track",
+    "ZoneClearance",
+    "boom_swath",
+    "flown_clearance",
+    "flown_cover",
+    "read_track",
+    "sortie_runs",
+    "track_summary",
+    "zone_clearance",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,6 +75,157 @@ def read_track(path: str | Path) -> Track:
     return Track(arr[:, 0], arr[:, 1:3], arr[:, 3], arr[:, 4], arr[:, 5] > 0.5)
 
 
+def boom_swath(xy: np.ndarray, spraying: np.ndarray, spray_radius_m: float) -> BaseGeometry:
+    """The ground the boom (2 r_p wide, square to the track) sweeps while spraying, from track points.
+
+    Between two consecutive spraying points the boom moves from one position to the next: the
+    swath is the quadrilateral joining the two boom positions. (Flat-ended rectangles per step, as
+    for planned lines, would leave a wedge of r_p^2 x turn / 2 on the outside of every bend:
+    ``r_p^2 / 2`` per radian of turn flown, however fine the track.) The heading at a point is the
+    direction between its neighbours; a point where the vehicle hovers keeps the last heading.
+    """
+    pts = np.asarray(xy, dtype=float).reshape(-1, 2)
+    on = np.asarray(spraying, dtype=bool).reshape(-1)
+    if len(pts) < 2:
+        return Polygon()
+    d = np.zeros_like(pts)
+    d[1:-1] = pts[2:] - pts[:-2]
+    d[0], d[-1] = pts[1] - pts[0], pts[-1] - pts[-2]
+    moving = np.hypot(d[:, 0], d[:, 1]) > 1e-6
+    last = np.where(moving, np.arange(len(pts)), 0)
+    np.maximum.accumulate(last, out=last)
+    h = np.arctan2(d[last, 1], d[last, 0])
+    n = np.column_stack((-np.sin(h), np.cos(h))) * spray_radius_m
+    left, right = pts + n, pts - n
+    step = np.flatnonzero(on[1:] & on[:-1])
+    if not len(step):
+        return Polygon()
+    rings = np.stack([left[step], left[step + 1], right[step + 1], right[step]], axis=1)
+    quads = shapely.polygons(rings)
+    bad = ~shapely.is_valid(quads)
+    if bad.any():  # the boom's inner end went backwards (a turn tighter than r_p): the swept triangles
+        quads[bad] = shapely.make_valid(quads[bad])
+    return shapely.union_all(quads[shapely.area(quads) > 0])
+
+
+def sortie_runs(track: Track) -> list[slice]:
+    """The track cut into flights: each from a take-off to the landing after it."""
+    up = track.alt_m > 0.05
+    if not up.any():
+        return []
+    edges = np.flatnonzero(np.diff(up.astype(np.int8)))
+    starts = [0] + list(edges + 1)
+    out = []
+    for a, b in zip(starts, starts[1:] + [len(up)]):
+        if up[a:b].any():
+            out.append(slice(max(0, a - 1), min(len(up), b + 1)))
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class FlownCover:
+    """The flown swath against the target: covered and twice-sprayed areas, per flight and in all."""
+
+    target_m2: float
+    covered_m2: float
+    flights: tuple[BaseGeometry, ...]  # each flight's swath on the target
+    between_flights_m2: float  # target sprayed by two flights (a double dose across a breakpoint)
+
+    @property
+    def coverage_pct(self) -> float:
+        return 100.0 * self.covered_m2 / self.target_m2 if self.target_m2 > 0 else 0.0
+
+    @property
+    def skip_area_m2(self) -> float:
+        return max(0.0, self.target_m2 - self.covered_m2)
+
+
+def flown_cover(track: Track, spec: Any) -> FlownCover:
+    """Coverage of the flown track (every flight, union) over the field less zones and holes."""
+    problem = spec.problem()
+    target = target_area(problem.field, problem.zones, spec.hole_polygons())
+    xy = spec.frame().to_local(track.latlon)
+    flights = []
+    for run in sortie_runs(track) or [slice(0, len(xy))]:
+        swath = boom_swath(xy[run], track.spraying[run], problem.spray_radius_m)
+        flights.append(shapely.intersection(swath, target) if not swath.is_empty else Polygon())
+    union = shapely.union_all(flights) if flights else Polygon()
+    covered = float(union.area)
+    return FlownCover(float(target.area), covered, tuple(flights), float(sum(f.area for f in flights)) - covered)
+
+
+@dataclass(frozen=True, slots=True)
+class Seam:
+    """A breakpoint between flight ``flight`` and the next, inside a pass, and the pass's strip
+    around it (``reach_m`` either way): what no flight sprayed, and what both sprayed."""
+
+    flight: int  # from 0: the flight that ends here
+    x_m: float
+    y_m: float
+    skipped_m2: float
+    twice_m2: float
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "flight": self.flight,
+            "x_m": round(self.x_m, 2),
+            "y_m": round(self.y_m, 2),
+            "skipped_m2": round(self.skipped_m2, 4),
+            "twice_m2": round(self.twice_m2, 4),
+        }
+
+
+def job_seams(job: SortieJob) -> list[tuple[int, tuple[float, float], tuple[float, float]]]:
+    """Each breakpoint inside a pass: (the sortie that ends there, from 0; the point; the pass's
+    direction), where a sortie's spray stops and the next one's starts (pass ends are no seams)."""
+    out = []
+    s = job.sorties
+    for k in range(len(s) - 1):
+        if abs(s[k].work_m[1] - s[k + 1].work_m[0]) > 1e-6:
+            continue  # the next sortie starts at the next pass
+        last = [r.segment for r in s[k].route.segments if r.spraying][-1]
+        if not isinstance(last, Line):
+            continue
+        (x0, y0), (x1, y1) = last.start, last.end
+        n = math.hypot(x1 - x0, y1 - y0)
+        out.append((k, (x1, y1), ((x1 - x0) / n, (y1 - y0) / n)))
+    return out
+
+
+def planned_swaths(job: SortieJob, spray_radius_m: float) -> list[BaseGeometry]:
+    """Each sortie's planned swath (the coverage module's exact footprints of its spraying pieces)."""
+    out = []
+    for s in job.sorties:
+        pieces = [r.segment for r in s.route.segments if r.spraying and r.segment.length_m > 1e-9]
+        out.append(shapely.union_all(footprints(pieces, spray_radius_m)) if pieces else Polygon())
+    return out
+
+
+def seam_cover(
+    swaths: Sequence[BaseGeometry],
+    seams: Sequence[tuple[int, tuple[float, float], tuple[float, float]]],
+    target: BaseGeometry,
+    spray_radius_m: float,
+    reach_m: float = 10.0,
+) -> list[Seam]:
+    """At each seam (``job_seams``), the pass's strip within ``reach_m`` of the breakpoint on the
+    target: the area none of ``swaths`` (one per flight, in order) covers, and the area both the
+    flight ending there and the next one cover."""
+    everything = shapely.union_all(list(swaths)) if len(swaths) else Polygon()
+    out = []
+    for k, (x, y), (ux, uy) in seams:
+        line = Line((x - reach_m * ux, y - reach_m * uy), (x + reach_m * ux, y + reach_m * uy))
+        strip = shapely.intersection(footprint(line, spray_radius_m), target)
+        skipped = shapely.difference(strip, everything).area
+        twice = (
+            shapely.intersection(shapely.intersection(strip, swaths[k]), swaths[k + 1]).area
+            if k + 1 < len(swaths)
+            else 0.0
+        )
+        out.append(Seam(k, x, y, float(skipped), float(twice)))
+    return out
+
+
 def track_summary(track: Track, spec: Any = None) -> dict[str, Any]:
     """Flown length and time, and the sprayed length; coverage when a mission spec gives the field."""
     out: dict[str, Any] = {"flown_length_m": 0.0, "flight_time_s": 0.0, "sprayed_length_m": 0.0, "coverage_pct": None}
@@ -67,15 +238,12 @@ def track_summary(track: Track, spec: Any = None) -> dict[str, Any]:
     out["flight_time_s"] = float(track.t_s[moving[-1]] - track.t_s[moving[0]]) if len(moving) else 0.0
     both = track.spraying[1:] & track.spraying[:-1]
     out["sprayed_length_m"] = float(step[both].sum())
-    # true coverage of what was flown: the swath along each spraying step of the track
-    problem = spec.problem()
-    target = target_area(problem.field, problem.zones, spec.hole_polygons())
-    keep = np.flatnonzero(both & (step > 1e-6))
-    pieces = [(0, Line((float(xy[i, 0]), float(xy[i, 1])), (float(xy[i + 1, 0]), float(xy[i + 1, 1])))) for i in keep]
-    if pieces:
-        cov = measure_coverage(problem.field, target, pieces, problem.spray_radius_m)
+    if both.any():  # true coverage of what was flown: the boom's swath along the track
+        cov = flown_cover(track, spec)
         out["coverage_pct"] = cov.coverage_pct
         out["skip_area_m2"] = cov.skip_area_m2
+        out["covered_ha"] = cov.covered_m2 / 10_000.0
+        out["twice_between_flights_m2"] = cov.between_flights_m2
     return out
 
 
@@ -133,11 +301,29 @@ def flown_clearance(xy: np.ndarray, t_s: np.ndarray, zones: Sequence[Zone]) -> l
     return out
 
 
-def zone_clearance(track: Track, spec: Any) -> list[ZoneClearance]:
+def zone_clearance(track: Track, spec: Any, *, above: bool = False) -> list[ZoneClearance]:
     """Flown clearance from each of the mission's zones: obstacle radius + safety distance, *without*
-    the tracking margin or the corner allowance, so that a clearance >= ``tracking_margin_m`` is the requirement."""
+    the tracking margin or the corner allowance, so that a clearance >= ``tracking_margin_m`` is the requirement.
+
+    Measured on the track flown at the mission's altitude (up to 1 m above it); ``above=True``
+    measures the rest instead (a failsafe RTL climbs to RTL_ALT and flies straight home over the
+    zones), which only obstacles lower than that altitude allow.
+    """
     frame = spec.frame()
     if frame is None or len(track.t_s) == 0:
         return []
     bare = replace(spec, vehicle=replace(spec.vehicle, tracking_margin_m=0.0, corner_allowance_m=0.0))
-    return flown_clearance(frame.to_local(track.latlon), track.t_s, bare.zones())
+    zones = bare.zones()
+    xy = frame.to_local(track.latlon)
+    high = track.alt_m > spec.vehicle.altitude_m + 1.0
+    keep = high if above else ~high
+    edges = np.flatnonzero(np.diff(keep.astype(np.int8))) + 1
+    runs = [r for r in np.split(np.arange(len(keep)), edges) if len(r) and keep[r[0]]]
+    if not runs or not zones:
+        return []
+    best: dict[str, ZoneClearance] = {}
+    for r in runs:
+        for c in flown_clearance(xy[r], track.t_s[r], zones):
+            if c.zone not in best or c.clearance_m < best[c.zone].clearance_m:
+                best[c.zone] = c
+    return [best[z.name] for z in zones if z.name in best]

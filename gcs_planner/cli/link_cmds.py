@@ -96,6 +96,9 @@ def add_link_commands(sub: Any) -> None:
     f.add_argument("--track", metavar="FILE.csv", help="keep the simulator's flown track here")
     f.add_argument("--force", action="store_true", help="fly even when validation finds problems")
     f.set_defaults(run=cmd_fly)
+    from .monitor import add_monitor_command
+
+    add_monitor_command(sub, _link_args)
 
 
 def _sim_args(s: argparse.ArgumentParser) -> None:
@@ -345,111 +348,157 @@ def cmd_sim(args: argparse.Namespace) -> int:
 
 @_json_errors
 def cmd_fly(args: argparse.Namespace) -> int:
-    from ..mavlink.commands import start_mission, wait_mission_end
+    from ..mavlink.commands import start_mission
     from ..mavlink.sim.runner import SimConfig, SimVehicle, free_udp_port
-    from ..pipeline import Stages, checks_for
+    from ..pipeline import checks_for
     from ..spec import load_mission
     from ..track import read_track, track_summary, zone_clearance
+    from .monitor import job_plan, planned_flights
+    from .progress import ProgressOutput, Tracker, follow
 
     spec = load_mission(args.mission)
-    stages = Stages(spec)
-    planned = stages.plan()
-    if planned.bundle is None:
-        raise InputError(spec.source, "[mission] origin", "missing (needed to build the mission items)")
-    checks = checks_for(spec)
-    job = stages.sorties(planned.route)
     # a job split into sorties flies every sortie in turn (refilled at the refill point between)
-    flights = (
-        [(m.name, m.bundle, m.sortie.flight_time_s) for m in stages.sortie_missions(job) if m.bundle is not None]
-        if job is not None
-        else [("mission", planned.bundle, planned.route.flight_time_s)]
-    )
+    flights, split, planned = planned_flights(spec)
+    checks = checks_for(spec)
     for name, b, _ in flights:
-        _validated(b, checks, f"{args.mission} {name}" if job is not None else args.mission, args.force)
+        _validated(b, checks, f"{args.mission} {name}" if split else args.mission, args.force)
     bundle = flights[0][1]
     sim = None
     track = args.track or str(Path(tempfile.mkdtemp(prefix="gcs-plan-")) / "track.csv")
     if args.port == "sim":
         port = free_udp_port()
         limits = spec.vehicle.limits()
+        app = spec.application()
+        v = spec.vehicle
         cfg = SimConfig(
             autopilot=bundle.profile.name,
             home=(bundle.home_lat_deg, bundle.home_lon_deg, bundle.home_alt_m),
+            mission_capacity=spec.profile().mission_capacity,  # the file's [mission] limits, or the profile's
             speed_m_s=limits.speed_m_s,
             max_lateral_accel_m_s2=limits.max_lateral_accel_m_s2,
             speedup=args.speedup,
             track_path=track,
             boot_s=0.0,
-            spray_on_pwm=spec.vehicle.spray.on_pwm,
-            pump_latency_s=spec.vehicle.pump_latency_s,
+            spray_on_pwm=v.spray.on_pwm,
+            pump_latency_s=v.pump_latency_s,
+            tank_l=v.tank_l,
+            battery_min=v.flight_time_min,
+            litres_per_m=app.litres(1.0) if app is not None else 0.0,
+            flow_with_speed=v.spray.kind == "sprayer",
         )
         sim = SimVehicle(f"udpin:127.0.0.1:{port}", cfg).start()
         args = replace_ns(args, port=f"udpout:127.0.0.1:{port}", attempts=3)
     else:
         args = replace_ns(args, attempts=3)
+    tracker = Tracker(job_plan(spec, [b for _, b, _ in flights], split))
+    out = ProgressOutput.auto(sys.stderr, args.json)
     sorties_flown: list[str] = []
+    ended_early: list[dict[str, Any]] = []
     verified = True
     try:
         with _on_vehicle(args) as (link, vehicle):
             _check_at_home(link, vehicle, bundle)
-            for name, b, flight_time_s in flights:
+            for k, (name, b, flight_time_s) in enumerate(flights):
                 reports = _upload(args, b, link, vehicle)
                 verified = verified and all(r.verified for r in reports)
+                tracker.start_mission(k)
                 start_mission(link, vehicle)
                 # wall time to wait: the planned flight (faster in the simulator), with room for climb,
                 # landing and ArduCopter's pace on densified arcs (each short leg starts and ends near
                 # rest: the paper mission flies in 4.4 times its planned time on SITL)
                 pace = args.speedup if sim is not None else 1.0
-                wait_mission_end(link, vehicle, timeout_s=60.0 + 8.0 * flight_time_s / pace)
+                outcome = follow(link, vehicle, tracker, out, 60.0 + 8.0 * flight_time_s / pace)
                 sorties_flown.append(name)
+                if not outcome.completed:
+                    why = outcome.texts[-1] if outcome.texts else "the vehicle disarmed before the mission's end"
+                    ended_early.append({"mission": name, "last_item": outcome.last_item, "reason": why})
     finally:
         if sim is not None:
             sim.stop()
     summary: dict[str, Any] = {
         "ok": True,
+        "complete": not ended_early,  # every mission flown to its last item (no failsafe RTL)
         "verified": verified,
         "items": {r.mission_type: r.items for r in reports},  # of the last mission flown
         "flown": sorties_flown,
+        "ended_early": ended_early,
     }
     if sim is not None and Path(track).exists():
         flown = read_track(track)
         summary.update(track_summary(flown, spec))
         summary["zone_clearance"] = [c.to_json() for c in zone_clearance(flown, spec)]
+        # a failsafe RTL climbs to RTL_ALT (15 m) and flies straight home: the zones it passes over
+        summary["rtl_over_zones"] = [c.zone for c in zone_clearance(flown, spec, above=True) if c.clearance_m < 0]
         summary["track"] = track
+        summary.update(_flown_litres(sim, summary, spec))
     if args.json:
         print(json.dumps(summary))
     else:
-        where = "the built-in simulated autopilot" if sim is not None else args.port
-        route = planned.route
-        print(f"{args.mission}: {bundle.profile.name} mission flown on {where}")
-        print(
-            f"planned          {route.total_length_m:.1f} m, about {route.flight_time_s:.1f} s, "
-            f"coverage {planned.coverage.coverage_pct:.1f} %"
-        )
-        print(f"uploaded and verified: {', '.join(f'{k} {v}' for k, v in summary['items'].items())} items")
-        if len(sorties_flown) > 1:
-            print(
-                f"sorties          {len(sorties_flown)} flown in turn, each uploaded and verified "
-                f"({sorties_flown[0]} ... {sorties_flown[-1]})"
-            )
-        if "flown_length_m" in summary:
-            print(
-                f"flown            {summary['flown_length_m']:.1f} m in {summary['flight_time_s']:.1f} s "
-                f"(simulated), spraying {summary['sprayed_length_m']:.1f} m"
-            )
-            if summary.get("coverage_pct") is not None:
-                print(f"coverage         {summary['coverage_pct']:.1f} % of the target (from the flown track)")
-            if summary.get("zone_clearance"):
-                margin = spec.vehicle.tracking_margin_m
-                print(f"flown clearance per zone (needs >= {margin:g} m, the tracking margin):")
-                for c in summary["zone_clearance"]:
-                    flag = "" if c["clearance_m"] >= margin else "  BELOW THE MARGIN"
-                    print(
-                        f"  {c['zone']:<8} {c['clearance_m']:+.3f} m at ({c['x_m']:.2f}, {c['y_m']:.2f}) "
-                        f"t={c['t_s']:.1f} s{flag}"
-                    )
-            print(f"track            {track}")
+        _print_flight(args, spec, planned, bundle, sim is not None, summary, track)
     return EXIT_OK
+
+
+def _flown_litres(sim: Any, summary: dict[str, Any], spec: Any) -> dict[str, Any]:
+    """Litres the simulated pump sprayed, and per hectare of the target the flown swath covered."""
+    if spec.application() is None:
+        return {}
+    litres = float(sim.flight.sprayed_l)
+    ha = summary.get("covered_ha")
+    return {
+        "sprayed_l": round(litres, 3),
+        "flown_l_ha": round(litres / ha, 3) if ha else None,
+        "planned_l_ha": spec.spray.rate_l_ha,
+    }
+
+
+def _print_flight(
+    args: argparse.Namespace, spec: Any, planned: Any, bundle: Any, simulated: bool, summary: dict[str, Any], track: str
+) -> None:
+    sorties_flown = summary["flown"]
+    where = "the built-in simulated autopilot" if simulated else args.port
+    route = planned.route
+    print(f"{args.mission}: {bundle.profile.name} mission flown on {where}")
+    print(
+        f"planned          {route.total_length_m:.1f} m, about {route.flight_time_s:.1f} s, "
+        f"coverage {planned.coverage.coverage_pct:.1f} %"
+    )
+    print(f"uploaded and verified: {', '.join(f'{k} {v}' for k, v in summary['items'].items())} items")
+    if len(sorties_flown) > 1:
+        print(
+            f"sorties          {len(sorties_flown)} flown in turn, each uploaded and verified "
+            f"({sorties_flown[0]} ... {sorties_flown[-1]})"
+        )
+    for e in summary["ended_early"]:
+        print(f"ENDED EARLY      {e['mission']} at item {e['last_item']}: {e['reason']}")
+    if "flown_length_m" in summary:
+        print(
+            f"flown            {summary['flown_length_m']:.1f} m in {summary['flight_time_s']:.1f} s "
+            f"(simulated), spraying {summary['sprayed_length_m']:.1f} m"
+        )
+        if summary.get("coverage_pct") is not None:
+            print(f"coverage         {summary['coverage_pct']:.1f} % of the target (from the flown track)")
+        if summary.get("sprayed_l") is not None:
+            lha = summary.get("flown_l_ha")
+            print(
+                f"litres           {summary['sprayed_l']:.2f} L sprayed"
+                + (f", {lha:.2f} L/ha over the covered target" if lha else "")
+                + f" (planned {summary['planned_l_ha']:g} L/ha)"
+            )
+        if summary.get("rtl_over_zones"):
+            print(
+                f"RTL over zones   {', '.join(summary['rtl_over_zones'])} at RTL_ALT 15 m "
+                "(a failsafe flies straight home: only obstacles lower than that let it)"
+            )
+        if summary.get("zone_clearance"):
+            margin = spec.vehicle.tracking_margin_m
+            print(f"flown clearance per zone (needs >= {margin:g} m, the tracking margin):")
+            for c in summary["zone_clearance"]:
+                flag = "" if c["clearance_m"] >= margin else "  BELOW THE MARGIN"
+                print(
+                    f"  {c['zone']:<8} {c['clearance_m']:+.3f} m at ({c['x_m']:.2f}, {c['y_m']:.2f}) "
+                    f"t={c['t_s']:.1f} s{flag}"
+                )
+        print(f"track            {track}")
 
 
 MAX_HOME_OFFSET_M = 50.0

@@ -9,6 +9,10 @@ within WPNAV_RADIUS of the corner, below both legs' speeds and within the corner
 waypoint counts as reached half way through that blend. Legs too short to reach the commanded
 speed are flown slower, as on the real vehicle (about 0.5 m/s on a 2 m arc densified at 0.1 m).
 The vehicle chases that target with a lag, which cuts a few centimetres further inside.
+
+It also carries a spray tank and a battery: the tank empties at the planned flow while the pump is
+on (rate x swath x ground speed / 10,000 L/s, as ``core.sorties.Application``), the battery drains
+with the time in the air, and either running out turns it home (RTL) with a warning STATUSTEXT.
 """
 
 from __future__ import annotations
@@ -22,12 +26,31 @@ from ...geo import LocalFrame
 from ...mission.items import Cmd, MissionItem
 from .scurve import Leg, Limits, jerk_ramp_s
 
-__all__ = ["FlightModel", "TrackPoint", "NAV_COMMANDS"]
+__all__ = ["FlightModel", "TrackPoint", "NAV_COMMANDS", "pump_switch", "RTL_MODE"]
 
 NAV_COMMANDS = frozenset(
     {Cmd.NAV_TAKEOFF, Cmd.NAV_WAYPOINT, Cmd.NAV_ARC_WAYPOINT, Cmd.NAV_LAND, Cmd.NAV_RETURN_TO_LAUNCH}
 )
 _STEP_S = 0.01  # the model's own time step (ArduCopter runs its waypoint controller at 100-400 Hz)
+RTL_MODE = 6  # ArduCopter's custom mode number of RTL
+
+
+def pump_switch(it: MissionItem, on_pwm: int) -> bool | None:
+    """What a pump item commands (True on, False off), or None for any other item.
+
+    DO_SPRAYER param1 (ArduPilot), DO_SET_SERVO to the pump's on PWM, DO_SET_RELAY param2, and PX4's
+    DO_SET_ACTUATOR (the pump's actuator at +1; the others NaN).
+    """
+    c = it.command
+    if c == Cmd.DO_SPRAYER:
+        return it.param1 > 0
+    if c == Cmd.DO_SET_SERVO:
+        return int(it.param2) == on_pwm
+    if c == Cmd.DO_SET_RELAY:
+        return it.param2 > 0
+    if c == Cmd.DO_SET_ACTUATOR:
+        return any(p > 0 for p in (it.param1, it.param2, it.param3, it.param4) if not math.isnan(p))
+    return None
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,6 +89,19 @@ class FlightModel:
     climb_m_s: float = 2.0
     spray_on_pwm: int = 1900
     pump_latency_s: float = 0.0  # spray reaches the ground this long after the command
+    # Tank and battery (None: unlimited). Flow while spraying: litres_per_m x ground speed (the
+    # ArduPilot sprayer scales its pump with ground speed), or x the commanded speed for a plain
+    # servo or relay pump (flow_with_speed False).
+    litres_per_m: float = 0.0
+    flow_with_speed: bool = True
+    tank_l: float | None = None
+    battery_s: float | None = None
+    tank_left_l: float = 0.0
+    battery_left_s: float = 0.0
+    sprayed_l: float = 0.0  # every litre sprayed since the model was made (all sorties)
+    rtl_reason: str | None = None  # why it left the mission for home (None: it did not)
+    texts: list[str] = field(default_factory=list)  # STATUSTEXT warnings not yet sent
+    rtl_alt_m: float = 15.0  # RTL_ALT 1500 cm
     x: float = 0.0
     y: float = 0.0
     alt: float = 0.0
@@ -80,6 +116,7 @@ class FlightModel:
     reached: list[int] = field(default_factory=list)
     track: list[TrackPoint] = field(default_factory=list)
     items: list[MissionItem] = field(default_factory=list)
+    _warned: set[str] = field(default_factory=set)
     _pump: list[tuple[float, bool]] = field(default_factory=list)  # commanded switches not yet effective
     _prev: Leg | None = None  # the leg before, still braking into the corner
     _this: Leg | None = None
@@ -95,12 +132,40 @@ class FlightModel:
         a = self.wp_accel_c_m_s2 if self.wp_accel_c_m_s2 > 0 else 2.0 * self.wp_accel_m_s2
         return min(a, self.max_lateral_accel_m_s2)
 
+    def __post_init__(self) -> None:
+        self.refill()
+
+    def refill(self) -> None:
+        """A full tank and a fresh battery (the ground crew, between sorties)."""
+        self.tank_left_l = self.tank_l if self.tank_l is not None else 0.0
+        self.battery_left_s = self.battery_s if self.battery_s is not None else 0.0
+
     def load(self, items: list[MissionItem], first: int) -> None:
         self.items, self.current = items, first
         self.reached.clear()
         self._prev = self._this = self._next = None
         self._next_index = None
         self._vel, self._acc = np.zeros(2), np.zeros(2)
+        self.rtl_reason = None
+        self._descending = False
+        self._warned.clear()
+
+    def return_to_launch(self, reason: str) -> None:
+        """Leave the mission for home (RTL): pump off, climb to ``rtl_alt_m``, straight back, land,
+        disarm. On the mission's own way home (its last RTL or LAND) only the warning is sent."""
+        if self.rtl_reason is not None or not self.running or self.landed:
+            return
+        if self._homeward():
+            if reason not in self._warned:
+                self._warned.add(reason)
+                self.texts.append(f"{reason} on the way home")
+            return
+        self.rtl_reason = reason
+        self.texts.append(f"{reason}: RTL")
+        self._pump.append((self.t + self.pump_latency_s, False))
+        self._prev = self._this = self._next = None
+        self._next_index = None
+        self._descending = False
 
     def _local(self, it: MissionItem) -> tuple[float, float]:
         x, y = self.frame.to_local(np.array([[it.lat_deg, it.lon_deg]]))[0]
@@ -118,13 +183,36 @@ class FlightModel:
                 self.spraying = self._pump.pop(0)[1]
             if self.running:
                 self._h = h
+                xa, ya = self.x, self.y
                 self._fly(h)
+                self._use(h, math.hypot(self.x - xa, self.y - ya))
         if dt > 0:
             moved = math.hypot(self.x - x0, self.y - y0)
             self.ground_speed_m_s = math.hypot(moved, self.alt - alt0) / dt
             if moved > 1e-9:
                 self.heading = math.atan2(self.y - y0, self.x - x0)
         self.track.append(TrackPoint(self.t, self.x, self.y, self.alt, self.ground_speed_m_s, self.spraying))
+
+    def _homeward(self) -> bool:
+        """Flying the mission's last item, an RTL or a LAND."""
+        last = self.current >= len(self.items) - 1
+        return last and bool(self.items) and self.items[-1].command in (Cmd.NAV_RETURN_TO_LAUNCH, Cmd.NAV_LAND)
+
+    def _use(self, h: float, moved_m: float) -> None:
+        """Spray from the tank and drain the battery over one step; RTL when either runs out."""
+        if self.spraying and self.litres_per_m > 0:
+            litres = self.litres_per_m * (moved_m if self.flow_with_speed else self.speed_m_s * h)
+            if self.tank_l is not None:
+                litres = min(litres, self.tank_left_l)
+                self.tank_left_l -= litres
+            self.sprayed_l += litres
+            if self.tank_l is not None and self.tank_left_l <= 1e-9:
+                self.spraying = False  # the pump runs dry
+                self.return_to_launch("tank empty")
+        if self.battery_s is not None and not self.landed:
+            self.battery_left_s -= h
+            if self.battery_left_s <= 0:
+                self.return_to_launch("battery empty")
 
     # -- the mission sequence -------------------------------------------------------------------
     def _nav_after(self, index: int) -> int | None:
@@ -146,18 +234,20 @@ class FlightModel:
             self.running = False
 
     def _do(self, it: MissionItem) -> None:
-        c = it.command
-        if c == Cmd.DO_CHANGE_SPEED and it.param2 > 0:
+        if it.command == Cmd.DO_CHANGE_SPEED and it.param2 > 0:
             self.speed_m_s = it.param2  # for the legs planned from now on
-        elif c in (Cmd.DO_SPRAYER, Cmd.DO_SET_SERVO, Cmd.DO_SET_RELAY):
-            on = (
-                it.param1 > 0
-                if c == Cmd.DO_SPRAYER
-                else (int(it.param2) == self.spray_on_pwm if c == Cmd.DO_SET_SERVO else it.param2 > 0)
-            )
+            return
+        on = pump_switch(it, self.spray_on_pwm)
+        if on is not None:
             self._pump.append((self.t + self.pump_latency_s, on))
 
     def _fly(self, h: float) -> None:
+        if self.rtl_reason is not None:
+            if self._this is None and not self._descending and self.alt < self.rtl_alt_m - 1e-6:
+                self._vertical(self.rtl_alt_m, h)  # ArduCopter climbs to RTL_ALT before it turns home
+            elif self._descend_at((0.0, 0.0), h):
+                self.running = False
+            return
         if self.current < len(self.items) and self.items[self.current].command not in NAV_COMMANDS:
             self._do(self.items[self.current])  # DO commands before the first navigation item
             self.reached.append(self.current)
@@ -179,18 +269,24 @@ class FlightModel:
             if self._this is None or self._advance(h):
                 self._corner_passed()
         else:  # RTL, LAND: to the point, stop, descend
-            if self._this is None and not self._descending:
-                if c == Cmd.NAV_RETURN_TO_LAUNCH:
-                    target = (0.0, 0.0)
-                else:  # a LAND without a position lands where the vehicle is
-                    target = (self.x, self.y) if it.x == 0 and it.y == 0 else self._local(it)
-                self._this = self._leg_to(self.current, (self.x, self.y), target)
-                self._descending = self._this is None
-            if not self._descending and self._advance(h):
-                self._this, self._descending = None, True
-            if self._descending and self._vertical(0.0, h):
-                self.landed, self.armed, self.spraying, self._descending = True, False, False, False
+            if c == Cmd.NAV_RETURN_TO_LAUNCH:
+                target = (0.0, 0.0)
+            else:  # a LAND without a position lands where the vehicle is
+                target = (self.x, self.y) if it.x == 0 and it.y == 0 else self._local(it)
+            if self._descend_at(target, h):
                 self._complete()
+
+    def _descend_at(self, target: tuple[float, float], h: float) -> bool:
+        """Fly to ``target`` (once), stop, descend and disarm; True once landed."""
+        if self._this is None and not self._descending:
+            self._this = self._leg_to(self.current, (self.x, self.y), target, straight=True)
+            self._descending = self._this is None
+        if not self._descending and self._advance(h):
+            self._this, self._descending = None, True
+        if self._descending and self._vertical(0.0, h):
+            self.landed, self.armed, self.spraying, self._descending = True, False, False, False
+            return True
+        return False
 
     def _vertical(self, target_alt: float, h: float) -> bool:
         step = self.climb_m_s * h
@@ -199,8 +295,10 @@ class FlightModel:
         return abs(self.alt - target_alt) < 1e-6
 
     # -- legs -----------------------------------------------------------------------------------
-    def _leg_to(self, index: int, start: tuple[float, float], end: tuple[float, float] | None = None) -> Leg | None:
-        it = self.items[index]
+    def _leg_to(
+        self, index: int, start: tuple[float, float], end: tuple[float, float] | None = None, straight: bool = False
+    ) -> Leg | None:
+        it = self.items[min(index, len(self.items) - 1)]
         end = end if end is not None else self._local(it)
         limits = Limits(
             self.speed_m_s,
@@ -209,7 +307,7 @@ class FlightModel:
             self.wp_jerk_m_s3,
             jerk_ramp_s(self.wp_jerk_m_s3),
         )
-        if it.command == Cmd.NAV_ARC_WAYPOINT:
+        if it.command == Cmd.NAV_ARC_WAYPOINT and not straight:
             sweep = -math.radians(it.param1)  # MAVLink: positive clockwise
             return Leg.arc(start, end, sweep, limits)
         return Leg.straight(start, end, limits)

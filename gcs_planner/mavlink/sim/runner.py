@@ -24,14 +24,14 @@ from ...mission.items import Cmd, Frame, MissionType, item
 from ...mission.profiles import PROFILES
 from ..link import encode_message, to_received
 from ..messages import AutopilotVersion, CommandAck, CommandLong, Heartbeat, ItemInt, StatusText
-from .flight import FlightModel
+from .flight import RTL_MODE, FlightModel
 from .mission_server import HABITS, MissionServer
 from .vehicle import Outgoing, VehicleCore
 
 __all__ = ["Faults", "SimConfig", "SimVehicle", "free_udp_port"]
 
 mav = mavutil.mavlink
-ARDUPILOT_AUTO, PX4_AUTO_MAIN, PX4_AUTO_MISSION = 3, 4, 4
+ARDUPILOT_AUTO, PX4_AUTO_MAIN, PX4_AUTO_MISSION, PX4_AUTO_RTL = 3, 4, 4, 5
 
 
 def free_udp_port() -> int:
@@ -72,6 +72,11 @@ class SimConfig:
     fence: bool = True  # keeps fence and rally (False: a vehicle without either)
     mavlink1: str | None = None  # "port": it speaks MAVLink 1 (reads both); "only": it reads only MAVLink 1
     ignores_mission_type: bool = False  # firmware before mission types (ArduPilot 3.x)
+    # the spray tank and the battery (None: unlimited); flow = litres_per_m x ground speed while spraying
+    tank_l: float | None = None
+    battery_min: float | None = None
+    litres_per_m: float = 0.0  # rate_l_ha x swath_m / 10,000
+    flow_with_speed: bool = True  # the ArduPilot sprayer's pump follows ground speed; False: a fixed-rate pump
 
 
 def sim_habits(config: SimConfig) -> Any:
@@ -124,6 +129,10 @@ class SimVehicle:
             config.max_lateral_accel_m_s2,
             spray_on_pwm=config.spray_on_pwm,
             pump_latency_s=config.pump_latency_s,
+            litres_per_m=config.litres_per_m,
+            flow_with_speed=config.flow_with_speed,
+            tank_l=config.tank_l,
+            battery_s=None if config.battery_min is None else 60.0 * config.battery_min,
         )
         self.rng = random.Random(faults.seed)
         self._out: list[tuple[float, Any]] = []  # (release time, message)
@@ -225,7 +234,11 @@ class SimVehicle:
                 dt -= step
             if self.flight.running and self.flight.current != reported_current:
                 reported_current = self.flight.current
-                self._emit(self.conn.mav.mission_current_encode(self.flight.current, len(self.flight.items), 0, 0), now)
+                # total: the last item's seq where home is item 0 (MAVLink: home is not counted)
+                total = len(self.flight.items) - (1 if self.profile.home_at_seq0 else 0)
+                self._emit(self.conn.mav.mission_current_encode(self.flight.current, total, 0, 0), now)
+            while self.flight.texts:
+                self._send([Outgoing(StatusText(self.flight.texts.pop(0)), None)], now)
             while reported_reached < len(self.flight.reached):
                 self._emit(self.conn.mav.mission_item_reached_encode(self.flight.reached[reported_reached]), now)
                 reported_reached += 1
@@ -272,6 +285,8 @@ class SimVehicle:
             if self._mode_auto
             else 0
         )
+        if self.flight.rtl_reason is not None and self.flight.armed:
+            custom = RTL_MODE if self.profile.home_at_seq0 else (PX4_AUTO_MAIN << 16) | (PX4_AUTO_RTL << 24)
         state = mav.MAV_STATE_ACTIVE if self.flight.armed else mav.MAV_STATE_STANDBY
         self._emit(self.conn.mav.heartbeat_encode(mav.MAV_TYPE_QUADROTOR, ap, base, custom, state), now)
 
@@ -337,6 +352,8 @@ class SimVehicle:
             if not self.flight.armed or not items:
                 result = mav.MAV_RESULT_DENIED
             else:
+                if self.flight.landed:
+                    self.flight.refill()  # on the ground between sorties: tank filled, battery swapped
                 self.flight.load(items, 1 if self.profile.home_at_seq0 else 0)
                 self.flight.running = True
         else:
