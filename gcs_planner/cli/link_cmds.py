@@ -121,6 +121,10 @@ def _sim_args(s: argparse.ArgumentParser) -> None:
     s.add_argument("--track", metavar="FILE.csv", help="write the flown track (time, lat, lon, alt, speed, spraying)")
     s.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per real second")
     s.add_argument("--seed", type=int, default=0, help="seed of the fault injection")
+    s.add_argument("--tank-l", type=float, help="spray tank litres (empty: RTL); default unlimited")
+    s.add_argument("--battery-min", type=float, help="minutes in the air per battery (empty: RTL); default unlimited")
+    s.add_argument("--rate-l-ha", type=float, default=0.0, help="application rate the pump sprays (L/ha)")
+    s.add_argument("--swath", type=float, default=4.0, help="swath width m for --rate-l-ha (default 4)")
 
 
 def _timing(args: argparse.Namespace) -> Timing:
@@ -332,6 +336,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
         fence=not args.no_fence,
         mavlink1=args.mavlink1,
         ignores_mission_type=args.old_firmware,
+        tank_l=args.tank_l,
+        battery_min=args.battery_min,
+        litres_per_m=args.rate_l_ha * args.swath / 10_000.0,
     )
     faults = Faults(args.loss, args.duplicate, args.reorder, args.latency_ms, args.reboot_after_items, args.seed)
     sim = SimVehicle(args.port, cfg, faults).start()

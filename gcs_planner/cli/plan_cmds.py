@@ -52,11 +52,16 @@ def _write_out(out_dir: str, files: dict[str, str]) -> None:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
+    from .progress import stage_line
+
+    say = stage_line()  # one line per stage on a terminal's stderr, nothing when piped
     spec = load_mission(args.mission)
     method = args.method or spec.planner.method
     t0 = time.perf_counter()
     stages = Stages(spec)
+    say(f"planning {args.mission}: route, spray switching, coverage, mission items")
     planned = stages.plan(method, args.search, args.turning, args.spray_control)
+    say("splitting into sorties" if spec.split_into_sorties else "validating")
     job = stages.sorties(planned.route)
     missions = stages.sortie_missions(job) if job is not None else ()
     elapsed = time.perf_counter() - t0
@@ -171,11 +176,15 @@ def _picture(path: str, planned: Planned, report: dict[str, object]) -> None:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    from .progress import stage_line
+
+    say = stage_line()
     spec = load_mission(args.mission)
     stages = Stages(spec)
     # every turning strategy's improved route once: the table of strategies, and the pick of "auto"
     routes: dict[str, object] = {}
     for name in STRATEGIES:
+        say(f"improved route, {name} turns")
         try:
             routes[name] = stages.route(method="improved", turning=name)
         except InputError as exc:
@@ -186,6 +195,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         improved = min(fitted, key=lambda r: r.flight_time_s)  # as plan_route's "auto" picks
     else:
         improved = stages.route(method="improved")  # one strategy, or one fails: plan_route decides
+    say("traditional route; coverage with pass and section control")
     traditional = stages.route(method="traditional", turning=improved.strategy)
     rows = comparison_rows(improved.plan, traditional.plan)
     cover = []

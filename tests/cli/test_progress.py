@@ -250,3 +250,19 @@ def test_fly_shows_json_progress_lines_on_stderr(capsys):
     rows = [json.loads(line) for line in cap.err.splitlines() if line.startswith("{")]
     assert rows and all(set(r) == KEYS for r in rows if r["type"] == "progress")
     assert rows[-1]["done"] and rows[-1]["sprayed_pct"] == 100.0
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_planning_stages_are_told_on_a_terminal_only():
+    from gcs_planner.cli.progress import stage_line
+
+    tty, piped = _Terminal(), io.StringIO()
+    stage_line(tty)("splitting into sorties")
+    stage_line(piped)("splitting into sorties")
+    assert tty.getvalue() == "gcs-plan: splitting into sorties\n" and piped.getvalue() == ""
+    assert ProgressOutput.auto(tty, False).mode == "bar" and ProgressOutput.auto(piped, False).mode == "lines"
+    assert ProgressOutput.auto(tty, True).mode == "json"
