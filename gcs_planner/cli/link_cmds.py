@@ -437,7 +437,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
         # a failsafe RTL climbs to RTL_ALT (15 m) and flies straight home: the zones it passes over
         summary["rtl_over_zones"] = [c.zone for c in zone_clearance(flown, spec, above=True) if c.clearance_m < 0]
         summary["track"] = track
-        summary.update(_flown_litres(sim, summary, spec))
+        summary.update(_flown_litres(sim, summary, spec, planned))
     if args.json:
         print(json.dumps(summary))
     else:
@@ -445,16 +445,24 @@ def cmd_fly(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _flown_litres(sim: Any, summary: dict[str, Any], spec: Any) -> dict[str, Any]:
-    """Litres the simulated pump sprayed, and per hectare of the target the flown swath covered."""
-    if spec.application() is None:
+def _flown_litres(sim: Any, summary: dict[str, Any], spec: Any, planned: Any) -> dict[str, Any]:
+    """Litres the simulated pump sprayed, per hectare of the target the flown swath covered, and the
+    plan's own figure on the same terms (its litres over the target its swath covers)."""
+    from ..core.sorties import spray_totals
+
+    app = spec.application()
+    if app is None:
         return {}
     litres = float(sim.flight.sprayed_l)
     ha = summary.get("covered_ha")
+    cov = planned.coverage
+    planned_ha = cov.target_m2 * cov.coverage_pct / 100.0 / 10_000.0
     return {
         "sprayed_l": round(litres, 3),
         "flown_l_ha": round(litres / ha, 3) if ha else None,
-        "planned_l_ha": spec.spray.rate_l_ha,
+        "planned_l": round(app.litres(spray_totals(planned.route)), 3),
+        "planned_l_ha": round(app.litres(spray_totals(planned.route)) / planned_ha, 3) if planned_ha > 0 else None,
+        "rate_l_ha": spec.spray.rate_l_ha,
     }
 
 
@@ -487,9 +495,10 @@ def _print_flight(
         if summary.get("sprayed_l") is not None:
             lha = summary.get("flown_l_ha")
             print(
-                f"litres           {summary['sprayed_l']:.2f} L sprayed"
-                + (f", {lha:.2f} L/ha over the covered target" if lha else "")
-                + f" (planned {summary['planned_l_ha']:g} L/ha)"
+                f"litres           {summary['sprayed_l']:.2f} L sprayed (planned {summary['planned_l']:.2f} L)"
+                + (f", {lha:.2f} L/ha over the target covered" if lha else "")
+                + f" (plan: {summary['planned_l_ha']:.2f} L/ha so counted; rate {summary['rate_l_ha']:g} L/ha"
+                " of swath: the rest lands off the target or twice)"
             )
         if summary.get("rtl_over_zones"):
             print(

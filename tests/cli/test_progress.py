@@ -241,15 +241,26 @@ def test_monitor_follows_a_sortie_on_the_simulator_over_udp(split_job, capsys):
     assert flying[0]["litres_left"] > flying[-1]["litres_left"] >= 0.0
 
 
-def test_fly_shows_json_progress_lines_on_stderr(capsys):
-    code = main(["fly", str(ROOT / "missions" / "paper_sec4.toml"), "--json", "--speedup", "100"])
+def test_fly_shows_json_progress_lines_for_every_sortie_on_stderr(tmp_path, capsys):
+    # the tank holds 0.02 L more than the plan uses (reserve_l): both sorties fly to their end
+    text = (ROOT / "missions" / "paper_sec4_flight.toml").read_text()
+    job = tmp_path / "job.toml"
+    extra = "[vehicle]\ntank_l = 0.32\nreserve_l = 0.02\n"
+    job.write_text(text.replace("[vehicle]\n", extra, 1) + "\n[spray]\nrate_l_ha = 10\n")
+    code = main(["fly", str(job), "--json", "--speedup", "100"])
     assert code == 0
     cap = capsys.readouterr()
     summary = json.loads(cap.out)
-    assert summary["complete"] and summary["verified"]
+    assert summary["complete"] and summary["ended_early"] == [] and summary["flown"] == ["sortie_01", "sortie_02"]
+    assert summary["sprayed_l"] == pytest.approx(summary["planned_l"], rel=0.03)
+    # per hectare of target covered, flown and planned alike: more than the swath's 10 L/ha (edges, zones)
+    assert summary["rate_l_ha"] == 10 and 10.0 < summary["planned_l_ha"] < summary["flown_l_ha"] < 13.0
     rows = [json.loads(line) for line in cap.err.splitlines() if line.startswith("{")]
-    assert rows and all(set(r) == KEYS for r in rows if r["type"] == "progress")
-    assert rows[-1]["done"] and rows[-1]["sprayed_pct"] == 100.0
+    prog = [r for r in rows if r["type"] == "progress"]
+    assert prog and all(set(r) == KEYS for r in prog)
+    ends = [r for r in prog if r["done"]]
+    assert {r["sortie"] for r in ends} == {1, 2}  # the second sortie's items are reported too
+    assert prog[-1]["sprayed_pct"] == 100.0 and prog[-1]["sorties"] == 2
 
 
 class _Terminal(io.StringIO):

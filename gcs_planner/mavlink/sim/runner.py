@@ -142,6 +142,7 @@ class SimVehicle:
         self._gcs: tuple[int, int] = (255, 190)
         self._mode_auto = False
         self._heard_gcs = False
+        self._sent_current, self._sent_reached = -1, 0  # of the mission flying: reset by MISSION_START
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.on_event: Callable[[str], None] | None = None
@@ -210,8 +211,6 @@ class SimVehicle:
     def run(self) -> None:
         last_beat = last_pos = 0.0
         last_step = time.monotonic()
-        reported_current = -1
-        reported_reached = 0
         while not self._stop.is_set():
             now = time.monotonic()
             if now < self._silent_until:  # rebooting: deaf and mute
@@ -232,16 +231,16 @@ class SimVehicle:
                 step = min(dt, 0.05)
                 self.flight.step(step)
                 dt -= step
-            if self.flight.running and self.flight.current != reported_current:
-                reported_current = self.flight.current
+            if self.flight.running and self.flight.current != self._sent_current:
+                self._sent_current = self.flight.current
                 # total: the last item's seq where home is item 0 (MAVLink: home is not counted)
                 total = len(self.flight.items) - (1 if self.profile.home_at_seq0 else 0)
                 self._emit(self.conn.mav.mission_current_encode(self.flight.current, total, 0, 0), now)
             while self.flight.texts:
                 self._send([Outgoing(StatusText(self.flight.texts.pop(0)), None)], now)
-            while reported_reached < len(self.flight.reached):
-                self._emit(self.conn.mav.mission_item_reached_encode(self.flight.reached[reported_reached]), now)
-                reported_reached += 1
+            while self._sent_reached < len(self.flight.reached):
+                self._emit(self.conn.mav.mission_item_reached_encode(self.flight.reached[self._sent_reached]), now)
+                self._sent_reached += 1
             if now - last_pos >= 0.2:
                 self._position(now)
                 last_pos = now
@@ -356,6 +355,7 @@ class SimVehicle:
                     self.flight.refill()  # on the ground between sorties: tank filled, battery swapped
                 self.flight.load(items, 1 if self.profile.home_at_seq0 else 0)
                 self.flight.running = True
+                self._sent_current, self._sent_reached = -1, 0
         else:
             result = mav.MAV_RESULT_UNSUPPORTED
         self._emit(
