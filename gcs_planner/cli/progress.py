@@ -4,8 +4,9 @@ Three parts, so that the arithmetic is tested without a vehicle:
 
 - ``MissionPlan`` / ``JobPlan``: what each mission item plans (distance, sprayed metres and time
   from the start of its mission), read from the mission items themselves;
-- ``Tracker``: telemetry events in (``Current``, ``Reached``, ``Fix``, ``Armed``, ``Text``, each with
-  the time it arrived), a ``Progress`` out. No I/O, no clock of its own;
+- ``Tracker``: telemetry events in (``Current`` for MISSION_CURRENT, and the link's ``ItemReached``,
+  ``Position``, ``Heartbeat``, ``StatusText``, each with the time it arrived), a ``Progress`` out.
+  No I/O, no clock of its own;
 - ``ProgressOutput``: a bar rewritten in place on a terminal, plain lines when piped (at most one
   a second), or JSON lines; and ``follow``, the loop that reads a link into both.
 """
@@ -22,6 +23,7 @@ from typing import IO, TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import LinkTimeout
+from ..mavlink.messages import Autopilot, Heartbeat, ItemReached, Position, StatusText
 from ..mavlink.sim.flight import NAV_COMMANDS, RTL_MODE, pump_switch
 from ..mission.items import Cmd, MissionItem
 
@@ -31,11 +33,8 @@ if TYPE_CHECKING:
     from ..mavlink.session import Vehicle
 
 __all__ = [
-    "Armed",
     "Current",
-    "Fix",
-    "Reached",
-    "Text",
+    "is_rtl",
     "MissionPlan",
     "JobPlan",
     "Progress",
@@ -61,57 +60,25 @@ class Current:
     total: int = 0
 
 
-@dataclass(frozen=True, slots=True)
-class Reached:
-    """MISSION_ITEM_REACHED."""
-
-    seq: int
-
-
-@dataclass(frozen=True, slots=True)
-class Fix:
-    """GLOBAL_POSITION_INT (degrees)."""
-
-    lat_deg: float
-    lon_deg: float
-
-
-@dataclass(frozen=True, slots=True)
-class Armed:
-    """The vehicle's HEARTBEAT: armed or not, and whether its mode is RTL."""
-
-    armed: bool
-    rtl: bool = False
-
-
-@dataclass(frozen=True, slots=True)
-class Text:
-    """STATUSTEXT."""
-
-    text: str
-
-
-Event = Current | Reached | Fix | Armed | Text
+Event = Current | ItemReached | Position | Heartbeat | StatusText
 
 
 def from_mavlink(m: Any) -> Event | None:
     """A pymavlink message as a progress event (None for the others)."""
-    t = m.get_type()
-    if t == "MISSION_CURRENT":
+    if m.get_type() == "MISSION_CURRENT":
         return Current(int(m.seq), int(getattr(m, "total", 0) or 0))
-    if t == "MISSION_ITEM_REACHED":
-        return Reached(int(m.seq))
-    if t == "GLOBAL_POSITION_INT":
-        return Fix(m.lat / 1e7, m.lon / 1e7)
-    if t == "HEARTBEAT" and m.type != MAV_TYPE_GCS:
-        mode = int(m.custom_mode)
-        # RTL: ArduCopter's mode 6; PX4's AUTO (main mode 4) with sub mode RTL (5)
-        rtl = mode == RTL_MODE if m.autopilot == 3 else (mode >> 16 & 0xFF, mode >> 24 & 0xFF) == (4, 5)
-        return Armed(bool(m.base_mode & MAV_MODE_FLAG_SAFETY_ARMED), rtl)
-    if t == "STATUSTEXT":
-        text = m.text.decode("utf-8", "replace") if isinstance(m.text, bytes) else str(m.text)
-        return Text(text.split("\x00", 1)[0])
-    return None
+    from ..mavlink.link import to_message  # pymavlink loads only when a link is read
+
+    msg = to_message(m)
+    return msg if isinstance(msg, ItemReached | Position | Heartbeat | StatusText) else None
+
+
+def is_rtl(hb: Heartbeat) -> bool:
+    """RTL: ArduCopter's mode 6; PX4's AUTO (main mode 4) with sub mode RTL (5)."""
+    mode = hb.custom_mode
+    if hb.autopilot == Autopilot.ARDUPILOTMEGA:
+        return mode == RTL_MODE
+    return hb.autopilot == Autopilot.PX4 and (mode >> 16 & 0xFF, mode >> 24 & 0xFF) == (4, 5)
 
 
 # -- what the mission plans, item by item -------------------------------------------------------
@@ -326,19 +293,21 @@ class Tracker:
             plan = self._plan()
             if self._started is None and (plan is None or ev.seq > plan.first):
                 self._started = now_s
-        elif isinstance(ev, Reached):
+        elif isinstance(ev, ItemReached):
             plan = self._plan()
             if plan is not None and ev.seq >= plan.last:
                 self._done = True
-        elif isinstance(ev, Fix):
+        elif isinstance(ev, Position):
             self._ll = (ev.lat_deg, ev.lon_deg)
             if self.job is not None:
                 x, y = self.job.frame.to_local(np.array([[ev.lat_deg, ev.lon_deg]]))[0]
                 self._xy = (float(x), float(y))
-        elif isinstance(ev, Armed):
-            self._armed = ev.armed
-            self._rtl = self._rtl or (ev.armed and ev.rtl)
-        elif isinstance(ev, Text):
+        elif isinstance(ev, Heartbeat):
+            if ev.vehicle_type == MAV_TYPE_GCS:
+                return
+            self._armed = bool(ev.base_mode & MAV_MODE_FLAG_SAFETY_ARMED)
+            self._rtl = self._rtl or (self._armed and is_rtl(ev))
+        elif isinstance(ev, StatusText):
             if "RTL" in ev.text:
                 self._rtl = True
 
@@ -500,16 +469,16 @@ def follow(
         if ev is None:
             continue
         tracker.feed(ev, now)
-        if isinstance(ev, Text):
+        if isinstance(ev, StatusText):
             texts.append(ev.text)
             out.text(ev.text)
         p = tracker.state(now)
         out.show(p, now)
-        if isinstance(ev, Armed) and until_disarmed:
-            if was_armed and not ev.armed:
+        if isinstance(ev, Heartbeat) and until_disarmed:
+            if was_armed and not p.armed:
                 out.end(p, now)
                 return Outcome(p.done, p.item, p.rtl, tuple(texts))
-            was_armed = was_armed or ev.armed
+            was_armed = was_armed or p.armed
     out.end(None, link.now())
     raise LinkTimeout(f"the mission did not end within {timeout_s:g} s")
 

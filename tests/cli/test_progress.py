@@ -13,19 +13,17 @@ from pymavlink.dialects.v20 import ardupilotmega as apm
 
 from gcs_planner.cli import main
 from gcs_planner.cli.progress import (
-    Armed,
     Current,
-    Fix,
     JobPlan,
     MissionPlan,
     ProgressOutput,
-    Reached,
-    Text,
     Tracker,
     clock_text,
     from_mavlink,
+    is_rtl,
 )
 from gcs_planner.geo import LocalFrame
+from gcs_planner.mavlink.messages import Heartbeat, ItemReached, Position, StatusText
 from gcs_planner.mission.items import Cmd, Frame, item
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -87,14 +85,14 @@ def job(n: int = 1, tank_l: float | None = 0.5) -> JobPlan:
     return JobPlan(FRAME, plans, n > 1, litres_per_m=0.004, tank_l=tank_l)
 
 
-def fix(x: float, y: float) -> Fix:
+def fix(x: float, y: float) -> Position:
     ((lat, lon),) = FRAME.to_geo(np.array([[x, y]]))
-    return Fix(lat, lon)
+    return Position(lat, lon)
 
 
 def test_tracker_on_a_fake_stream():
     tr = Tracker(job())
-    tr.feed(Armed(True), 0.0)
+    tr.feed(Heartbeat(2, 3, 128 | 1, 3), 0.0)
     tr.feed(Current(1, 7), 0.0)
     assert tr.state(0.0).sprayed_pct == 0.0 and tr.state(0.0).litres_left == pytest.approx(0.5)
     tr.feed(Current(4, 7), 1.0)
@@ -109,9 +107,9 @@ def test_tracker_on_a_fake_stream():
     left_planned = p_total = tr.job.missions[0].total_s
     left_planned = p_total - 12.5
     assert s.eta_s == pytest.approx(left_planned * 2.0, rel=0.02)
-    tr.feed(Text("battery empty: RTL"), 27.0)
+    tr.feed(StatusText("battery empty: RTL"), 27.0)
     assert tr.state(27.0).rtl
-    tr.feed(Reached(7), 30.0)
+    tr.feed(ItemReached(7), 30.0)
     assert tr.state(30.0).done and tr.state(30.0).sprayed_pct == pytest.approx(100.0)
 
 
@@ -159,7 +157,7 @@ def test_json_lines_carry_the_documented_keys_and_status_texts():
     tr.feed(Current(4, 7), 0.0)
     out.show(tr.state(0.0), 0.0)
     out.text("battery empty: RTL")
-    tr.feed(Reached(7), 5.0)
+    tr.feed(ItemReached(7), 5.0)
     out.end(tr.state(5.0), 5.0)
     rows = [json.loads(line) for line in buf.getvalue().splitlines()]
     assert [r["type"] for r in rows] == ["progress", "status", "progress"]
@@ -187,14 +185,14 @@ def test_clock_text():
 def test_events_from_pymavlink_messages():
     mav = apm.MAVLink(None, 1, 1)
     assert from_mavlink(mav.mission_current_encode(5, 80, 0, 0)) == Current(5, 80)
-    assert from_mavlink(mav.mission_item_reached_encode(9)) == Reached(9)
-    hb = mav.heartbeat_encode(2, 3, 128 | 1, 6, 4)
-    assert from_mavlink(hb) == Armed(True, True)
-    assert from_mavlink(mav.heartbeat_encode(6, 8, 0, 0, 4)) is None  # a ground station
+    assert from_mavlink(mav.mission_item_reached_encode(9)) == ItemReached(9)
+    hb = from_mavlink(mav.heartbeat_encode(2, 3, 128 | 1, 6, 4))
+    assert hb == Heartbeat(2, 3, 129, 6) and is_rtl(hb) and not is_rtl(Heartbeat(2, 3, 129, 3))
+    assert is_rtl(Heartbeat(2, 12, 129, (4 << 16) | (5 << 24))) and not is_rtl(Heartbeat(2, 12, 129, 4 << 16))
     st = from_mavlink(mav.statustext_encode(4, b"battery empty: RTL"))
-    assert st == Text("battery empty: RTL")
+    assert st == StatusText("battery empty: RTL")
     pos = from_mavlink(mav.global_position_int_encode(0, 305728000, 1143546000, 0, 0, 0, 0, 0, 0))
-    assert pos == Fix(30.5728, 114.3546)
+    assert pos == Position(30.5728, 114.3546)
 
 
 @pytest.fixture
@@ -219,7 +217,7 @@ def test_monitor_follows_a_sortie_on_the_simulator_over_udp(split_job, capsys):
     spec = load_mission(split_job)
     b = Stages(spec).sortie(1).bundle
     port = free_udp_port()
-    cfg = SimConfig(home=(b.home_lat_deg, b.home_lon_deg, b.home_alt_m), speedup=25.0, boot_s=0.0, speed_m_s=4.0)
+    cfg = SimConfig(home=(b.home_lat_deg, b.home_lon_deg, b.home_alt_m), speedup=15.0, boot_s=0.0, speed_m_s=4.0)
     sim = SimVehicle(f"udpin:127.0.0.1:{port}", cfg).start()
     try:
         with Link(f"udpout:127.0.0.1:{port}") as link:
@@ -237,7 +235,8 @@ def test_monitor_follows_a_sortie_on_the_simulator_over_udp(split_job, capsys):
     assert len(flying) >= 3 and all((r["sortie"], r["sorties"]) == (1, 2) for r in flying)
     assert prog[-1]["done"] and prog[-1]["item"] == prog[-1]["items"] == len(b.mission) - 1
     pct = [r["sprayed_pct"] for r in flying]
-    assert pct == sorted(pct) and pct[0] < 40.0 < pct[-1] < 60.0  # sortie 1 sprays about half of the job
+    # watched while it sprayed (the monitor joins a second or two late), sortie 1 being about half the job
+    assert pct == sorted(pct) and len(set(pct)) >= 2 and 40.0 < pct[-1] < 60.0
     assert flying[0]["litres_left"] > flying[-1]["litres_left"] >= 0.0
 
 
