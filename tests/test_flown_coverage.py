@@ -72,7 +72,7 @@ def fly(spec, bundle, **kw):
     fm.load(list(bundle.mission), 1)
     fm.armed = fm.running = True
     while fm.running and fm.t < 2000:
-        fm.step(0.05)
+        fm.step(0.1)  # a track point every 0.1 s (the model steps at 0.01 s within)
     xy = spec.frame().to_local(frame.to_geo(np.array([[p.x_m, p.y_m] for p in fm.track])))
     return fm, xy, np.array([p.spraying for p in fm.track])
 

@@ -475,7 +475,9 @@ def follow(
         p = tracker.state(now)
         out.show(p, now)
         if isinstance(ev, Heartbeat) and until_disarmed:
-            if was_armed and not p.armed:
+            # disarmed after being seen armed, or after its last item or an RTL (a fast simulated
+            # flight can land between two 1 Hz heartbeats)
+            if not p.armed and (was_armed or p.done or p.rtl):
                 out.end(p, now)
                 return Outcome(p.done, p.item, p.rtl, tuple(texts))
             was_armed = was_armed or p.armed

@@ -204,9 +204,11 @@ def split_job(tmp_path):
 
 
 def test_monitor_follows_a_sortie_on_the_simulator_over_udp(split_job, capsys):
-    """The one real-socket run of ``monitor``: sortie 1 uploaded and started by one link, followed by
-    ``gcs-plan monitor MISSION.toml --json`` on another."""
-    from gcs_planner.mavlink.commands import start_mission
+    """The one real-socket run of ``monitor``: sortie 1 uploaded by one link, then
+    ``gcs-plan monitor MISSION.toml --json`` listening on another while the vehicle flies it."""
+    import threading
+    import time
+
     from gcs_planner.mavlink.link import Link
     from gcs_planner.mavlink.protocol import Timing
     from gcs_planner.mavlink.sim.runner import SimConfig, SimVehicle, free_udp_port
@@ -217,17 +219,21 @@ def test_monitor_follows_a_sortie_on_the_simulator_over_udp(split_job, capsys):
     spec = load_mission(split_job)
     b = Stages(spec).sortie(1).bundle
     port = free_udp_port()
-    cfg = SimConfig(home=(b.home_lat_deg, b.home_lon_deg, b.home_alt_m), speedup=15.0, boot_s=0.0, speed_m_s=4.0)
+    cfg = SimConfig(home=(b.home_lat_deg, b.home_lon_deg, b.home_alt_m), speedup=40.0, boot_s=0.0, speed_m_s=4.0)
     sim = SimVehicle(f"udpin:127.0.0.1:{port}", cfg).start()
+    codes = []
     try:
         with Link(f"udpout:127.0.0.1:{port}") as link:
-            v = link.find_vehicle(5.0)
-            upload_bundle(link, v, b, timing=Timing(1.0, 5))
-            start_mission(link, v)
-        code = main(["monitor", str(split_job), "--port", f"udpout:127.0.0.1:{port}", "--json", "--until", "60"])
+            upload_bundle(link, link.find_vehicle(5.0), b, timing=Timing(1.0, 5))
+        argv = ["monitor", str(split_job), "--port", f"udpout:127.0.0.1:{port}", "--json", "--until", "60"]
+        watcher = threading.Thread(target=lambda: codes.append(main(argv)))
+        watcher.start()
+        time.sleep(2.5)  # the monitor finds the vehicle (its heartbeat, 1.2 s of listening for others)
+        sim.start_mission()
+        watcher.join(60)
     finally:
         sim.stop()
-    assert code == 0
+    assert codes == [0]
     rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     prog = [r for r in rows if r["type"] == "progress"]
     assert len(prog) >= 3 and all(set(r) == KEYS for r in prog)
@@ -235,9 +241,11 @@ def test_monitor_follows_a_sortie_on_the_simulator_over_udp(split_job, capsys):
     assert len(flying) >= 3 and all((r["sortie"], r["sorties"]) == (1, 2) for r in flying)
     assert prog[-1]["done"] and prog[-1]["item"] == prog[-1]["items"] == len(b.mission) - 1
     pct = [r["sprayed_pct"] for r in flying]
-    # watched while it sprayed (the monitor joins a second or two late), sortie 1 being about half the job
+    # watched while it sprayed, sortie 1 being about half the job
     assert pct == sorted(pct) and len(set(pct)) >= 2 and 40.0 < pct[-1] < 60.0
     assert flying[0]["litres_left"] > flying[-1]["litres_left"] >= 0.0
+    eta = [r["eta_s"] for r in flying]
+    assert eta[0] > eta[-1] == 0.0
 
 
 def test_fly_shows_json_progress_lines_for_every_sortie_on_stderr(tmp_path, capsys):
@@ -246,7 +254,7 @@ def test_fly_shows_json_progress_lines_for_every_sortie_on_stderr(tmp_path, caps
     job = tmp_path / "job.toml"
     extra = "[vehicle]\ntank_l = 0.32\nreserve_l = 0.02\n"
     job.write_text(text.replace("[vehicle]\n", extra, 1) + "\n[spray]\nrate_l_ha = 10\n")
-    code = main(["fly", str(job), "--json", "--speedup", "100"])
+    code = main(["fly", str(job), "--json", "--speedup", "200"])
     assert code == 0
     cap = capsys.readouterr()
     summary = json.loads(cap.out)

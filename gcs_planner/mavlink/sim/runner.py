@@ -144,6 +144,7 @@ class SimVehicle:
         self._heard_gcs = False
         self._sent_current, self._sent_reached = -1, 0  # of the mission flying: reset by MISSION_START
         self._stop = threading.Event()
+        self._start_requested = threading.Event()
         self._thread: threading.Thread | None = None
         self.on_event: Callable[[str], None] | None = None
 
@@ -221,6 +222,10 @@ class SimVehicle:
                 continue
             for m in self._incoming():
                 self._handle(m, now)
+            if self._start_requested.is_set() and self.server.stored[MissionType.MISSION]:
+                self._start_requested.clear()
+                self.flight.armed, self._mode_auto = True, True
+                self._start_flying(self.server.stored[MissionType.MISSION])
             self._send(self.core.tick(now), now)
             if now - last_beat >= 1.0:
                 self._heartbeat(now)
@@ -351,16 +356,24 @@ class SimVehicle:
             if not self.flight.armed or not items:
                 result = mav.MAV_RESULT_DENIED
             else:
-                if self.flight.landed:
-                    self.flight.refill()  # on the ground between sorties: tank filled, battery swapped
-                self.flight.load(items, 1 if self.profile.home_at_seq0 else 0)
-                self.flight.running = True
-                self._sent_current, self._sent_reached = -1, 0
+                self._start_flying(items)
         else:
             result = mav.MAV_RESULT_UNSUPPORTED
         self._emit(
             self.conn.mav.command_ack_encode(m.command, result, 0, 0, m.get_srcSystem(), m.get_srcComponent()), now
         )
+
+    def _start_flying(self, items: list[Any]) -> None:
+        if self.flight.landed:
+            self.flight.refill()  # on the ground between sorties: tank filled, battery swapped
+        self.flight.load(items, 1 if self.profile.home_at_seq0 else 0)
+        self.flight.running = True
+        self._sent_current, self._sent_reached = -1, 0
+
+    def start_mission(self) -> None:
+        """Arm, AUTO and fly the stored mission, as a ground station's commands would (safe from
+        another thread: the vehicle's loop does it), for tests whose ground station only listens."""
+        self._start_requested.set()
 
     def write_track(self) -> None:
         if not self.cfg.track_path or not self.flight.track:
