@@ -35,7 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from gcs_planner.geo import LocalFrame  # noqa: E402
-from gcs_planner.mavlink.sim.flight import FlightModel  # noqa: E402
+from gcs_planner.mavlink.sim.flight import FlightModel, fly_mission  # noqa: E402
 from gcs_planner.pipeline import Stages  # noqa: E402
 from gcs_planner.spec import load_mission  # noqa: E402
 from gcs_planner.track import (  # noqa: E402
@@ -74,10 +74,7 @@ def fly_offline(spec, bundle):
         spray_on_pwm=v.spray.on_pwm,
         litres_per_m=spec.application().litres(1.0),
     )
-    fm.load(list(bundle.mission), 1)
-    fm.armed = fm.running = True
-    while fm.running and fm.t < 20_000:
-        fm.step(0.05)
+    fly_mission(fm, list(bundle.mission), 1, dt_s=0.05)
     xy = spec.frame().to_local(frame.to_geo(np.array([[p.x_m, p.y_m] for p in fm.track])))
     return fm.t, xy, np.array([p.spraying for p in fm.track]), fm.sprayed_l
 

@@ -13,7 +13,7 @@ import shapely
 from gcs_planner.core.coverage import footprint
 from gcs_planner.core.segments import Arc, Line
 from gcs_planner.geo import LocalFrame
-from gcs_planner.mavlink.sim.flight import FlightModel
+from gcs_planner.mavlink.sim.flight import FlightModel, fly_mission
 from gcs_planner.pipeline import Stages
 from gcs_planner.spec import load_mission
 from gcs_planner.track import boom_swath, job_seams, planned_swaths, seam_cover
@@ -69,10 +69,7 @@ def fly(spec, bundle, **kw):
         battery_s=kw.pop("battery_s", 60.0 * v.flight_time_min),
         **kw,
     )
-    fm.load(list(bundle.mission), 1)
-    fm.armed = fm.running = True
-    while fm.running and fm.t < 2000:
-        fm.step(0.1)  # a track point every 0.1 s (the model steps at 0.01 s within)
+    fly_mission(fm, list(bundle.mission), 1, limit_s=2000.0)
     xy = spec.frame().to_local(frame.to_geo(np.array([[p.x_m, p.y_m] for p in fm.track])))
     return fm, xy, np.array([p.spraying for p in fm.track])
 

@@ -284,3 +284,10 @@ def test_planning_stages_are_told_on_a_terminal_only():
     assert tty.getvalue() == "gcs-plan: splitting into sorties\n" and piped.getvalue() == ""
     assert ProgressOutput.auto(tty, False).mode == "bar" and ProgressOutput.auto(piped, False).mode == "lines"
     assert ProgressOutput.auto(tty, True).mode == "json"
+
+
+def test_monitor_sortie_needs_its_mission_file_and_a_sortie_that_exists(split_job, capsys):
+    assert main(["monitor", "--port", "udpout:127.0.0.1:9", "--sortie", "2"]) == 2
+    assert "--sortie" in capsys.readouterr().err
+    assert main(["monitor", str(split_job), "--port", "udpout:127.0.0.1:9", "--sortie", "3"]) == 2
+    assert "expected 1 to 2, got 3" in capsys.readouterr().err

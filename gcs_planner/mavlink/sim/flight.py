@@ -26,7 +26,7 @@ from ...geo import LocalFrame
 from ...mission.items import Cmd, MissionItem
 from .scurve import Leg, Limits, jerk_ramp_s
 
-__all__ = ["FlightModel", "TrackPoint", "NAV_COMMANDS", "pump_switch", "RTL_MODE"]
+__all__ = ["FlightModel", "TrackPoint", "NAV_COMMANDS", "pump_switch", "fly_mission", "RTL_MODE"]
 
 NAV_COMMANDS = frozenset(
     {Cmd.NAV_TAKEOFF, Cmd.NAV_WAYPOINT, Cmd.NAV_ARC_WAYPOINT, Cmd.NAV_LAND, Cmd.NAV_RETURN_TO_LAUNCH}
@@ -391,3 +391,15 @@ class FlightModel:
         self._acc = self._acc + (want - self._acc) * min(1.0, h / self.response_s)
         self._vel = self._vel + self._acc * h
         self.x, self.y = float(me[0] + self._vel[0] * h), float(me[1] + self._vel[1] * h)
+
+
+def fly_mission(
+    model: FlightModel, items: list[MissionItem], first: int, *, limit_s: float = 20_000.0, dt_s: float = 0.1
+) -> None:
+    """Arm ``model`` and fly ``items`` from ``first`` to the end (or a failsafe landing, or
+    ``limit_s`` of simulated time) with no clock or socket: a track point every ``dt_s``."""
+    model.load(items, first)
+    model.armed = model.running = True
+    end = model.t + limit_s
+    while model.running and model.t < end:
+        model.step(dt_s)
