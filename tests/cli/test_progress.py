@@ -192,7 +192,7 @@ def test_events_from_pymavlink_messages():
     st = from_mavlink(mav.statustext_encode(4, b"battery empty: RTL"))
     assert st == StatusText("battery empty: RTL")
     pos = from_mavlink(mav.global_position_int_encode(0, 305728000, 1143546000, 0, 0, 0, 0, 0, 0))
-    assert pos == Position(30.5728, 114.3546)
+    assert isinstance(pos, Position) and (pos.lat_deg, pos.lon_deg) == (30.5728, 114.3546)
 
 
 @pytest.fixture
