@@ -361,7 +361,8 @@ def cmd_fly(args: argparse.Namespace) -> int:
     from ..spec import load_mission
     from ..track import read_track, track_summary, zone_clearance
     from .monitor import job_plan, planned_flights
-    from .progress import ProgressOutput, Tracker, follow
+    from .progress import Tracker
+    from .progress_output import ProgressOutput, follow
 
     spec = load_mission(args.mission)
     # a job split into sorties flies every sortie in turn (refilled at the refill point between)

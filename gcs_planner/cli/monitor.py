@@ -67,7 +67,8 @@ def job_plan(spec: MissionSpec, bundles: list[MissionBundle], split: bool) -> Jo
 def cmd_monitor(args: argparse.Namespace) -> int:
     from ..spec import load_mission
     from .link_cmds import _on_vehicle
-    from .progress import ProgressOutput, Tracker, follow
+    from .progress import Tracker
+    from .progress_output import ProgressOutput, follow
 
     job = None
     sortie = None

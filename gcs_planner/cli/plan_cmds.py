@@ -52,7 +52,7 @@ def _write_out(out_dir: str, files: dict[str, str]) -> None:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from .progress import stage_line
+    from .progress_output import stage_line
 
     say = stage_line()  # one line per stage on a terminal's stderr, nothing when piped
     spec = load_mission(args.mission)
@@ -176,7 +176,7 @@ def _picture(path: str, planned: Planned, report: dict[str, object]) -> None:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from .progress import stage_line
+    from .progress_output import stage_line
 
     say = stage_line()
     spec = load_mission(args.mission)

@@ -16,12 +16,12 @@ from gcs_planner.cli.progress import (
     Current,
     JobPlan,
     MissionPlan,
-    ProgressOutput,
     Tracker,
     clock_text,
     from_mavlink,
     is_rtl,
 )
+from gcs_planner.cli.progress_output import ProgressOutput
 from gcs_planner.geo import LocalFrame
 from gcs_planner.mavlink.messages import Heartbeat, ItemReached, Position, StatusText
 from gcs_planner.mission.items import Cmd, Frame, item
@@ -276,7 +276,7 @@ class _Terminal(io.StringIO):
 
 
 def test_planning_stages_are_told_on_a_terminal_only():
-    from gcs_planner.cli.progress import stage_line
+    from gcs_planner.cli.progress_output import stage_line
 
     tty, piped = _Terminal(), io.StringIO()
     stage_line(tty)("splitting into sorties")
