@@ -208,8 +208,9 @@ def checks_for(spec: MissionSpec) -> Checks:
     spray = spec.vehicle.spray
     return Checks(
         frame=frame,
-        circles=tuple((z.name, z.center, z.radius_m) for z in problem.zones),
-        exclusion_polygons=tuple(Polygon(h) for h in spec.field.holes),
+        circles=tuple((z.name, z.center, z.radius_m) for z in problem.zones if z.outline is None),
+        # polygon obstacles and holes by their grown outlines (each holds its hole)
+        exclusion_polygons=tuple(Polygon(z.outline) for z in problem.zones if z.outline is not None),
         inclusion=problem.flight_area.buffer(spec.mission.chord_tolerance_m),  # legs may bulge this much
         max_altitude_m=spec.vehicle.max_altitude_m,
         limits=spec.vehicle.limits(),

@@ -6,6 +6,7 @@ import math
 from collections.abc import Iterable, Sequence
 
 import numpy as np
+import shapely
 from shapely.geometry import LineString, Polygon
 
 from gcs_planner.core.obstacles import Zone
@@ -13,9 +14,14 @@ from gcs_planner.core.segments import Arc, Segment
 
 
 def assert_path_clears_zones(path_xy: Sequence[Sequence[float]], zones: Iterable[Zone], tol: float = 1e-6) -> None:
-    """Every sampled point is at least a zone radius (minus ``tol``) from every zone centre."""
+    """Every sampled point is at least a zone radius (minus ``tol``) from every zone centre; for a
+    polygon zone, no sampled point is inside its outline (by more than ``tol``)."""
     pts = np.asarray(path_xy, dtype=float)
     for z in zones:
+        if z.outline is not None:
+            inside = shapely.contains_xy(Polygon(z.outline).buffer(-tol), pts[:, 0], pts[:, 1])
+            assert not inside.any(), f"path enters polygon zone {z.name} at {pts[inside][0].tolist()}"
+            continue
         d = np.hypot(pts[:, 0] - z.center[0], pts[:, 1] - z.center[1]).min()
         assert d >= z.radius_m - tol, f"path enters zone {z.name}: {d:.6f} < {z.radius_m}"
 

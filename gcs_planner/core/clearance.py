@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from shapely.geometry import LineString, Polygon, box
 from shapely.prepared import prep
 
@@ -41,6 +42,36 @@ def _lower_bound(segments: Sequence[Segment], points: np.ndarray) -> np.ndarray:
     return best
 
 
+# Arcs are measured against polygon outlines through chords this close to them; the chords lie
+# inside each arc, so the clearance found is lowered by this much (safe, never optimistic).
+_ARC_SAG_M = 1e-3
+
+
+def _prepared(poly: Polygon) -> Polygon:
+    shapely.prepare(poly)
+    return poly
+
+
+class _PathShape:
+    """A path as one shapely line (arcs by chords within ``_ARC_SAG_M``), for polygon outlines."""
+
+    def __init__(self, segments: Sequence[Segment]) -> None:
+        arcs = any(isinstance(s, Arc) for s in segments)
+        self.slack = _ARC_SAG_M if arcs else 0.0
+        pts = sample_path(segments, _ARC_SAG_M)
+        self.points = pts
+        self.line = LineString(pts) if len(pts) > 1 else shapely.Point(pts[0])
+
+    def clearance(self, outline: Polygon) -> float:
+        """Distance from the path to ``outline`` (m, a lower bound); negative: how deep inside."""
+        if not outline.intersects(self.line):
+            return float(outline.distance(self.line)) - self.slack
+        pts = shapely.points(self.points)
+        inside = shapely.contains(outline, pts)
+        depth = float(shapely.distance(outline.exterior, pts[inside]).max()) if inside.any() else 0.0
+        return -max(depth, 1e-6) - self.slack
+
+
 @dataclass(frozen=True, slots=True)
 class Violation:
     """Why a path is unsafe: the zone it enters (by index) or the flight area it leaves (None)."""
@@ -50,13 +81,15 @@ class Violation:
 
 
 class ClearanceChecker:
-    """Checks paths against every zone (distance >= zone radius) and the flight-area polygon."""
+    """Checks paths against every zone (distance >= zone radius, or outside a polygon zone's
+    outline) and the flight-area polygon."""
 
     def __init__(self, zones: Sequence[Zone], flight_area: Polygon, tol_m: float = 1e-9) -> None:
         self.zones = list(zones)
         self._centers = np.array([z.center for z in zones], dtype=float).reshape(-1, 2)
         self._radii = np.array([z.radius_m for z in zones], dtype=float)
         self._max_r = float(self._radii.max()) if len(zones) else 0.0
+        self._outlines = [None if z.outline is None else _prepared(Polygon(z.outline)) for z in zones]
         self._area = prep(flight_area.buffer(-_CONTAIN_TOL_M))
         self._tol = tol_m
 
@@ -70,13 +103,21 @@ class ClearanceChecker:
         near = np.flatnonzero((cx >= x0 - m) & (cx <= x1 + m) & (cy >= y0 - m) & (cy <= y1 + m))
         if len(near) > 1:
             near = near[_lower_bound(segments, self._centers[near]) < self._radii[near] - self._tol + _BOUND_SLACK_M]
+        path: _PathShape | None = None
         for i in near:
             if i == skip:
                 continue
             c = (float(self._centers[i, 0]), float(self._centers[i, 1]))
             dist = min(seg.distance_to(c) for seg in segments)
-            if dist < self._radii[i] - self._tol:
+            if dist >= self._radii[i] - self._tol:
+                continue
+            outline = self._outlines[i]
+            if outline is None:
                 return Violation(int(i), dist - float(self._radii[i]))
+            path = path or _PathShape(segments)  # inside the enclosing circle: the outline decides
+            clearance = path.clearance(outline)
+            if clearance < -self._tol:
+                return Violation(int(i), clearance)
         return None
 
     def leaves_area(self, segments: Sequence[Segment]) -> bool:

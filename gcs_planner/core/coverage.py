@@ -15,10 +15,10 @@ from dataclasses import field as _field
 
 import numpy as np
 import shapely
-from shapely.geometry import Point, Polygon
+from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from .obstacles import Zone
+from .obstacles import Zone, zone_shape
 from .segments import Line, Segment
 
 __all__ = [
@@ -164,7 +164,7 @@ def footprint(seg: Segment, spray_radius_m: float) -> Polygon:
 
 def target_area(field: Polygon, zones: Sequence[Zone], holes: Sequence[Polygon] = ()) -> BaseGeometry:
     """The field less the zones and holes: what should get pesticide."""
-    cut = [Point(z.center).buffer(z.radius_m, quad_segs=32) for z in zones] + list(holes)
+    cut = [zone_shape(z) for z in zones] + list(holes)  # a polygon zone by its outline
     return field.difference(shapely.union_all(cut)) if cut else field
 
 

@@ -6,10 +6,16 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
+from shapely.geometry import Point, Polygon
 
 from .passes import Pass
 
-__all__ = ["Zone", "Blockage", "find_blockages", "hugged_circle", "is_small"]
+__all__ = ["Zone", "Blockage", "find_blockages", "hugged_circle", "is_small", "zone_shape", "grown_outline"]
+
+# A grown outline's corners are mitred (never closer than the distance, few vertices), but a
+# corner sharper than this is bevelled rather than sent out as a long spike.
+_MITRE_LIMIT = 3.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -25,10 +31,30 @@ class Zone:
     center: tuple[float, float]
     radius_m: float
     outline: tuple[tuple[float, float], ...] | None = None
+    hole: bool = False  # a hole of the field (fenced by its own polygon, not as a zone)
 
     def __post_init__(self) -> None:
         if not self.radius_m > 0.0:
             raise ValueError(f"zone {self.name!r}: radius_m must be > 0, got {self.radius_m!r}")
+        if self.outline is not None and len(self.outline) < 3:
+            raise ValueError(f"zone {self.name!r}: outline needs >= 3 vertices, got {len(self.outline)}")
+
+
+def zone_shape(zone: Zone, quad_segs: int = 32) -> Polygon:
+    """The area ``zone`` keeps clear: its outline, or its circle (a polygon ``quad_segs`` per quarter)."""
+    if zone.outline is not None:
+        return Polygon(zone.outline)
+    return Point(zone.center).buffer(zone.radius_m, quad_segs=quad_segs)
+
+
+def grown_outline(polygon: Polygon, grow_m: float) -> tuple[tuple[float, float], ...]:
+    """``polygon`` grown by ``grow_m`` metres (mitred corners, so every point of the round offset
+    is inside), as the vertex ring of a keep-out outline."""
+    grown = polygon.buffer(grow_m, join_style="mitre", mitre_limit=_MITRE_LIMIT) if grow_m > 0 else polygon
+    if not isinstance(grown, Polygon):  # a polygon grown is one polygon; keep the biggest part if not
+        grown = max(shapely.get_parts(grown), key=lambda g: g.area)
+    ring = Polygon(grown.exterior)  # a keep-out has no holes: an enclosed courtyard is kept out too
+    return tuple((float(x), float(y)) for x, y in list(ring.exterior.coords)[:-1])
 
 
 @dataclass(frozen=True, slots=True)

@@ -12,6 +12,7 @@ import numpy as np
 from shapely.geometry import Polygon
 
 from ..errors import PlanningError
+from .cells import cut_zone_indices, field_passes
 from .chain import ChainZone, pareto_front
 from .clearance import ClearanceChecker
 from .cluster import Blocker, cluster_path, interaction_interval
@@ -19,7 +20,7 @@ from .detours import improved_detour
 from .modes import Method
 from .objective import Objective, Scale
 from .obstacles import Blockage, Zone, find_blockages, is_small
-from .passes import Pass, boustrophedon, generate_passes
+from .passes import Pass, boustrophedon
 from .search import ClusterChoices, Evaluate, ExactSearch, Option, Search
 from .segments import Line, Segment, area_between_path_and_axis, path_length, sample_path
 from .traditional import shortest_taut_path
@@ -50,6 +51,15 @@ class Problem:
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
         if not self.margin_m >= 0.0:
             raise ValueError(f"margin_m must be >= 0, got {self.margin_m!r}")
+
+    @property
+    def cut_zones(self) -> frozenset[int]:
+        """Indices of the polygon zones cut out of the passes instead of detoured (see ``cells``)."""
+        return cut_zone_indices(self.zones, self.spray_radius_m)
+
+    def swath_passes(self) -> list[Pass]:
+        """The field's passes, the cut polygon zones taken out of them (see ``cells.field_passes``)."""
+        return field_passes(self.field, self.pass_angle_rad, 2.0 * self.spray_radius_m, self.zones, self.turn_radius_m)
 
     @property
     def flight_area(self) -> Polygon:
@@ -177,11 +187,12 @@ def plan(
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     swath = 2.0 * problem.spray_radius_m
     if passes is None:
-        passes = boustrophedon(generate_passes(problem.field, problem.pass_angle_rad, swath))
+        passes = boustrophedon(problem.swath_passes())
     if not passes:
         raise PlanningError("the field yields no pass: is it narrower than the swath?")
     zones = problem.zones
-    blockages = find_blockages(passes, list(zones))
+    cut = problem.cut_zones  # kept out of the passes themselves: nothing to detour
+    blockages = [b for b in find_blockages(passes, list(zones)) if b.zone_index not in cut]
     by_pass: dict[int, list[Blockage]] = defaultdict(list)
     for b in blockages:
         by_pass[b.pass_index].append(b)
@@ -240,10 +251,11 @@ def side_choices(problem: Problem) -> tuple[list[ClusterChoices], Evaluate]:
     For tests and benchmarks that compare searches on the same instance.
     """
     swath = 2.0 * problem.spray_radius_m
-    passes = boustrophedon(generate_passes(problem.field, problem.pass_angle_rad, swath))
+    passes = boustrophedon(problem.swath_passes())
     by_pass: dict[int, list[Blockage]] = defaultdict(list)
     for b in find_blockages(passes, list(problem.zones)):
-        by_pass[b.pass_index].append(b)
+        if b.zone_index not in problem.cut_zones:
+            by_pass[b.pass_index].append(b)
     checker = ClearanceChecker(problem.zones, problem.flight_area)
     groups = [g for p in passes for g in _pass_clusters(p, by_pass.get(p.index, []), problem.zones, checker, problem)]
     scale = Scale(sum(p.length_m for p in passes), swath)
@@ -302,13 +314,14 @@ def _cluster(
     names = tuple(zones[b.zone_index].name for b in group)
     candidates: list[_Candidate] = []
     reasons: list[str] = []
+    cut = problem.cut_zones
     if len(group) > 1:
-        candidates = _chain_candidates(p, group, zones, checker, rz)
+        candidates = _chain_candidates(p, group, zones, checker, rz, cut)
         if not candidates and len(group) <= MAX_ENUMERATED:
             reasons.append("no chain round them clears every zone")
     if len(group) == 1 or (not candidates and len(group) <= MAX_ENUMERATED):
         for sides in itertools.product((1, -1), repeat=len(group)):
-            cand, why = _candidate(p, group, sides, zones, checker, rz)
+            cand, why = _candidate(p, group, sides, zones, checker, rz, cut)
             if cand is None:
                 reasons.append(f"{'/'.join(SIDE_NAMES[s] for s in sides)}: {why}")
             else:
@@ -322,7 +335,13 @@ def _cluster(
 
 
 def _candidate(
-    p: Pass, group: list[Blockage], sides: tuple[int, ...], zones: Sequence[Zone], checker: ClearanceChecker, rz: float
+    p: Pass,
+    group: list[Blockage],
+    sides: tuple[int, ...],
+    zones: Sequence[Zone],
+    checker: ClearanceChecker,
+    rz: float,
+    cut: frozenset[int] = frozenset(),
 ) -> tuple[_Candidate | None, str]:
     """The detour of one side choice, or why there is none.
 
@@ -353,7 +372,7 @@ def _candidate(
         hit = checker.zone_violation(segs)
         if hit is not None and hit.zone_index is not None:
             z = zones[hit.zone_index]
-            if hit.zone_index in inside:
+            if hit.zone_index in inside or hit.zone_index in cut:  # a cut zone is no circle to weave round
                 return None, f"the detour enters zone {z.name!r}"
             ((s_z, t_z),) = p.to_local(np.array([z.center]))
             blockers.append(Blocker(float(s_z), float(t_z), z.radius_m))
@@ -373,7 +392,12 @@ _MAX_NEIGHBOURS = 4
 
 
 def _chain_candidates(
-    p: Pass, group: list[Blockage], zones: Sequence[Zone], checker: ClearanceChecker, rz: float
+    p: Pass,
+    group: list[Blockage],
+    zones: Sequence[Zone],
+    checker: ClearanceChecker,
+    rz: float,
+    cut: frozenset[int] = frozenset(),
 ) -> list[_Candidate]:
     """The Pareto front of a cluster's side choices, by dynamic programming along the chain.
 
@@ -388,7 +412,7 @@ def _chain_candidates(
     chain: list[tuple[float, ChainZone, int | None]] = [
         (b.s_m, ChainZone(Blocker(b.s_m, b.t_m, b.radius_m)), k) for k, b in enumerate(group)
     ]
-    others = [i for i in range(len(zones)) if i not in inside]
+    others = [i for i in range(len(zones)) if i not in inside and i not in cut]
     if others:
         st = p.to_local(np.array([zones[i].center for i in others]))
         for i, (s_z, t_z) in zip(others, st):

@@ -7,18 +7,19 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from shapely.geometry import LineString, Point
+from shapely.geometry import LineString, Point, Polygon
 from shapely.prepared import prep
 
 from ..errors import PlanningError
+from .cells import ordered_passes
 from .clearance import ClearanceChecker
 from .dubins import dubins_shortest
 from .modes import Turning
-from .passes import Pass, fly_lines, generate_passes, lines_of, pass_axes
+from .passes import Pass, pass_axes
 from .planner import ClusterCache, Plan, Problem, plan
 from .search import Search
 from .segments import Segment, split_segment
-from .turns import STRATEGIES, line_order, turn_segments, turn_speed_radius
+from .turns import STRATEGIES, turn_segments, turn_speed_radius
 from .vehicle import VehicleLimits
 
 __all__ = ["RouteSegment", "Route", "plan_route", "way_home", "NoWayHome", "TURNING", "STRATEGIES"]
@@ -147,16 +148,13 @@ def _route(
     home: tuple[float, float] | None,
     cache: ClusterCache | None = None,
 ) -> Route:
-    swath = 2.0 * problem.spray_radius_m
-    lines = lines_of(generate_passes(problem.field, problem.pass_angle_rad, swath))
-    if not lines:
+    pieces = problem.swath_passes()
+    if not pieces:
         raise PlanningError("the field yields no pass: is it narrower than the swath?")
-    order = line_order(strategy, len(lines), problem.spray_radius_m, limits.turn_radius_m)
-    passes = fly_lines(lines, list(order.order))
+    passes, slow_after = ordered_passes(pieces, strategy, problem.spray_radius_m, limits.turn_radius_m, problem.zones)
     p = plan(problem, method, search, passes, cache)
     _, normal = pass_axes(problem.pass_angle_rad)
     v, rz = limits.speed_m_s, limits.turn_radius_m
-    line_pos = {line[0].line_index: k for k, line in enumerate(lines)}
     out: list[RouteSegment] = []
     router = _Router(problem, rz)
     first = p.passes[0]
@@ -175,8 +173,7 @@ def _route(
         nxt = p.passes[i + 1]
         a, b = pp.pass_, nxt.pass_
         gap = abs(_lateral(b.start, normal) - _lateral(a.start, normal))
-        k = order.order.index(line_pos[a.line_index])
-        may_slow = k in order.slow_turns and a.line_index != b.line_index
+        may_slow = i in slow_after
         speed, radius = turn_speed_radius(limits, gap, may_slow)
         a_pose, b_pose = _pose(a, pp.segments[-1].end), _pose(b, nxt.segments[0].start)
         path = turn_segments(a_pose, b_pose, radius)
@@ -292,6 +289,9 @@ class _Router:
         if hit is None or hit.zone_index is None:
             return []
         z = self.checker.zones[hit.zone_index]
+        if z.outline is not None:  # the corners of its outline, grown by more than a turn
+            grown = Polygon(z.outline).buffer(1.2 * self.rz, join_style="mitre", mitre_limit=3.0)
+            return [(float(x), float(y)) for x, y in list(grown.exterior.coords)[:-1]]
         r = z.radius_m + 1.2 * self.rz
         return [
             (z.center[0] + r * math.cos(a), z.center[1] + r * math.sin(a))

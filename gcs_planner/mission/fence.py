@@ -73,7 +73,13 @@ def plan_fence(
     inclusion = _outer_polygon(flight_area, max_vertices)
     exclusions = tuple(_outer_polygon(h, max_vertices) for h in holes)
     budget = min(max_circles, fence_capacity - len(inclusion) - sum(len(p) for p in exclusions))
-    circles = _merge_circles([FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones], route_xy, max(budget, 0))
+    # A hole is fenced by its own polygon (above), never twice; a polygon obstacle by its enclosing
+    # circle (one item) unless the route flies inside that circle: then by its outline.
+    shaped = [z for z in zones if z.outline is not None and not z.hole and _route_enters(route_xy, z)]
+    exclusions += tuple(_outer_polygon(Polygon(z.outline), max_vertices) for z in shaped)
+    budget -= sum(len(p) for p in exclusions[len(exclusions) - len(shaped) :])
+    round_zones = [FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones if not z.hole and z not in shaped]
+    circles = _merge_circles(round_zones, route_xy, max(budget, 0))
     left_out: list[str] = []
     if len(circles) > max(budget, 0):
         circles.sort(key=lambda c: -c.radius_m)  # keep the biggest hazards in the fence
@@ -81,6 +87,12 @@ def plan_fence(
             left_out += list(c.zones)
         circles = circles[: max(budget, 0)]
     return FencePlan(inclusion, exclusions, tuple(circles), tuple(sorted(left_out)))
+
+
+def _route_enters(route_xy: np.ndarray, zone: Zone) -> bool:
+    """True when the route comes inside ``zone``'s enclosing circle (a detour along it touches it)."""
+    d = np.hypot(route_xy[:, 0] - zone.center[0], route_xy[:, 1] - zone.center[1])
+    return bool(len(d)) and float(d.min()) < zone.radius_m - 0.01
 
 
 class _VertexGrid:

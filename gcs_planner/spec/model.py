@@ -6,12 +6,12 @@ import math
 from dataclasses import dataclass, field
 
 import shapely
-from shapely.geometry import Polygon
+from shapely.geometry import Point, Polygon
 
 from ..core.modes import Normalization as NormalizationName
 from ..core.modes import SearchName
 from ..core.objective import ArctanNormalization, Normalization, Objective, RelativeNormalization
-from ..core.obstacles import Zone
+from ..core.obstacles import Zone, grown_outline
 from ..core.planner import Problem
 from ..core.search import ExactSearch, GeneticSearch, Search
 from ..core.sorties import Application, SortieLimits
@@ -90,7 +90,13 @@ class ObstacleSpec:
     name: str
     center: tuple[float, float]
     radius_m: float
-    from_polygon: bool = False  # a polygon obstacle, replaced by its minimum enclosing circle
+    from_polygon: bool = False  # a polygon obstacle: ``polygon`` is its outline, center/radius its enclosing circle
+    polygon: tuple[tuple[float, float], ...] | None = None  # local metres (a line with a width: its strip)
+
+    @property
+    def area_m2(self) -> float:
+        """The obstacle's own area (without any safety distance)."""
+        return Polygon(self.polygon).area if self.polygon is not None else math.pi * self.radius_m**2
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,16 +152,32 @@ class MissionSpec:
         return 2.0 * self.vehicle.limits().turn_radius_m if m is None else m
 
     def zones(self) -> tuple[Zone, ...]:
-        """Zones to keep clear of: r = r_d + r_1 (safety distance) + the autopilot tracking margin.
+        """Zones to keep clear of: r = r_d + r_1 (safety distance) + tracking margin + corner allowance.
 
-        Holes in the field are zones too (their minimum enclosing circle), named ``hole1``, ...
+        A polygon obstacle's zone is its outline grown by the same distances (``Zone.outline``),
+        with its enclosing circle as centre and radius. Holes in the field are polygon zones too
+        (grown by the tracking margin and corner allowance only), named ``hole1``, ...
         """
-        grow = self.vehicle.safety_distance_m + self.vehicle.tracking_margin_m + self.vehicle.corner_allowance_m
-        zones = [Zone(o.name, o.center, o.radius_m + grow) for o in self.obstacles]
+        v = self.vehicle
+        grow_hole = v.tracking_margin_m + v.corner_allowance_m
+        grow = v.safety_distance_m + grow_hole
+        zones = []
+        for o in self.obstacles:
+            if o.polygon is None:
+                zones.append(Zone(o.name, o.center, o.radius_m + grow))
+            else:
+                zones.append(_polygon_zone(o.name, o.polygon, grow, hole=False))
         for k, ring in enumerate(self.field.holes):
-            c, r = enclosing_circle(ring)
-            zones.append(Zone(f"hole{k + 1}", c, r + self.vehicle.tracking_margin_m + self.vehicle.corner_allowance_m))
+            zones.append(_polygon_zone(f"hole{k + 1}", ring, grow_hole, hole=True))
         return tuple(zones)
+
+    def obstacle_shapes(self) -> list[Polygon]:
+        """The obstacles and holes themselves (no distances added), local metres."""
+        out = [
+            Polygon(o.polygon) if o.polygon is not None else Point(o.center).buffer(o.radius_m, 32)
+            for o in self.obstacles
+        ]
+        return out + self.hole_polygons()
 
     def problem(self) -> Problem:
         """The pure planning problem this file describes."""
@@ -219,6 +241,12 @@ class MissionSpec:
 
     def hole_polygons(self) -> list[Polygon]:
         return [Polygon(h) for h in self.field.holes]
+
+
+def _polygon_zone(name: str, ring: tuple[tuple[float, float], ...], grow_m: float, *, hole: bool) -> Zone:
+    outline = grown_outline(Polygon(ring), grow_m)
+    c, r = enclosing_circle(outline)
+    return Zone(name, c, r * (1.0 + 1e-9) + 1e-9, outline, hole)  # the circle holds every vertex
 
 
 def enclosing_circle(ring: tuple[tuple[float, float], ...]) -> tuple[tuple[float, float], float]:

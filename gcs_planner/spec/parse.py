@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from shapely.geometry import Polygon
+from shapely.geometry import LineString, Polygon
 from shapely.validation import explain_validity
 
 from ..core.modes import Autopilot
@@ -151,8 +151,7 @@ def _field(
                 obstacles.append(ObstacleSpec(o.name, (float(x), float(y)), o.radius_m))
             elif o.outline is not None:
                 ring = tuple(map(tuple, frame.to_local(np.array(o.outline))))
-                c, r = enclosing_circle(ring)
-                obstacles.append(ObstacleSpec(o.name, c, r, from_polygon=True))
+                obstacles.append(_polygon_obstacle(rd, f"[field] {kind} {o.name}", o.name, ring))
     where = f"[field] {kind}"
     poly = Polygon(pts)
     if not poly.is_valid:
@@ -229,8 +228,46 @@ def _obstacles(rd: Reader, raw: list[dict[str, Any]], from_files: list[ObstacleS
         if name in seen:
             raise rd.fail(f"{label}name", f"duplicate obstacle name {name!r}")
         seen.add(name)
-        out.append(ObstacleSpec(name, v["center"], v["radius"]))
+        out.append(_obstacle(rd, label, name, v))
     return tuple(out)
+
+
+def _obstacle(rd: Reader, label: str, name: str, v: dict[str, Any]) -> ObstacleSpec:
+    """One ``[[obstacles]]`` table: a circle (center, radius), a polygon, or a line with a width."""
+    given = [k for k in ("center", "polygon", "line") if v[k] is not None]
+    if len(given) != 1:
+        what = f"got {' and '.join(given)}" if given else "missing"
+        raise rd.fail(
+            f"{label}{given[1] if len(given) > 1 else 'center'}",
+            f"{what} (expected exactly one of center = [x, y] with radius, polygon = [[x, y], ...], "
+            "or line = [[x, y], ...] with width, in metres)",
+        )
+    kind = given[0]
+    needs = {"center": "radius", "line": "width"}.get(kind)
+    for k in ("radius", "width"):
+        if k == needs and v[k] is None:
+            raise rd.fail(f"{label}{k}", f"missing (expected {key('obstacles', k).expected}, with {kind})")
+        if k != needs and v[k] is not None:
+            raise rd.fail(f"{label}{k}", f"only goes with {'center' if k == 'radius' else 'line'}, not with {kind}")
+    if kind == "center":
+        return ObstacleSpec(name, v["center"], v["radius"])
+    if kind == "line":
+        strip = LineString(v["line"]).buffer(v["width"] / 2.0, cap_style="flat", join_style="mitre")
+        if not isinstance(strip, Polygon) or strip.is_empty:
+            raise rd.fail(f"{label}line", "expected a line of non-zero length that does not cross itself")
+        ring = tuple((float(x), float(y)) for x, y in list(strip.exterior.coords)[:-1])
+        return _polygon_obstacle(rd, f"{label}line", name, ring)
+    return _polygon_obstacle(rd, f"{label}polygon", name, v["polygon"])
+
+
+def _polygon_obstacle(rd: Reader, where: str, name: str, ring: tuple[tuple[float, float], ...]) -> ObstacleSpec:
+    poly = Polygon(ring)
+    if not poly.is_valid:
+        raise rd.fail(where, f"not a simple polygon ({explain_validity(poly)}); expected vertices in order")
+    if poly.area <= 0.0:
+        raise rd.fail(where, "has zero area")
+    c, r = enclosing_circle(ring)
+    return ObstacleSpec(name, c, r, from_polygon=True, polygon=ring)
 
 
 def _planner(rd: Reader, t: dict[str, Any]) -> PlannerSpec:

@@ -115,6 +115,12 @@ def _polygon(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[tuple[f
     return pts[:-1] if pts[0] == pts[-1] else pts
 
 
+def _line(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[tuple[float, float], ...]:
+    if not isinstance(value, list) or len(value) < 2:
+        raise rd.fail(where, f"expected [[x, y], ...] with at least 2 points, got {value!r}")
+    return tuple(rd.point(p, f"{where}[{i}]") for i, p in enumerate(value))
+
+
 def _table(rd: Reader, value: Any, spec: KeySpec, where: str) -> dict[str, Any]:
     if not isinstance(value, dict):
         raise rd.fail(where, f"expected a table, got {kind_of(value)}")
@@ -140,6 +146,7 @@ _READERS = {
     Kind.FILE: _string,
     Kind.POINT: _point,
     Kind.POLYGON: _polygon,
+    Kind.LINE: _line,
     Kind.TABLE: _table,
     Kind.TABLES: _tables,
 }

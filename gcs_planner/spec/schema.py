@@ -29,6 +29,7 @@ class Kind(StrEnum):
     STRING = "string"  # a non-empty string
     POINT = "point"  # [x, y] in local metres
     POLYGON = "polygon"  # [[x, y], ...], at least 3 vertices
+    LINE = "line"  # [[x, y], ...], at least 2 points
     FILE = "file"  # a file name, relative to the mission file
     TABLE = "table"  # a sub-table, its keys in the section ``<section>.<name>``
     TABLES = "tables"  # an array of tables, its keys in the section ``<name>``
@@ -96,6 +97,7 @@ class KeySpec:
             Kind.STRING: "a non-empty string",
             Kind.POINT: "[x, y] in metres",
             Kind.POLYGON: "[[x, y], ...] in metres, >= 3 vertices",
+            Kind.LINE: "[[x, y], ...] in metres, >= 2 points",
             Kind.FILE: "a file name",
             Kind.TABLE: "a table",
             Kind.TABLES: "an array of tables",
@@ -407,19 +409,53 @@ KEYS: tuple[KeySpec, ...] = (
     ),
     # [[obstacles]]
     KeySpec("obstacles", "name", Kind.STRING, "unique name", default_doc="O1, O2, ..."),
-    KeySpec("obstacles", "center", Kind.POINT, "centre [x, y]", "m", default=REQUIRED),
+    KeySpec(
+        "obstacles",
+        "center",
+        Kind.POINT,
+        "centre [x, y] of a round obstacle (with radius)",
+        "m",
+        default_doc="required unless polygon or line is given",
+    ),
     KeySpec(
         "obstacles",
         "radius",
         Kind.NUMBER,
         "r_d; the zone radius adds safety_distance and tracking_margin_m",
         "m",
-        default=REQUIRED,
+        default_doc="required with center",
         low=0,
         low_open=True,
         high=10000,
         warn_low=0.05,
         warn_hint="given in km? radii are metres",
+    ),
+    KeySpec(
+        "obstacles",
+        "polygon",
+        Kind.POLYGON,
+        "a building, pond or any outline; kept out grown by the same distances as a radius",
+        "m",
+        default_doc="none (a round obstacle)",
+    ),
+    KeySpec(
+        "obstacles",
+        "line",
+        Kind.LINE,
+        "a ditch, hedge or power line: its centre line, kept out over width",
+        "m",
+        default_doc="none",
+    ),
+    KeySpec(
+        "obstacles",
+        "width",
+        Kind.NUMBER,
+        "the line's full width",
+        "m",
+        default_doc="required with line",
+        low=0,
+        low_open=True,
+        high=10000,
     ),
     # [mission]
     KeySpec(

@@ -1,0 +1,319 @@
+"""Polygon zones cut out of the passes like a field edge, and the pieces flown cell by cell.
+
+A polygon zone that spans several passes (a ditch, a building, a pond) is not detoured pass by
+pass: the swath lines are clipped by the field less its outline, with each piece ending far
+enough before the outline for the end-of-pass turn to stay clear of it. The pieces are then
+grouped into cells (a boustrophedon decomposition: runs of consecutive lines whose pieces stay
+one-to-one adjacent), each cell is flown with the turning strategy's line order, and the cells
+are joined by the route's clear connections. Compact polygon zones across one or two passes
+keep the circle detour of their enclosing circle (see ``cut_zone_indices``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from .dubins import dubins_shortest
+from .obstacles import Zone
+from .passes import Pass, fly_lines, generate_passes, line_offsets, lines_of, pass_axes
+from .turns import line_order, skip_step
+
+__all__ = [
+    "CUT_MAX_SWATHS",
+    "CUT_MIN_FILL",
+    "END_SLACK_M",
+    "cut_zone_indices",
+    "along_sweep",
+    "turn_reach",
+    "field_passes",
+    "cells_of",
+    "ordered_passes",
+]
+
+CUT_MAX_SWATHS = 2.0  # a polygon zone whose enclosing circle is wider than this many swaths is cut
+CUT_MIN_FILL = 0.5  # ... and so is one that fills less than this share of its enclosing circle
+# Pass ends stay this much further from a cut outline than the turn reaches: the densified turn
+# (a polygon circumscribing the arcs, within the chord tolerance) bulges that little outwards.
+END_SLACK_M = 0.25
+_MIN_PIECE_M = 1e-6
+
+
+def cut_zone_indices(zones: Sequence[Zone], spray_radius_m: float) -> frozenset[int]:
+    """The polygon zones cut out of the passes (the others are detoured as circles).
+
+    A polygon zone is detoured by its enclosing circle only when that circle spans at most
+    ``CUT_MAX_SWATHS`` swaths and the outline fills at least ``CUT_MIN_FILL`` of it: there the
+    circle costs little sprayable area. Every other polygon zone (long, thin, L-shaped, big) is cut.
+    """
+    swath = 2.0 * spray_radius_m
+    out = []
+    for i, z in enumerate(zones):
+        if z.outline is None:
+            continue
+        fill = Polygon(z.outline).area / (math.pi * z.radius_m**2)
+        if 2.0 * z.radius_m > CUT_MAX_SWATHS * swath or fill < CUT_MIN_FILL:
+            out.append(i)
+    return frozenset(out)
+
+
+def along_sweep(poly: Polygon, u: tuple[float, float], reach_m: float) -> BaseGeometry:
+    """``poly`` swept ``reach_m`` both ways along ``u``: its Minkowski sum with that segment.
+
+    The two shifted copies and the parallelogram each edge sweeps cover it exactly (a point of the
+    sum not in either copy has the polygon's boundary somewhere on its segment).
+    """
+    vx, vy = u[0] * reach_m, u[1] * reach_m
+    ring = np.asarray(poly.exterior.coords)
+    a, b = ring[:-1], ring[1:]
+    quads = np.stack([a - (vx, vy), b - (vx, vy), b + (vx, vy), a + (vx, vy)], axis=1)
+    parts = list(shapely.polygons(quads)) + [
+        shapely.affinity.translate(poly, -vx, -vy),
+        shapely.affinity.translate(poly, vx, vy),
+    ]
+    return shapely.union_all([shapely.make_valid(p) for p in parts])
+
+
+def turn_reach(spray_radius_m: float, turn_radius_m: float) -> tuple[float, float]:
+    """How far an end-of-pass turn reaches beyond the pass end (m, along) and beyond the two
+    lines it joins (m, across): the widest of the adjacent turn and the skip-row turn at r_z."""
+    swath = 2.0 * spray_radius_m
+    ahead = across = 0.0
+    for gap in {swath, skip_step(spray_radius_m, turn_radius_m) * swath}:
+        pts = np.concatenate(
+            [s.sample(1e-3) for s in dubins_shortest((0.0, 0.0, 0.0), (0.0, gap, math.pi), turn_radius_m).segments()]
+        )
+        ahead = max(ahead, float(pts[:, 0].max()))
+        across = max(across, float(-pts[:, 1].min()), float(pts[:, 1].max()) - gap)
+    return max(ahead, turn_radius_m), across
+
+
+@dataclass(frozen=True, slots=True)
+class _Piece:
+    line: int  # position of its swath line across the field
+    t_m: float  # lateral position of the line
+    lo_m: float  # along-pass extent
+    hi_m: float
+
+
+def field_passes(
+    field: Polygon,
+    pass_angle_rad: float,
+    swath_m: float,
+    zones: Sequence[Zone],
+    turn_radius_m: float,
+) -> list[Pass]:
+    """The passes of ``field`` with its cut zones taken out, each end clear for its turn.
+
+    Without cut zones these are exactly ``generate_passes`` (the paper's passes untouched).
+    """
+    cut = cut_zone_indices(zones, swath_m / 2.0)
+    if not cut:
+        return generate_passes(field, pass_angle_rad, swath_m)
+    u, left = pass_axes(pass_angle_rad)
+    n = (-left[0], -left[1])  # lines are numbered from the right-hand edge, as in generate_passes
+    ahead, across = turn_reach(swath_m / 2.0, turn_radius_m)
+    reach = ahead + END_SLACK_M
+    outlines = shapely.union_all([Polygon(zones[i].outline) for i in sorted(cut)])
+    swept = shapely.union_all([along_sweep(Polygon(zones[i].outline), u, reach) for i in sorted(cut)])
+    coords = np.asarray(field.exterior.coords)
+    lateral, along = coords @ np.asarray(n), coords @ np.asarray(u)
+    offsets = line_offsets(float(lateral.min()), float(lateral.max()), swath_m)
+    s_lo, s_hi = float(along.min()) - 1.0, float(along.max()) + 1.0
+    free = field.difference(swept)
+    pieces: list[_Piece] = []
+    for k, t in enumerate(offsets):
+        line = LineString([_xy(s_lo, t, u, n), _xy(s_hi, t, u, n)])
+        for part in shapely.get_parts(free.intersection(line)):
+            if isinstance(part, LineString) and part.length > _MIN_PIECE_M:
+                s = np.asarray(part.coords) @ np.asarray(u)
+                pieces.append(_Piece(k, t, float(s.min()), float(s.max())))
+    pieces = _pull_back(pieces, outlines, u, n, reach, across)
+    out: list[Pass] = []
+    for p in sorted(pieces, key=lambda q: (q.line, q.lo_m)):
+        if p.hi_m - p.lo_m > _MIN_PIECE_M:
+            out.append(Pass(len(out), p.line, _xy(p.lo_m, p.t_m, u, n), _xy(p.hi_m, p.t_m, u, n)))
+    return out
+
+
+def _xy(s: float, t: float, u: tuple[float, float], n: tuple[float, float]) -> tuple[float, float]:
+    return (s * u[0] + t * n[0], s * u[1] + t * n[1])
+
+
+def _pull_back(
+    pieces: list[_Piece],
+    outlines: BaseGeometry,
+    u: tuple[float, float],
+    n: tuple[float, float],
+    reach_m: float,
+    across_m: float,
+) -> list[_Piece]:
+    """Ends of neighbouring pieces of a cell shortened so the turn between them clears the outlines.
+
+    Each end already lies ``reach_m`` before the outline straight ahead; where the outline is
+    slanted or has a corner between the two lines, the band the turn sweeps (between the lines,
+    widened by ``across_m``, beyond the nearer of the two ends) is looked up and both ends are
+    pulled back to ``reach_m`` before its nearest point.
+    """
+    lo = {id(p): p.lo_m for p in pieces}
+    hi = {id(p): p.hi_m for p in pieces}
+    for cell in cells_of(pieces):
+        for p, q in zip(cell, cell[1:]):
+            t0, t1 = min(p.t_m, q.t_m) - across_m, max(p.t_m, q.t_m) + across_m
+            big = 1e7
+            # only what lies beyond the nearer end: beside the pieces the straight lines pass it
+            ahead = _band(outlines, u, n, t0, t1, min(p.hi_m, q.hi_m), big)
+            if ahead is not None:
+                e = ahead - reach_m
+                hi[id(p)], hi[id(q)] = min(hi[id(p)], e), min(hi[id(q)], e)
+            behind = _band(outlines, u, n, t0, t1, -big, max(p.lo_m, q.lo_m), lowest=False)
+            if behind is not None:
+                e = behind + reach_m
+                lo[id(p)], lo[id(q)] = max(lo[id(p)], e), max(lo[id(q)], e)
+    return [_Piece(p.line, p.t_m, lo[id(p)], hi[id(p)]) for p in pieces]
+
+
+def _band(
+    geom: BaseGeometry,
+    u: tuple[float, float],
+    n: tuple[float, float],
+    t0: float,
+    t1: float,
+    s0: float,
+    s1: float,
+    lowest: bool = True,
+) -> float | None:
+    """The lowest (or highest) along-pass coordinate of ``geom`` in the band [s0, s1] x [t0, t1]."""
+    band = Polygon([_xy(s0, t0, u, n), _xy(s1, t0, u, n), _xy(s1, t1, u, n), _xy(s0, t1, u, n)])
+    inter = geom.intersection(band)
+    if inter.is_empty:
+        return None
+    pts = np.concatenate([np.asarray(g.exterior.coords) for g in shapely.get_parts(inter) if isinstance(g, Polygon)])
+    if not len(pts):
+        return None
+    s = pts @ np.asarray(u)
+    return float(s.min() if lowest else s.max())
+
+
+def _overlap(p: _Piece, q: _Piece) -> float:
+    return min(p.hi_m, q.hi_m) - max(p.lo_m, q.lo_m)
+
+
+def cells_of(pieces: Sequence[_Piece]) -> list[list[_Piece]]:
+    """Boustrophedon cells: a piece continues the cell of the one piece it overlaps on the line
+    before when that piece overlaps nothing else on its line; any split or merge starts new cells."""
+    by_line: dict[int, list[_Piece]] = {}
+    for p in pieces:
+        by_line.setdefault(p.line, []).append(p)
+    cells: list[list[_Piece]] = []
+    cell_of: dict[int, int] = {}
+    prev: list[_Piece] = []
+    prev_line = None
+    for line in sorted(by_line):
+        row = sorted(by_line[line], key=lambda q: q.lo_m)
+        adjacent: list[_Piece] = prev if prev_line == line - 1 else []
+        for q in row:
+            touching = [p for p in adjacent if _overlap(p, q) > 0.0]
+            if len(touching) == 1:
+                p = touching[0]
+                if sum(1 for r in row if _overlap(p, r) > 0.0) == 1:
+                    cells[cell_of[id(p)]].append(q)
+                    cell_of[id(q)] = cell_of[id(p)]
+                    continue
+            cell_of[id(q)] = len(cells)
+            cells.append([q])
+        prev, prev_line = row, line
+    return cells
+
+
+def ordered_passes(
+    passes: list[Pass],
+    strategy: str,
+    spray_radius_m: float,
+    turn_radius_m: float,
+    zones: Sequence[Zone],
+) -> tuple[list[Pass], frozenset[int]]:
+    """Directed passes in flight order, and the positions i after which the turn may slow down.
+
+    Without cut zones: the strategy's order over the swath lines, the pieces of a line flown one
+    after the other (as always). With cut zones: cell by cell, each cell in the strategy's order,
+    the next cell the one whose entry is nearest (a way across a cut zone counts half its
+    perimeter more).
+    """
+    lines = lines_of(passes)
+    cut = cut_zone_indices(zones, spray_radius_m)
+    if not cut:
+        order = line_order(strategy, len(lines), spray_radius_m, turn_radius_m)
+        flown = fly_lines(lines, list(order.order))
+        line_pos = {line[0].line_index: k for k, line in enumerate(lines)}
+        slows = {
+            i
+            for i, (a, b) in enumerate(zip(flown, flown[1:]))
+            if order.order.index(line_pos[a.line_index]) in order.slow_turns and a.line_index != b.line_index
+        }
+        return flown, frozenset(slows)
+    outlines = [Polygon(zones[i].outline) for i in sorted(cut)]
+    cells = _pass_cells(passes)
+    out: list[Pass] = []
+    slow: set[int] = set()
+    pos: tuple[float, float] | None = None
+    todo = list(range(len(cells)))
+    while todo:
+        best = None
+        for c in todo:
+            for flown, turns in _entries(cells[c], strategy, spray_radius_m, turn_radius_m):
+                cost = 0.0 if pos is None else _hop_cost(pos, flown[0].start, outlines)
+                if pos is None and c != todo[0]:
+                    continue  # the first cell holds the first line's first piece, flown forward
+                if best is None or cost < best[0] - 1e-9:
+                    best = (cost, c, flown, turns)
+                if pos is None:
+                    break
+        assert best is not None
+        _, c, flown, turns = best
+        slow |= {len(out) + j for j in turns}
+        out += flown
+        pos = flown[-1].end
+        todo.remove(c)
+    return out, frozenset(slow)
+
+
+def _pass_cells(passes: Sequence[Pass]) -> list[list[Pass]]:
+    """``cells_of`` for passes (all oriented along the pass direction)."""
+    pieces = []
+    back: dict[int, Pass] = {}
+    for p in passes:
+        ux, uy = p.direction
+        s0, s1 = p.start[0] * ux + p.start[1] * uy, p.end[0] * ux + p.end[1] * uy
+        piece = _Piece(p.line_index, 0.0, s0, s1)
+        back[id(piece)] = p
+        pieces.append(piece)
+    return [[back[id(q)] for q in cell] for cell in cells_of(pieces)]
+
+
+def _entries(
+    cell: list[Pass], strategy: str, spray_radius_m: float, turn_radius_m: float
+) -> list[tuple[list[Pass], frozenset[int]]]:
+    """The four ways to fly a cell (from its first or last line, first pass forward or back)."""
+    order = line_order(strategy, len(cell), spray_radius_m, turn_radius_m)
+    lines = [[p] for p in cell]
+    out = []
+    for mirrored in (False, True):
+        seq = [len(cell) - 1 - k for k in order.order] if mirrored else list(order.order)
+        for forward in (True, False):
+            out.append((fly_lines(lines, seq, forward), order.slow_turns))
+    return out
+
+
+def _hop_cost(a: tuple[float, float], b: tuple[float, float], outlines: Sequence[Polygon]) -> float:
+    hop = LineString([a, b]) if math.dist(a, b) > 0 else None
+    cost = math.dist(a, b)
+    if hop is not None:
+        cost += sum(0.5 * o.length for o in outlines if o.intersects(hop))
+    return cost
