@@ -8,6 +8,7 @@ from pathlib import Path
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
+from .core.areas import AreaSummary, area_summary
 from .core.coverage import Coverage, footprints, measure_coverage, target_area
 from .core.planner import Problem
 from .core.route import Route, plan_route
@@ -80,6 +81,22 @@ class Stages:
         if self._target is None:
             self._target = target_area(self.problem.field, self.problem.zones, self.spec.hole_polygons())
         return self._target
+
+    def areas(self, route: Route, coverage: Coverage) -> AreaSummary:
+        """The area lines of a sprayed ``route`` and its ``coverage``: field, kept out, target, coverage."""
+        p = self.problem
+        return area_summary(
+            p.field,
+            self.target,
+            coverage,
+            self.spec.obstacle_shapes(),
+            p.zones,
+            p.cut_zones,
+            [r.segment for r in route.segments if r.spraying],
+            pass_angle_rad=p.pass_angle_rad,
+            spray_radius_m=p.spray_radius_m,
+            turn_radius_m=p.turn_radius_m,
+        )
 
     def route(self, method: str | None = None, search: str | None = None, turning: str | None = None) -> Route:
         """The planned route (no spray switching yet); a plan that cannot be made is the mission

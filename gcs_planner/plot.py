@@ -16,6 +16,7 @@ import shapely  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Circle, Patch  # noqa: E402
+from matplotlib.patches import Polygon as MplPolygon  # noqa: E402
 from shapely.geometry.base import BaseGeometry  # noqa: E402
 
 from .core.coverage import Coverage  # noqa: E402
@@ -70,6 +71,9 @@ def plot_plan(path: str | Path, problem: Problem, route: Route, coverage: Covera
     _fill(ax, coverage.overlap, color=OVERLAP_COLOUR, alpha=0.45, lw=0, zorder=3)
     rz = problem.turn_radius_m
     for z in problem.zones:
+        if z.outline is not None:  # a polygon zone: its keep-out outline
+            ax.add_patch(MplPolygon(z.outline, facecolor="#8a5a2b", edgecolor="#4a2a0b", alpha=0.6, lw=0.8, zorder=4))
+            continue
         ax.add_patch(
             Circle(z.center, z.radius_m, facecolor="#8a5a2b", edgecolor="#4a2a0b", alpha=0.6, lw=0.8, zorder=4)
         )

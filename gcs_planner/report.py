@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from .core.areas import AreaSummary
 from .core.coverage import Coverage
 from .core.planner import Plan
 from .core.route import Route
@@ -43,6 +44,7 @@ class PlanReport:
     optimal: bool | None = None
     warnings: tuple[SpecWarning, ...] = ()
     chord_tol_m: float = 0.05
+    areas: AreaSummary | None = None  # field, kept out, target and coverage of both
 
     def to_json(self) -> dict[str, Any]:
         """The JSON-ready report: plain dicts, lists and numbers."""
@@ -54,6 +56,8 @@ class PlanReport:
             chord_tol_m=self.chord_tol_m,
         )
         out.update(coverage_report(self.coverage, self.route, self.spray_control))
+        if self.areas is not None:
+            out.update(self.areas.to_json())
         out["warnings"] = [{"key": w.key, "message": w.message} for w in self.warnings]
         return out
 
@@ -66,6 +70,7 @@ def plan_report(
     ``optimal``: None lets the search speak for itself (the exact solver is optimal by
     construction); otherwise the outcome of an explicit check against the exact solver.
     """
+    cut = [plan.zones[i].name for i in range(len(plan.zones)) if plan.zones[i].outline is not None]
     return {
         "mission": source,
         "method": plan.method,
@@ -91,6 +96,7 @@ def plan_report(
             for p in plan.passes
         ],
         "avoided_obstacles": list(plan.avoided),
+        "polygon_zones": [n for n in cut if n not in plan.avoided],  # kept out of the passes by their outline
         "small_obstacles": list(plan.small),
         "detours": [
             {

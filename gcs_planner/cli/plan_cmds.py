@@ -72,6 +72,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         planning_time_s=elapsed,
         optimal=optimal,
         warnings=spec.warnings,
+        areas=stages.areas(planned.route, planned.coverage),
     ).to_json()
     findings = []
     if planned.bundle is not None and planned.fence is not None:

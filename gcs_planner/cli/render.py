@@ -31,6 +31,7 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
     avoided = report["avoided_obstacles"]
     not_avoided = [n for n in all_obstacles if n not in avoided]
     small = report["small_obstacles"]
+    cut = report.get("polygon_zones", [])
     head = [
         [
             "sprayed path L",
@@ -41,10 +42,26 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
         ["flight time", f"{report['flight_time_s']:.1f} s", f"{report['speed_changes']} speed changes"],
         ["S (paper)", f"{report['overlap_skip_area_m2']:.2f} m^2", "area between path and pre-planned lines"],
     ]
+    if "field_area_m2" in report:
+        head += [
+            ["field", f"{report['field_area_m2']:.0f} m^2", ""],
+            [
+                "kept out",
+                f"{report['kept_out_area_m2']:.0f} m^2",
+                f"zones and holes (obstacles {report['obstacle_area_m2']:.0f} m^2, "
+                f"{report['obstacle_grown_area_m2']:.0f} m^2 with their distances)",
+            ],
+            ["target", f"{report['sprayable_target_m2']:.0f} m^2", "sprayable: field less kept out"],
+        ]
     if "coverage_pct" in report:
         head += [
             ["coverage", f"{report['coverage_pct']:.2f} %", f"of {report['target_area_m2']:.0f} m^2 target"],
             ["skip", f"{report['skip_area_m2']:.2f} m^2", "target left unsprayed"],
+            *(
+                [["field coverage", f"{report['field_coverage_pct']:.2f} %", "of the whole field"]]
+                if "field_coverage_pct" in report
+                else []
+            ),
             ["overlap", f"{report['overlap_area_m2']:.2f} m^2", "extra layers on the target"],
             [
                 "outside",
@@ -68,7 +85,9 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
         f"  passes           {report['pass_count']}, flown {_order(report['pass_order'])}",
         f"  avoided          {', '.join(avoided) or 'none'}"
         + (f" (small-obstacle model: {', '.join(small)})" if small else ""),
-        f"  not in the way   {', '.join(not_avoided) or 'none'}",
+        f"  not in the way   {', '.join(n for n in not_avoided if n not in cut) or 'none'}",
+        *([f"  cut out          {', '.join(cut)} (passes end a turn before the outline)"] if cut else []),
+        *([f"  area warning     {report['area_warning']}"] if report.get("area_warning") else []),
         f"  objective f      {report['objective']:.6f} ({report['search']} search, {report['evaluations']} evaluations"
         + (", optimal)" if report["optimal"] else ")"),
         f"  planned in       {1000 * report['planning_time_s']:.1f} ms",

@@ -100,6 +100,8 @@ class _Piece:
     t_m: float  # lateral position of the line
     lo_m: float  # along-pass extent
     hi_m: float
+    lo_cut: bool = False  # the end is made by a cut zone (not the field's edge)
+    hi_cut: bool = False
 
 
 def field_passes(
@@ -127,14 +129,19 @@ def field_passes(
     offsets = line_offsets(float(lateral.min()), float(lateral.max()), swath_m)
     s_lo, s_hi = float(along.min()) - 1.0, float(along.max()) + 1.0
     free = field.difference(swept)
+    shapely.prepare(swept)
     pieces: list[_Piece] = []
     for k, t in enumerate(offsets):
         line = LineString([_xy(s_lo, t, u, n), _xy(s_hi, t, u, n)])
         for part in shapely.get_parts(free.intersection(line)):
             if isinstance(part, LineString) and part.length > _MIN_PIECE_M:
                 s = np.asarray(part.coords) @ np.asarray(u)
-                pieces.append(_Piece(k, t, float(s.min()), float(s.max())))
-    pieces = _pull_back(pieces, outlines, u, n, reach, across)
+                lo, hi = float(s.min()), float(s.max())
+                cut_lo, cut_hi = (
+                    bool(shapely.dwithin(swept, shapely.Point(_xy(e, t, u, n)), 1e-6)) for e in (lo, hi)
+                )
+                pieces.append(_Piece(k, t, lo, hi, cut_lo, cut_hi))
+    pieces = _pull_back(pieces, outlines, u, n, reach, across, swath_m)
     out: list[Pass] = []
     for p in sorted(pieces, key=lambda q: (q.line, q.lo_m)):
         if p.hi_m - p.lo_m > _MIN_PIECE_M:
@@ -153,6 +160,7 @@ def _pull_back(
     n: tuple[float, float],
     reach_m: float,
     across_m: float,
+    jump_m: float,
 ) -> list[_Piece]:
     """Ends of neighbouring pieces of a cell shortened so the turn between them clears the outlines.
 
@@ -163,7 +171,7 @@ def _pull_back(
     """
     lo = {id(p): p.lo_m for p in pieces}
     hi = {id(p): p.hi_m for p in pieces}
-    for cell in cells_of(pieces):
+    for cell in cells_of(pieces, jump_m):
         for p, q in zip(cell, cell[1:]):
             t0, t1 = min(p.t_m, q.t_m) - across_m, max(p.t_m, q.t_m) + across_m
             big = 1e7
@@ -176,7 +184,7 @@ def _pull_back(
             if behind is not None:
                 e = behind + reach_m
                 lo[id(p)], lo[id(q)] = max(lo[id(p)], e), max(lo[id(q)], e)
-    return [_Piece(p.line, p.t_m, lo[id(p)], hi[id(p)]) for p in pieces]
+    return [_Piece(p.line, p.t_m, lo[id(p)], hi[id(p)], p.lo_cut, p.hi_cut) for p in pieces]
 
 
 def _band(
@@ -205,9 +213,19 @@ def _overlap(p: _Piece, q: _Piece) -> float:
     return min(p.hi_m, q.hi_m) - max(p.lo_m, q.lo_m)
 
 
-def cells_of(pieces: Sequence[_Piece]) -> list[list[_Piece]]:
+def _continues(p: _Piece, q: _Piece, jump_m: float) -> bool:
+    """Whether the turns between ``p`` and ``q`` can be flown as in a field: where a cut zone
+    makes either end, the two ends must be within ``jump_m`` of each other along the pass (a
+    concave corner of an outline is a new cell, not a turn back along its side)."""
+    lo_ok = not (p.lo_cut or q.lo_cut) or abs(p.lo_m - q.lo_m) <= jump_m
+    hi_ok = not (p.hi_cut or q.hi_cut) or abs(p.hi_m - q.hi_m) <= jump_m
+    return lo_ok and hi_ok
+
+
+def cells_of(pieces: Sequence[_Piece], jump_m: float = math.inf) -> list[list[_Piece]]:
     """Boustrophedon cells: a piece continues the cell of the one piece it overlaps on the line
-    before when that piece overlaps nothing else on its line; any split or merge starts new cells."""
+    before when that piece overlaps nothing else on its line and their cut ends are within
+    ``jump_m`` (see ``_continues``); any split or merge starts new cells."""
     by_line: dict[int, list[_Piece]] = {}
     for p in pieces:
         by_line.setdefault(p.line, []).append(p)
@@ -222,7 +240,7 @@ def cells_of(pieces: Sequence[_Piece]) -> list[list[_Piece]]:
             touching = [p for p in adjacent if _overlap(p, q) > 0.0]
             if len(touching) == 1:
                 p = touching[0]
-                if sum(1 for r in row if _overlap(p, r) > 0.0) == 1:
+                if sum(1 for r in row if _overlap(p, r) > 0.0) == 1 and _continues(p, q, jump_m):
                     cells[cell_of[id(p)]].append(q)
                     cell_of[id(q)] = cell_of[id(p)]
                     continue
@@ -259,7 +277,8 @@ def ordered_passes(
         }
         return flown, frozenset(slows)
     outlines = [Polygon(zones[i].outline) for i in sorted(cut)]
-    cells = _pass_cells(passes)
+    near = 2.0 * (turn_reach(spray_radius_m, turn_radius_m)[0] + END_SLACK_M) + 2.0 * spray_radius_m
+    cells = _pass_cells(passes, shapely.union_all(outlines), near, 2.0 * spray_radius_m)
     out: list[Pass] = []
     slow: set[int] = set()
     pos: tuple[float, float] | None = None
@@ -284,17 +303,20 @@ def ordered_passes(
     return out, frozenset(slow)
 
 
-def _pass_cells(passes: Sequence[Pass]) -> list[list[Pass]]:
-    """``cells_of`` for passes (all oriented along the pass direction)."""
+def _pass_cells(passes: Sequence[Pass], outlines: BaseGeometry, near_m: float, jump_m: float) -> list[list[Pass]]:
+    """``cells_of`` for passes (all oriented along the pass direction); an end within ``near_m``
+    of a cut outline counts as made by it."""
     pieces = []
     back: dict[int, Pass] = {}
+    shapely.prepare(outlines)
     for p in passes:
         ux, uy = p.direction
         s0, s1 = p.start[0] * ux + p.start[1] * uy, p.end[0] * ux + p.end[1] * uy
-        piece = _Piece(p.line_index, 0.0, s0, s1)
+        c0, c1 = (bool(shapely.dwithin(outlines, shapely.Point(e), near_m)) for e in (p.start, p.end))
+        piece = _Piece(p.line_index, 0.0, s0, s1, c0, c1)
         back[id(piece)] = p
         pieces.append(piece)
-    return [[back[id(q)] for q in cell] for cell in cells_of(pieces)]
+    return [[back[id(q)] for q in cell] for cell in cells_of(pieces, jump_m)]
 
 
 def _entries(

@@ -59,16 +59,15 @@ class _PathShape:
         arcs = any(isinstance(s, Arc) for s in segments)
         self.slack = _ARC_SAG_M if arcs else 0.0
         pts = sample_path(segments, _ARC_SAG_M)
-        self.points = pts
         self.line = LineString(pts) if len(pts) > 1 else shapely.Point(pts[0])
 
     def clearance(self, outline: Polygon) -> float:
         """Distance from the path to ``outline`` (m, a lower bound); negative: how deep inside."""
         if not outline.intersects(self.line):
             return float(outline.distance(self.line)) - self.slack
-        pts = shapely.points(self.points)
-        inside = shapely.contains(outline, pts)
-        depth = float(shapely.distance(outline.exterior, pts[inside]).max()) if inside.any() else 0.0
+        inside = shapely.segmentize(shapely.intersection(self.line, outline), 0.05)  # for the message only
+        pts = shapely.points(shapely.get_coordinates(inside))
+        depth = float(shapely.distance(outline.exterior, pts).max()) if len(pts) else 0.0
         return -max(depth, 1e-6) - self.slack
 
 

@@ -171,13 +171,16 @@ class MissionSpec:
             zones.append(_polygon_zone(f"hole{k + 1}", ring, grow_hole, hole=True))
         return tuple(zones)
 
-    def obstacle_shapes(self) -> list[Polygon]:
-        """The obstacles and holes themselves (no distances added), local metres."""
+    def obstacle_shapes(self) -> list[tuple[Polygon, float]]:
+        """The obstacles and holes themselves (local metres), each with the distance its zone adds."""
+        v = self.vehicle
+        grow_hole = v.tracking_margin_m + v.corner_allowance_m
+        grow = v.safety_distance_m + grow_hole
         out = [
-            Polygon(o.polygon) if o.polygon is not None else Point(o.center).buffer(o.radius_m, 32)
+            (Polygon(o.polygon) if o.polygon is not None else Point(o.center).buffer(o.radius_m, 32), grow)
             for o in self.obstacles
         ]
-        return out + self.hole_polygons()
+        return out + [(h, grow_hole) for h in self.hole_polygons()]
 
     def problem(self) -> Problem:
         """The pure planning problem this file describes."""
