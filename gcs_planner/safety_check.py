@@ -9,15 +9,19 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon
 
-from .corpus import random_field
+from .core.obstacles import Zone
+from .core.outline_distance import outline_clearance
+from .corpus import RandomField, random_field, random_polygon_field
 from .errors import GcsPlannerError
 from .mission.convert import waypoint_xy
 from .mission.validate import validate_bundle
 from .pipeline import checks_for, plan_mission
 from .spec import load_mission
 
-__all__ = ["Outcome", "check_field"]
+__all__ = ["Outcome", "check_field", "check_polygon_field", "check_random"]
 
 # Item budgets are the sortie issue's business: the corpus looks at geometry and turns only.
 _CAPACITY = (
@@ -41,7 +45,17 @@ class Outcome:
 
 def check_field(seed: int) -> Outcome:
     """Plan random field ``seed`` and check the route and the mission against every zone."""
-    rf = random_field(seed)
+    return check_random(random_field(seed))
+
+
+def check_polygon_field(seed: int) -> Outcome:
+    """``check_field`` for the random field ``seed`` with polygon obstacles and holes."""
+    return check_random(random_polygon_field(seed))
+
+
+def check_random(rf: RandomField) -> Outcome:
+    """Plan the random mission ``rf`` and check the route and the mission against every zone."""
+    seed = rf.seed
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / f"field_{seed}.toml"
         path.write_text(rf.toml.replace("[field]", _CAPACITY + "\n[field]", 1))
@@ -55,17 +69,21 @@ def check_field(seed: int) -> Outcome:
         except GcsPlannerError as exc:
             return Outcome(seed, rf.kind, rf.layout, rf.obstacles, "refused", math.inf, math.inf, str(exc))
     zones = spec.problem().zones
+    round_zones = [z for z in zones if z.outline is None]
     route_gap = min(
-        (r.segment.distance_to(z.center) - z.radius_m for r in planned.route.segments for z in zones),
+        (r.segment.distance_to(z.center) - z.radius_m for r in planned.route.segments for z in round_zones),
         default=math.inf,
     )
+    segs = [r.segment for r in planned.route.segments]
+    route_gap = min([route_gap] + [outline_clearance(segs, Polygon(z.outline)) for z in zones if z.outline is not None])
     leg_gap = math.inf
     findings: list[str] = []
     frame = spec.frame()
     if planned.bundle is not None and frame is not None:
         findings = [str(f) for f in validate_bundle(planned.bundle, checks_for(spec))]
         xy = waypoint_xy(list(planned.bundle.mission), frame)
-        leg_gap = min((_leg_gap(xy, z.center, z.radius_m) for z in zones), default=math.inf)
+        leg_gap = min((_leg_gap(xy, z.center, z.radius_m) for z in round_zones), default=math.inf)
+        leg_gap = min([leg_gap] + [_outline_gap(xy, z) for z in zones if z.outline is not None])
     bad = route_gap < -1e-6 or bool(findings)
     return Outcome(
         seed,
@@ -77,6 +95,16 @@ def check_field(seed: int) -> Outcome:
         leg_gap,
         "; ".join(findings),
     )
+
+
+def _outline_gap(xy: np.ndarray, zone: Zone) -> float:
+    """Smallest distance from the polyline through ``xy`` to a polygon zone (negative: how deep inside)."""
+    outline = Polygon(zone.outline)
+    line = LineString(xy)
+    if not outline.intersects(line):
+        return float(outline.distance(line))
+    inside = shapely.segmentize(outline.intersection(line), 0.01)
+    return -float(shapely.distance(outline.exterior, shapely.points(shapely.get_coordinates(inside))).max())
 
 
 def _leg_gap(xy: np.ndarray, center: tuple[float, float], radius: float) -> float:

@@ -12,7 +12,7 @@ keep the circle detour of their enclosing circle (see ``cut_zone_indices``).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +23,7 @@ from shapely.geometry.base import BaseGeometry
 from .dubins import dubins_shortest
 from .obstacles import Zone
 from .passes import Pass, fly_lines, generate_passes, line_offsets, lines_of, pass_axes
+from .segments import Segment, path_length
 from .turns import line_order, skip_step
 
 __all__ = [
@@ -42,6 +43,8 @@ CUT_MIN_FILL = 0.5  # ... and so is one that fills less than this share of its e
 # Pass ends stay this much further from a cut outline than the turn reaches: the densified turn
 # (a polygon circumscribing the arcs, within the chord tolerance) bulges that little outwards.
 END_SLACK_M = 0.25
+_TRIED_TURNS = 8  # nearest cell entries tried as a direct turn
+HOP_PENALTY_M = 200.0  # cell order: what entering or leaving a cell at a cut outline counts as, in metres of hop
 _MIN_PIECE_M = 1e-6
 
 
@@ -137,11 +140,11 @@ def field_passes(
             if isinstance(part, LineString) and part.length > _MIN_PIECE_M:
                 s = np.asarray(part.coords) @ np.asarray(u)
                 lo, hi = float(s.min()), float(s.max())
-                cut_lo, cut_hi = (
-                    bool(shapely.dwithin(swept, shapely.Point(_xy(e, t, u, n)), 1e-6)) for e in (lo, hi)
-                )
+                cut_lo, cut_hi = (bool(shapely.dwithin(swept, shapely.Point(_xy(e, t, u, n)), 1e-6)) for e in (lo, hi))
                 pieces.append(_Piece(k, t, lo, hi, cut_lo, cut_hi))
-    pieces = _pull_back(pieces, outlines, u, n, reach, across, swath_m)
+    rounds = [_circumscribed(z) for i, z in enumerate(zones) if i not in cut]
+    others = shapely.union_all(rounds) if rounds else Polygon()
+    pieces = _pull_back(pieces, outlines, others, u, n, reach, across, swath_m)
     out: list[Pass] = []
     for p in sorted(pieces, key=lambda q: (q.line, q.lo_m)):
         if p.hi_m - p.lo_m > _MIN_PIECE_M:
@@ -153,9 +156,18 @@ def _xy(s: float, t: float, u: tuple[float, float], n: tuple[float, float]) -> t
     return (s * u[0] + t * n[0], s * u[1] + t * n[1])
 
 
+def _circumscribed(zone: Zone, quad_segs: int = 8) -> Polygon:
+    """A polygon round ``zone`` (its outline, or a polygon circumscribing its circle)."""
+    if zone.outline is not None:
+        return Polygon(zone.outline)
+    r = zone.radius_m / math.cos(math.pi / (4 * quad_segs))
+    return shapely.Point(zone.center).buffer(r, quad_segs=quad_segs)
+
+
 def _pull_back(
     pieces: list[_Piece],
     outlines: BaseGeometry,
+    others: BaseGeometry,
     u: tuple[float, float],
     n: tuple[float, float],
     reach_m: float,
@@ -167,7 +179,8 @@ def _pull_back(
     Each end already lies ``reach_m`` before the outline straight ahead; where the outline is
     slanted or has a corner between the two lines, the band the turn sweeps (between the lines,
     widened by ``across_m``, beyond the nearer of the two ends) is looked up and both ends are
-    pulled back to ``reach_m`` before its nearest point.
+    pulled back to ``reach_m`` before its nearest point. At an end a cut zone makes, the other
+    zones (``others``: trees beside the outline) count too, since no detour rounds them there.
     """
     lo = {id(p): p.lo_m for p in pieces}
     hi = {id(p): p.hi_m for p in pieces}
@@ -176,11 +189,13 @@ def _pull_back(
             t0, t1 = min(p.t_m, q.t_m) - across_m, max(p.t_m, q.t_m) + across_m
             big = 1e7
             # only what lies beyond the nearer end: beside the pieces the straight lines pass it
-            ahead = _band(outlines, u, n, t0, t1, min(p.hi_m, q.hi_m), big)
+            geom = outlines.union(others) if p.hi_cut or q.hi_cut else outlines
+            ahead = _band(geom, u, n, t0, t1, min(p.hi_m, q.hi_m), big)
             if ahead is not None:
                 e = ahead - reach_m
                 hi[id(p)], hi[id(q)] = min(hi[id(p)], e), min(hi[id(q)], e)
-            behind = _band(outlines, u, n, t0, t1, -big, max(p.lo_m, q.lo_m), lowest=False)
+            geom = outlines.union(others) if p.lo_cut or q.lo_cut else outlines
+            behind = _band(geom, u, n, t0, t1, -big, max(p.lo_m, q.lo_m), lowest=False)
             if behind is not None:
                 e = behind + reach_m
                 lo[id(p)], lo[id(q)] = max(lo[id(p)], e), max(lo[id(q)], e)
@@ -222,10 +237,11 @@ def _continues(p: _Piece, q: _Piece, jump_m: float) -> bool:
     return lo_ok and hi_ok
 
 
-def cells_of(pieces: Sequence[_Piece], jump_m: float = math.inf) -> list[list[_Piece]]:
+def cells_of(pieces: Sequence[_Piece], jump_m: float = math.inf, span: int = 1) -> list[list[_Piece]]:
     """Boustrophedon cells: a piece continues the cell of the one piece it overlaps on the line
-    before when that piece overlaps nothing else on its line and their cut ends are within
-    ``jump_m`` (see ``_continues``); any split or merge starts new cells."""
+    before when that piece overlaps nothing else on its line, their cut ends are within
+    ``jump_m`` (see ``_continues``) and it overlaps the cell's pieces on the ``span`` lines
+    before (a skip-row order turns between lines that far apart); anything else starts a new cell."""
     by_line: dict[int, list[_Piece]] = {}
     for p in pieces:
         by_line.setdefault(p.line, []).append(p)
@@ -240,7 +256,12 @@ def cells_of(pieces: Sequence[_Piece], jump_m: float = math.inf) -> list[list[_P
             touching = [p for p in adjacent if _overlap(p, q) > 0.0]
             if len(touching) == 1:
                 p = touching[0]
-                if sum(1 for r in row if _overlap(p, r) > 0.0) == 1 and _continues(p, q, jump_m):
+                recent = cells[cell_of[id(p)]][-span:]
+                if (
+                    sum(1 for r in row if _overlap(p, r) > 0.0) == 1
+                    and _continues(p, q, jump_m)
+                    and all(_overlap(r, q) > 0.0 for r in recent)
+                ):
                     cells[cell_of[id(p)]].append(q)
                     cell_of[id(q)] = cell_of[id(p)]
                     continue
@@ -256,13 +277,16 @@ def ordered_passes(
     spray_radius_m: float,
     turn_radius_m: float,
     zones: Sequence[Zone],
+    clear: Callable[[list[Segment]], bool] | None = None,
 ) -> tuple[list[Pass], frozenset[int]]:
     """Directed passes in flight order, and the positions i after which the turn may slow down.
 
     Without cut zones: the strategy's order over the swath lines, the pieces of a line flown one
     after the other (as always). With cut zones: cell by cell, each cell in the strategy's order,
     the next cell the one whose entry is nearest (a way across a cut zone counts half its
-    perimeter more).
+    perimeter more, and entering or leaving a cell at a cut outline ``HOP_PENALTY_M``). With
+    ``clear`` (a path is clear of every zone, inside the flight area), the few nearest entries are
+    tried as a direct turn first, and one that is clear costs its length alone.
     """
     lines = lines_of(passes)
     cut = cut_zone_indices(zones, spray_radius_m)
@@ -278,32 +302,60 @@ def ordered_passes(
         return flown, frozenset(slows)
     outlines = [Polygon(zones[i].outline) for i in sorted(cut)]
     near = 2.0 * (turn_reach(spray_radius_m, turn_radius_m)[0] + END_SLACK_M) + 2.0 * spray_radius_m
-    cells = _pass_cells(passes, shapely.union_all(outlines), near, 2.0 * spray_radius_m)
+    span = skip_step(spray_radius_m, turn_radius_m) if strategy == "paper" else 1
+    union = shapely.union_all(outlines)
+    cells = _pass_cells(passes, union, near, 2.0 * spray_radius_m, span)
+
+    def at_outline(xy: tuple[float, float]) -> bool:
+        return bool(shapely.dwithin(union, shapely.Point(xy), near))
+
     out: list[Pass] = []
     slow: set[int] = set()
-    pos: tuple[float, float] | None = None
     todo = list(range(len(cells)))
+    last: Pass | None = None
     while todo:
-        best = None
-        for c in todo:
-            for flown, turns in _entries(cells[c], strategy, spray_radius_m, turn_radius_m):
-                cost = 0.0 if pos is None else _hop_cost(pos, flown[0].start, outlines)
-                if pos is None and c != todo[0]:
-                    continue  # the first cell holds the first line's first piece, flown forward
-                if best is None or cost < best[0] - 1e-9:
-                    best = (cost, c, flown, turns)
-                if pos is None:
-                    break
-        assert best is not None
-        _, c, flown, turns = best
+        if last is None:  # the first cell holds the first line's first piece, flown forward
+            c = todo[0]
+            flown, turns = _entries(cells[c], strategy, spray_radius_m, turn_radius_m)[0]
+        else:
+            options = []
+            for c in todo:
+                for flown, turns in _entries(cells[c], strategy, spray_radius_m, turn_radius_m):
+                    cost = _hop_cost(last.end, flown[0].start, outlines)
+                    # a way into a pass that starts, or out of one that ends, a turn before an
+                    # outline has to round it from the side: prefer cells entered and left at the edge
+                    cost += HOP_PENALTY_M * (at_outline(flown[0].start) + (len(todo) > 1) * at_outline(flown[-1].end))
+                    options.append((cost, c, flown, turns))
+            options.sort(key=lambda o: o[0])
+            if clear is not None:
+                exit_pose = _pose(last, last.end)
+                for k, (cost, c, flown, turns) in enumerate(options[:_TRIED_TURNS]):
+                    path = dubins_shortest(exit_pose, _pose(flown[0], flown[0].start), turn_radius_m).segments()
+                    if clear(path):
+                        options[k] = (
+                            path_length(path) + cost - _hop_cost(last.end, flown[0].start, outlines),
+                            c,
+                            flown,
+                            turns,
+                        )
+                    else:
+                        options[k] = (cost + HOP_PENALTY_M, c, flown, turns)
+                options.sort(key=lambda o: o[0])
+            _, c, flown, turns = options[0]
         slow |= {len(out) + j for j in turns}
         out += flown
-        pos = flown[-1].end
+        last = flown[-1]
         todo.remove(c)
     return out, frozenset(slow)
 
 
-def _pass_cells(passes: Sequence[Pass], outlines: BaseGeometry, near_m: float, jump_m: float) -> list[list[Pass]]:
+def _pose(p: Pass, xy: tuple[float, float]) -> tuple[float, float, float]:
+    return (xy[0], xy[1], math.atan2(p.direction[1], p.direction[0]))
+
+
+def _pass_cells(
+    passes: Sequence[Pass], outlines: BaseGeometry, near_m: float, jump_m: float, span: int
+) -> list[list[Pass]]:
     """``cells_of`` for passes (all oriented along the pass direction); an end within ``near_m``
     of a cut outline counts as made by it."""
     pieces = []
@@ -316,7 +368,7 @@ def _pass_cells(passes: Sequence[Pass], outlines: BaseGeometry, near_m: float, j
         piece = _Piece(p.line_index, 0.0, s0, s1, c0, c1)
         back[id(piece)] = p
         pieces.append(piece)
-    return [[back[id(q)] for q in cell] for cell in cells_of(pieces, jump_m)]
+    return [[back[id(q)] for q in cell] for cell in cells_of(pieces, jump_m, span)]
 
 
 def _entries(

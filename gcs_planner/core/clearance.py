@@ -11,6 +11,7 @@ from shapely.geometry import LineString, Polygon, box
 from shapely.prepared import prep
 
 from .obstacles import Zone
+from .outline_distance import outline_clearance
 from .segments import Arc, Line, Segment, bounds, sample_path
 
 __all__ = ["ClearanceChecker", "Violation"]
@@ -42,33 +43,9 @@ def _lower_bound(segments: Sequence[Segment], points: np.ndarray) -> np.ndarray:
     return best
 
 
-# Arcs are measured against polygon outlines through chords this close to them; the chords lie
-# inside each arc, so the clearance found is lowered by this much (safe, never optimistic).
-_ARC_SAG_M = 1e-3
-
-
 def _prepared(poly: Polygon) -> Polygon:
     shapely.prepare(poly)
     return poly
-
-
-class _PathShape:
-    """A path as one shapely line (arcs by chords within ``_ARC_SAG_M``), for polygon outlines."""
-
-    def __init__(self, segments: Sequence[Segment]) -> None:
-        arcs = any(isinstance(s, Arc) for s in segments)
-        self.slack = _ARC_SAG_M if arcs else 0.0
-        pts = sample_path(segments, _ARC_SAG_M)
-        self.line = LineString(pts) if len(pts) > 1 else shapely.Point(pts[0])
-
-    def clearance(self, outline: Polygon) -> float:
-        """Distance from the path to ``outline`` (m, a lower bound); negative: how deep inside."""
-        if not outline.intersects(self.line):
-            return float(outline.distance(self.line)) - self.slack
-        inside = shapely.segmentize(shapely.intersection(self.line, outline), 0.05)  # for the message only
-        pts = shapely.points(shapely.get_coordinates(inside))
-        depth = float(shapely.distance(outline.exterior, pts).max()) if len(pts) else 0.0
-        return -max(depth, 1e-6) - self.slack
 
 
 @dataclass(frozen=True, slots=True)
@@ -102,7 +79,6 @@ class ClearanceChecker:
         near = np.flatnonzero((cx >= x0 - m) & (cx <= x1 + m) & (cy >= y0 - m) & (cy <= y1 + m))
         if len(near) > 1:
             near = near[_lower_bound(segments, self._centers[near]) < self._radii[near] - self._tol + _BOUND_SLACK_M]
-        path: _PathShape | None = None
         for i in near:
             if i == skip:
                 continue
@@ -113,8 +89,7 @@ class ClearanceChecker:
             outline = self._outlines[i]
             if outline is None:
                 return Violation(int(i), dist - float(self._radii[i]))
-            path = path or _PathShape(segments)  # inside the enclosing circle: the outline decides
-            clearance = path.clearance(outline)
+            clearance = outline_clearance(segments, outline)  # inside the enclosing circle: the outline decides
             if clearance < -self._tol:
                 return Violation(int(i), clearance)
         return None

@@ -151,12 +151,14 @@ def _route(
     pieces = problem.swath_passes()
     if not pieces:
         raise PlanningError("the field yields no pass: is it narrower than the swath?")
-    passes, slow_after = ordered_passes(pieces, strategy, problem.spray_radius_m, limits.turn_radius_m, problem.zones)
+    router = _Router(problem, limits.turn_radius_m)
+    passes, slow_after = ordered_passes(
+        pieces, strategy, problem.spray_radius_m, limits.turn_radius_m, problem.zones, router.clear
+    )
     p = plan(problem, method, search, passes, cache)
     _, normal = pass_axes(problem.pass_angle_rad)
     v, rz = limits.speed_m_s, limits.turn_radius_m
     out: list[RouteSegment] = []
-    router = _Router(problem, rz)
     first = p.passes[0]
     start_xy = first.segments[0].start
     home_xy = start_xy if home is None else home
@@ -236,6 +238,7 @@ class _Router:
     def __init__(self, problem: Problem, rz: float) -> None:
         self.rz = rz
         self.checker = ClearanceChecker(problem.zones, problem.flight_area)
+        self.polygons = any(z.outline is not None for z in problem.zones)  # legs must turn away from outlines
         self.area = prep(problem.flight_area.buffer(1e-6))
         hull = problem.field.convex_hull.buffer(problem.margin_m / 2.0, join_style="mitre")
         inner = problem.field.buffer(-rz, join_style="mitre")
@@ -248,15 +251,25 @@ class _Router:
     def clear(self, segs: list[Segment]) -> bool:
         return self.checker.zone_violation(segs) is None and not self.checker.leaves_area(segs)
 
-    def _leg(self, a: tuple[float, float, float], b: tuple[float, float], headings: int = 36) -> list[Segment]:
+    def _leg(
+        self, a: tuple[float, float, float], b: tuple[float, float], headings: int = 36, clear: bool = False
+    ) -> list[Segment]:
+        """The shortest Dubins path from pose ``a`` to point ``b``; with ``clear``, the shortest
+        clear one when there is one (a pose facing a polygon zone must turn away first)."""
         arrive = [2 * math.pi * k / headings for k in range(headings)]
-        return min((dubins_shortest(a, (*b, h), self.rz) for h in arrive), key=lambda d: d.length_m).segments()
+        paths = sorted((dubins_shortest(a, (*b, h), self.rz) for h in arrive), key=lambda d: d.length_m)
+        if clear:
+            for d in paths[:8]:
+                segs = d.segments()
+                if self.clear(segs):
+                    return segs
+        return paths[0].segments()
 
     def _via(
         self, start: tuple[float, float, float], end: tuple[float, float, float] | tuple[float, float], what: str
     ) -> list[Segment]:
         goal = (end[0], end[1])
-        vias = self.vias + self._round_zones(start, end)
+        vias = self.vias + self._round_zones(start, end) + self._round_outlines_near(start, goal)
         options: list[list[tuple[float, float]]] = [[c] for c in vias]
         options += [[c, d] for c in vias for d in vias if c != d]
         options.sort(key=lambda w: sum(math.dist(a, b) for a, b in zip([start[:2], *w], [*w, goal])))
@@ -270,10 +283,14 @@ class _Router:
             segs: list[Segment] = []
             pose = start
             for w in waypoints:
-                piece = self._leg(pose, w)
+                piece = self._leg(pose, w, clear=self.polygons)
                 segs += piece
                 pose = (w[0], w[1], piece[-1].end_heading_rad) if piece else pose
-            segs += dubins_shortest(pose, end, self.rz).segments() if len(end) == 3 else self._leg(pose, goal)
+            segs += (
+                dubins_shortest(pose, end, self.rz).segments()
+                if len(end) == 3
+                else self._leg(pose, goal, clear=self.polygons)
+            )
             if self.clear(segs):
                 return segs
         raise _DoesNotFit(f"no clear way for the {what} (inside the flight area, clear of every zone)")
@@ -297,6 +314,19 @@ class _Router:
             (z.center[0] + r * math.cos(a), z.center[1] + r * math.sin(a))
             for a in (2.0 * math.pi * k / 8 for k in range(8))
         ]
+
+    def _round_outlines_near(self, a: tuple[float, ...], b: tuple[float, float]) -> list[tuple[float, float]]:
+        """Points round the polygon zones close to either end: a pass end a turn before an outline
+        is left, or entered, round that outline."""
+        out: list[tuple[float, float]] = []
+        for z in self.checker.zones:
+            if z.outline is None:
+                continue
+            poly = Polygon(z.outline)
+            if min(poly.distance(Point(a[:2])), poly.distance(Point(b))) < 3.0 * self.rz:
+                grown = poly.buffer(1.2 * self.rz, join_style="mitre", mitre_limit=3.0)
+                out += [(float(x), float(y)) for x, y in list(grown.exterior.coords)[:-1]]
+        return out
 
     def connect(self, a: tuple[float, float, float], b: tuple[float, float, float], what: str) -> list[Segment]:
         """From pose ``a`` to pose ``b``, clear, at r_z."""
