@@ -91,7 +91,7 @@ class Stages:
             coverage,
             self.spec.obstacle_shapes(),
             p.zones,
-            p.cut_zones,
+            frozenset(i for i, z in enumerate(p.zones) if z.outline is not None),
             [r.segment for r in route.segments if r.spraying],
             pass_angle_rad=p.pass_angle_rad,
             spray_radius_m=p.spray_radius_m,

@@ -28,9 +28,9 @@ class AreaSummary:
     ``obstacles_m2``: the obstacles and holes themselves; ``obstacles_grown_m2``: the same grown
     (round) by their safety distance, tracking margin and corner allowance, the least any plan
     must keep out; ``kept_out_m2``: what the planned zones keep out (field less target);
-    ``turn_band_m2``: the least the turn radius forces beyond the cut polygon zones (a band of
-    r_z in front of them along the passes, both sides); ``unsprayed_near_cut_m2``: the target
-    left unsprayed within r_z + a swath of those zones.
+    ``turn_band_m2``: the least the turn radius forces beyond the polygon zones (a band of r_z in
+    front of them along the passes, both sides, where passes end at them);
+    ``unsprayed_near_cut_m2``: the target left unsprayed within r_z + a swath of those zones.
     """
 
     field_m2: float
@@ -50,7 +50,8 @@ class AreaSummary:
 
         Rule: the zones keep out more than ``KEPT_OUT_RATIO`` x the obstacles grown by their
         distances (+ 1 m^2), or more than ``TURN_LOSS_RATIO`` x the turn band (+ 1 m^2) of the
-        target round the cut polygon zones is left unsprayed.
+        target round the polygon zones is left unsprayed (e.g. a zone that had to fall back to its
+        enclosing circle).
         """
         if self.kept_out_m2 > KEPT_OUT_RATIO * self.obstacles_grown_m2 + 1.0:
             return (
@@ -96,7 +97,7 @@ def area_summary(
     """The area lines of one plan.
 
     ``obstacles``: each obstacle or hole itself with the distance its zone grows it by;
-    ``cut``: indices of the polygon zones cut out of the passes; ``spraying``: the spraying pieces.
+    ``cut``: indices of the polygon zones (outlines); ``spraying``: the spraying pieces.
     """
     field_m2 = float(field.area)
     raw = shapely.union_all([p for p, _ in obstacles]) if obstacles else Polygon()

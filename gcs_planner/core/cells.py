@@ -322,9 +322,9 @@ def ordered_passes(
             for c in todo:
                 for flown, turns in _entries(cells[c], strategy, spray_radius_m, turn_radius_m):
                     cost = _hop_cost(last.end, flown[0].start, outlines)
-                    # a way into a pass that starts, or out of one that ends, a turn before an
-                    # outline has to round it from the side: prefer cells entered and left at the edge
-                    cost += HOP_PENALTY_M * (at_outline(flown[0].start) + (len(todo) > 1) * at_outline(flown[-1].end))
+                    # a way into a pass that starts, or out of one that ends (the way home too), a
+                    # turn before an outline has to round it: prefer cells entered and left at the edge
+                    cost += HOP_PENALTY_M * (at_outline(flown[0].start) + at_outline(flown[-1].end))
                     options.append((cost, c, flown, turns))
             options.sort(key=lambda o: o[0])
             if clear is not None:

@@ -43,6 +43,7 @@ class Problem:
     zones: tuple[Zone, ...]
     margin_m: float
     objective: Objective = field(default_factory=Objective)
+    cut_polygons: bool = True  # False: every polygon zone is detoured by its enclosing circle
 
     def __post_init__(self) -> None:
         for name in ("spray_radius_m", "turn_radius_m"):
@@ -55,11 +56,12 @@ class Problem:
     @property
     def cut_zones(self) -> frozenset[int]:
         """Indices of the polygon zones cut out of the passes instead of detoured (see ``cells``)."""
-        return cut_zone_indices(self.zones, self.spray_radius_m)
+        return cut_zone_indices(self.zones, self.spray_radius_m) if self.cut_polygons else frozenset()
 
     def swath_passes(self) -> list[Pass]:
         """The field's passes, the cut polygon zones taken out of them (see ``cells.field_passes``)."""
-        return field_passes(self.field, self.pass_angle_rad, 2.0 * self.spray_radius_m, self.zones, self.turn_radius_m)
+        zones = self.zones if self.cut_polygons else ()
+        return field_passes(self.field, self.pass_angle_rad, 2.0 * self.spray_radius_m, zones, self.turn_radius_m)
 
     @property
     def flight_area(self) -> Polygon:

@@ -120,6 +120,16 @@ def plan_route(
             fitted.append(_route(problem, limits, name, method, search, home, cache))
         except _DoesNotFit as exc:
             reasons.append(str(exc) if len(names) == 1 else f"{name}: {exc}")
+        except PlanningError:
+            if not problem.cut_zones:
+                raise
+            reasons.append(f"{name}: no safe plan with the polygon zones cut out")
+    if not fitted and problem.cut_zones:
+        # Safe before short: the polygon zones detoured by their enclosing circles (which hold
+        # their outlines), as a field without cut zones is planned; the area lines show the cost.
+        return plan_route(
+            replace(problem, cut_polygons=False), limits, turning=turning, method=method, search=search, home=home
+        )
     if not fitted:
         what = f"the {names[0]} turning strategy does not fit" if len(names) == 1 else "no turning strategy fits"
         raise PlanningError(f"{what}: " + "; ".join(reasons), key="[planner] turning")
@@ -153,7 +163,12 @@ def _route(
         raise PlanningError("the field yields no pass: is it narrower than the swath?")
     router = _Router(problem, limits.turn_radius_m)
     passes, slow_after = ordered_passes(
-        pieces, strategy, problem.spray_radius_m, limits.turn_radius_m, problem.zones, router.clear
+        pieces,
+        strategy,
+        problem.spray_radius_m,
+        limits.turn_radius_m,
+        problem.zones if problem.cut_polygons else (),
+        router.clear,
     )
     p = plan(problem, method, search, passes, cache)
     _, normal = pass_axes(problem.pass_angle_rad)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -14,6 +15,7 @@ from gcs_planner.core.clearance import ClearanceChecker
 from gcs_planner.core.coverage import measure_coverage
 from gcs_planner.core.obstacles import Zone, grown_outline
 from gcs_planner.core.segments import Line
+from gcs_planner.errors import InputError
 from gcs_planner.mission.validate import validate_bundle
 from gcs_planner.pipeline import Stages, checks_for
 from gcs_planner.spec import load_mission
@@ -102,3 +104,52 @@ def test_compact_small_polygons_keep_the_circle_detour_long_ones_are_cut():
     wall = Zone("wall", (0.0, 0.0), 4.0, ((-4, -0.2), (4, -0.2), (4, 0.2), (-4, 0.2)))
     barn = Zone("barn", (0.0, 0.0), 30.0, ((-20, -20), (20, -20), (20, 20), (-20, 20)))
     assert cut_zone_indices([shed, wall, barn, Zone("tree", (5.0, 5.0), 1.0)], 2.0) == {1, 2}
+
+
+SMALL = """
+schema = 1
+[field]
+polygon = [[0, 0], [80, 0], [80, 60], [0, 60]]
+pass_angle_deg = 90
+[vehicle]
+spray_radius = 2.0
+speed = 4.0
+min_turn_radius = 2.0
+max_lateral_accel = 8.0
+[[obstacles]]
+name = "ditch"
+line = [[20, 30], [60, 30]]
+width = 2.0
+"""
+
+
+def test_area_warning_fires_when_a_polygon_zone_falls_back_to_its_enclosing_circle(tmp_path):
+    (tmp_path / "m.toml").write_text(SMALL)
+    stages = Stages(load_mission(tmp_path / "m.toml"))
+    cut_route, cut_cov = stages.sprayed(stages.route())
+    assert stages.areas(cut_route, cut_cov).warning is None
+    circle = Stages(stages.spec)
+    circle.problem = replace(circle.problem, cut_polygons=False)  # the old model: a 21 m circle
+    circle_route, circle_cov = circle.sprayed(circle.route())
+    areas = circle.areas(circle_route, circle_cov)
+    assert areas.warning is not None and "left unsprayed" in areas.warning, areas
+    cut = stages.areas(cut_route, cut_cov)
+    assert areas.unsprayed_near_cut_m2 > 2 * cut.unsprayed_near_cut_m2
+    assert areas.field_coverage_pct < cut.field_coverage_pct - 10.0  # 77 % against 94 %
+    assert_path_clears_zones(circle_route.sampled(0.02)[0], circle.problem.zones)
+
+
+def test_polygon_obstacle_keys_are_checked_with_one_line(tmp_path):
+    base = SMALL.split("[[obstacles]]")[0]
+    cases = {
+        'name = "a"\ncenter = [5, 5]\nradius = 1\npolygon = [[1, 1], [2, 1], [2, 2]]': "obstacles[0].polygon",
+        'name = "a"\nline = [[1, 1], [9, 1]]': "obstacles[0].width",
+        'name = "a"\npolygon = [[0, 0], [4, 4], [4, 0], [0, 4]]': "obstacles[0].polygon",
+        'name = "a"\npolygon = [[1, 1], [2, 1], [2, 2]]\nwidth = 3': "obstacles[0].width",
+        'name = "a"': "obstacles[0].center",
+    }
+    for body, where in cases.items():
+        (tmp_path / "m.toml").write_text(base + "[[obstacles]]\n" + body + "\n")
+        with pytest.raises(InputError) as exc:
+            load_mission(tmp_path / "m.toml")
+        assert where in str(exc.value) and "\n" not in str(exc.value), body
