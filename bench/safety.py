@@ -2,6 +2,7 @@
 
 Prints a table (planned / refused / violations / worst clearance, by field kind and layout) and
 writes JSON. Usage: python bench/safety.py [--count 2000] [--start 0] [--jobs 2] [--json FILE]
+[--polygons] (the corpus of polygon obstacles and holes: buildings, ditches, hedges, ponds)
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict
 
-from gcs_planner.safety_check import Outcome, check_field
+from gcs_planner.safety_check import Outcome, check_field, check_polygon_field
 
 
 def main() -> None:
@@ -23,11 +24,13 @@ def main() -> None:
     ap.add_argument("--start", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--json", default="bench/safety.json")
+    ap.add_argument("--polygons", action="store_true", help="fields with polygon obstacles and holes")
     args = ap.parse_args()
     t0 = time.perf_counter()
     seeds = range(args.start, args.start + args.count)
     with ProcessPoolExecutor(args.jobs) as pool:
-        outcomes: list[Outcome] = list(pool.map(check_field, seeds, chunksize=8))
+        check = check_polygon_field if args.polygons else check_field
+        outcomes: list[Outcome] = list(pool.map(check, seeds, chunksize=8))
     wall = time.perf_counter() - t0
     rows = []
     for key in sorted({(o.kind, o.layout) for o in outcomes}):
