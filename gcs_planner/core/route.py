@@ -270,7 +270,7 @@ class _Router:
         self, a: tuple[float, float, float], b: tuple[float, float], headings: int = 36, clear: bool = False
     ) -> list[Segment]:
         """The shortest Dubins path from pose ``a`` to point ``b``; with ``clear``, the shortest
-        clear one when there is one (a pose facing a polygon zone must turn away first)."""
+        clear one among the shorter half, or none (a pose facing a polygon zone must turn away first)."""
         arrive = [2 * math.pi * k / headings for k in range(headings)]
         paths = sorted((dubins_shortest(a, (*b, h), self.rz) for h in arrive), key=lambda d: d.length_m)
         if clear:
@@ -278,6 +278,7 @@ class _Router:
                 segs = d.segments()
                 if self.clear(segs):
                     return segs
+            return []
         return paths[0].segments()
 
     def _via(
@@ -299,15 +300,18 @@ class _Router:
             pose = start
             for w in waypoints:
                 piece = self._leg(pose, w, clear=self.polygons)
+                if not piece and math.dist(pose[:2], w) > 1e-9:
+                    break  # no clear way to this point: the option fails here
                 segs += piece
                 pose = (w[0], w[1], piece[-1].end_heading_rad) if piece else pose
-            segs += (
-                dubins_shortest(pose, end, self.rz).segments()
-                if len(end) == 3
-                else self._leg(pose, goal, clear=self.polygons)
-            )
-            if self.clear(segs):
-                return segs
+            else:
+                last = (
+                    dubins_shortest(pose, end, self.rz).segments()
+                    if len(end) == 3
+                    else self._leg(pose, goal, clear=self.polygons)
+                )
+                if (last or math.dist(pose[:2], goal) <= 1e-9) and self.clear(segs + last):
+                    return segs + last
         raise _DoesNotFit(f"no clear way for the {what} (inside the flight area, clear of every zone)")
 
     def _round_zones(
