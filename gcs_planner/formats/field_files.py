@@ -3,8 +3,9 @@
 Conventions (documented in the README):
 - the field is the Polygon or MultiPolygon feature (Placemark) whose ``role`` is ``field``, or
   else the first one whose ``role`` is not ``obstacle``; its holes are no-fly / no-spray areas;
-- obstacles are Point features with a ``radius`` property (metres), and Polygon features with
-  ``role = "obstacle"`` (turned into their minimum enclosing circle by the caller);
+- obstacles are Point features with a ``radius`` property (metres), Polygon features with
+  ``role = "obstacle"`` (kept out by their outline), and LineString features with a ``width``
+  property (metres: a ditch, hedge or power line; KML: ExtendedData ``width``);
 - an obstacle's name is its ``name`` property (KML: the Placemark name).
 """
 
@@ -36,6 +37,8 @@ class GeoObstacle:
     point: tuple[float, float] | None  # (lat, lon) for a point obstacle
     radius_m: float | None
     outline: GeoRing | None  # for a polygon obstacle
+    line: tuple[tuple[float, float], ...] | None = None  # (lat, lon) points of a line obstacle (ditch, hedge)
+    width_m: float | None = None  # the line's full width
 
 
 @dataclass(frozen=True, slots=True)
@@ -97,6 +100,8 @@ def load_geojson_field(text: str, source: str) -> GeoField:
         name = str(props.get("name", f"O{len(obstacles) + 1}"))
         if geom.get("type") == "Point":
             obstacles.append(_point_obstacle(name, geom.get("coordinates"), props.get("radius"), source, key))
+        elif geom.get("type") == "LineString":
+            obstacles.append(_line_obstacle(name, geom.get("coordinates"), props.get("width"), source, key))
         elif role == "obstacle":
             (poly,) = _polygons(geom, source, f"{key}.geometry")[:1]
             obstacles.append(GeoObstacle(name, None, None, poly.exterior))
@@ -116,6 +121,22 @@ def _point_obstacle(name: str, coords: Any, radius: Any, source: str, key: str) 
             f"expected a radius in metres > 0 and <= {MAX_RADIUS_M:g}, got {radius!r}",
         )
     return GeoObstacle(name, point, float(radius), None)
+
+
+def _line_obstacle(name: str, coords: Any, width: Any, source: str, key: str) -> GeoObstacle:
+    """A LineString with a ``width`` property (metres): a ditch, hedge or power-line corridor."""
+    if not isinstance(coords, list) or len(coords) < 2:
+        raise InputError(
+            source, f"{key}.geometry", f"expected a LineString of >= 2 [lon, lat] positions, got {coords!r}"
+        )
+    points = tuple(_position(c, source, f"{key}.geometry") for c in coords)
+    if isinstance(width, bool) or not isinstance(width, (int, float)) or not 0 < width <= MAX_RADIUS_M:
+        raise InputError(
+            source,
+            f"{key}.properties.width",
+            f"expected the line's width in metres > 0 and <= {MAX_RADIUS_M:g}, got {width!r}",
+        )
+    return GeoObstacle(name, None, None, None, points, float(width))
 
 
 _KML = "{http://www.opengis.net/kml/2.2}"
@@ -159,6 +180,18 @@ def load_kml_field(text: str, source: str) -> GeoField:
             except ValueError:
                 radius = data.get("radius")
             obstacles.append(_point_obstacle(name, lonlat, radius, source, key))
+            continue
+        line = pm.find(f".//{_KML}LineString/{_KML}coordinates")
+        if line is not None and line.text:
+            try:
+                pts: Any = [[float(v) for v in tup.split(",")[:2]] for tup in line.text.split()]
+            except ValueError:
+                pts = line.text.strip()
+            try:
+                width: Any = float(data.get("width", ""))
+            except ValueError:
+                width = data.get("width")
+            obstacles.append(_line_obstacle(name, pts, width, source, key))
             continue
         polys = [
             GeoPolygon(

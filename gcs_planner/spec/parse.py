@@ -152,6 +152,9 @@ def _field(
             elif o.outline is not None:
                 ring = tuple(map(tuple, frame.to_local(np.array(o.outline))))
                 obstacles.append(_polygon_obstacle(rd, f"[field] {kind} {o.name}", o.name, ring))
+            elif o.line is not None and o.width_m is not None:
+                line = tuple((float(x), float(y)) for x, y in frame.to_local(np.array(o.line)))
+                obstacles.append(_line_obstacle(rd, f"[field] {kind} {o.name}", o.name, line, o.width_m))
     where = f"[field] {kind}"
     poly = Polygon(pts)
     if not poly.is_valid:
@@ -252,12 +255,19 @@ def _obstacle(rd: Reader, label: str, name: str, v: dict[str, Any]) -> ObstacleS
     if kind == "center":
         return ObstacleSpec(name, v["center"], v["radius"])
     if kind == "line":
-        strip = LineString(v["line"]).buffer(v["width"] / 2.0, cap_style="flat", join_style="mitre")
-        if not isinstance(strip, Polygon) or strip.is_empty:
-            raise rd.fail(f"{label}line", "expected a line of non-zero length that does not cross itself")
-        ring = tuple((float(x), float(y)) for x, y in list(strip.exterior.coords)[:-1])
-        return _polygon_obstacle(rd, f"{label}line", name, ring)
+        return _line_obstacle(rd, f"{label}line", name, v["line"], v["width"])
     return _polygon_obstacle(rd, f"{label}polygon", name, v["polygon"])
+
+
+def _line_obstacle(
+    rd: Reader, where: str, name: str, pts: tuple[tuple[float, float], ...], width_m: float
+) -> ObstacleSpec:
+    """A line with a width: the strip ``width_m`` wide along it (flat ends, mitred bends)."""
+    strip = LineString(pts).buffer(width_m / 2.0, cap_style="flat", join_style="mitre")
+    if not isinstance(strip, Polygon) or strip.is_empty:
+        raise rd.fail(where, "expected a line of non-zero length that does not cross itself")
+    ring = tuple((float(x), float(y)) for x, y in list(strip.exterior.coords)[:-1])
+    return _polygon_obstacle(rd, where, name, ring)
 
 
 def _polygon_obstacle(rd: Reader, where: str, name: str, ring: tuple[tuple[float, float], ...]) -> ObstacleSpec:
