@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import shapely
 
 from .core.coverage import measure_coverage, target_area
 from .core.obstacles import Zone
@@ -122,6 +123,9 @@ def flown_clearance(xy: np.ndarray, t_s: np.ndarray, zones: Sequence[Zone]) -> l
     dd = np.einsum("ij,ij->i", d, d)
     out = []
     for z in zones:
+        if z.outline is not None:  # a polygon zone: the distance to its outline (negative: inside)
+            out.append(_outline_clearance(pts, times, z))
+            continue
         c = np.asarray(z.center, dtype=float)
         u = np.divide(np.einsum("ij,ij->i", c - a, d), dd, out=np.zeros_like(dd), where=dd > 0)
         u = np.clip(u, 0.0, 1.0)
@@ -131,6 +135,22 @@ def flown_clearance(xy: np.ndarray, t_s: np.ndarray, zones: Sequence[Zone]) -> l
         t = float(times[k] + u[k] * (times[k + 1] - times[k]))
         out.append(ZoneClearance(z.name, float(dist[k]) - z.radius_m, float(near[k, 0]), float(near[k, 1]), t))
     return out
+
+
+def _outline_clearance(pts: np.ndarray, times: np.ndarray, z: Zone) -> ZoneClearance:
+    outline = shapely.Polygon(z.outline)
+    line = shapely.LineString(pts)
+    if outline.intersects(line):
+        inside = shapely.segmentize(shapely.intersection(line, outline), 0.05)
+        cand = shapely.points(shapely.get_coordinates(inside))
+        depth = shapely.distance(outline.exterior, cand)
+        near_pt, clearance = cand[int(np.argmax(depth))], -float(depth.max())
+    else:
+        near_pt, clearance = shapely.get_point(shapely.shortest_line(line, outline), 0), float(outline.distance(line))
+    s = float(line.project(near_pt))
+    along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+    t = float(np.interp(s, along, times))
+    return ZoneClearance(z.name, clearance, float(shapely.get_x(near_pt)), float(shapely.get_y(near_pt)), t)
 
 
 def zone_clearance(track: Track, spec: Any) -> list[ZoneClearance]:

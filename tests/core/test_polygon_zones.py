@@ -7,6 +7,7 @@ import warnings
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 from shapely.geometry import LineString, Point, Polygon
 
@@ -153,3 +154,14 @@ def test_polygon_obstacle_keys_are_checked_with_one_line(tmp_path):
         with pytest.raises(InputError) as exc:
             load_mission(tmp_path / "m.toml")
         assert where in str(exc.value) and "\n" not in str(exc.value), body
+
+
+def test_flown_clearance_of_a_polygon_zone_is_to_its_outline():
+    from gcs_planner.track import flown_clearance
+
+    ditch = Zone("ditch", (0.0, 0.0), 10.1, ((-10, -1), (10, -1), (10, 1), (-10, 1)))
+    beside, across = np.array([[-5.0, 3.0], [5.0, 3.0]]), np.array([[0.0, -5.0], [0.0, 5.0]])
+    (c,) = flown_clearance(beside, np.array([0.0, 10.0]), [ditch])
+    assert c.clearance_m == pytest.approx(2.0)  # the enclosing circle would say 7 m inside
+    (c,) = flown_clearance(across, np.array([0.0, 10.0]), [ditch])
+    assert c.clearance_m == pytest.approx(-1.0) and c.t_s == pytest.approx(5.0)
