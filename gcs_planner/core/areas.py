@@ -102,7 +102,7 @@ def area_summary(
     field_m2 = float(field.area)
     raw = shapely.union_all([p for p, _ in obstacles]) if obstacles else Polygon()
     grown = (
-        shapely.union_all([p.buffer(g, quad_segs=32) if g > 0 else p for p, g in obstacles]) if obstacles else Polygon()
+        shapely.union_all([p.buffer(g, quad_segs=16) if g > 0 else p for p, g in obstacles]) if obstacles else Polygon()
     )
     sprayed = coverage.target_m2 * coverage.coverage_pct / 100.0
     band = near_skip = 0.0

@@ -184,17 +184,18 @@ def _pull_back(
     """
     lo = {id(p): p.lo_m for p in pieces}
     hi = {id(p): p.hi_m for p in pieces}
+    both = outlines.union(others)
     for cell in cells_of(pieces, jump_m):
         for p, q in zip(cell, cell[1:]):
             t0, t1 = min(p.t_m, q.t_m) - across_m, max(p.t_m, q.t_m) + across_m
             big = 1e7
             # only what lies beyond the nearer end: beside the pieces the straight lines pass it
-            geom = outlines.union(others) if p.hi_cut or q.hi_cut else outlines
+            geom = both if p.hi_cut or q.hi_cut else outlines
             ahead = _band(geom, u, n, t0, t1, min(p.hi_m, q.hi_m), big)
             if ahead is not None:
                 e = ahead - reach_m
                 hi[id(p)], hi[id(q)] = min(hi[id(p)], e), min(hi[id(q)], e)
-            geom = outlines.union(others) if p.lo_cut or q.lo_cut else outlines
+            geom = both if p.lo_cut or q.lo_cut else outlines
             behind = _band(geom, u, n, t0, t1, -big, max(p.lo_m, q.lo_m), lowest=False)
             if behind is not None:
                 e = behind + reach_m
@@ -217,9 +218,10 @@ def _band(
     inter = geom.intersection(band)
     if inter.is_empty:
         return None
-    pts = np.concatenate([np.asarray(g.exterior.coords) for g in shapely.get_parts(inter) if isinstance(g, Polygon)])
-    if not len(pts):
-        return None
+    rings = [np.asarray(g.exterior.coords) for g in shapely.get_parts(inter) if isinstance(g, Polygon)]
+    if not rings:
+        return None  # only touches the band
+    pts = np.concatenate(rings)
     s = pts @ np.asarray(u)
     return float(s.min() if lowest else s.max())
 

@@ -218,7 +218,7 @@ def plan(
     for p in passes:
         key = (p.index, p.start)
         if key not in cache:
-            cache[key] = _pass_clusters(p, by_pass.get(p.index, []), zones, checker, problem)
+            cache[key] = _pass_clusters(p, by_pass.get(p.index, []), zones, checker, problem, cut)
         groups += cache[key]
     choices = _choices(groups)
     result = strategy(choices, lambda dl, ds: problem.objective(baseline + dl, ds, scale))
@@ -255,11 +255,14 @@ def side_choices(problem: Problem) -> tuple[list[ClusterChoices], Evaluate]:
     swath = 2.0 * problem.spray_radius_m
     passes = boustrophedon(problem.swath_passes())
     by_pass: dict[int, list[Blockage]] = defaultdict(list)
+    cut = problem.cut_zones
     for b in find_blockages(passes, list(problem.zones)):
-        if b.zone_index not in problem.cut_zones:
+        if b.zone_index not in cut:
             by_pass[b.pass_index].append(b)
     checker = ClearanceChecker(problem.zones, problem.flight_area)
-    groups = [g for p in passes for g in _pass_clusters(p, by_pass.get(p.index, []), problem.zones, checker, problem)]
+    groups = [
+        g for p in passes for g in _pass_clusters(p, by_pass.get(p.index, []), problem.zones, checker, problem, cut)
+    ]
     scale = Scale(sum(p.length_m for p in passes), swath)
     return _choices(groups), lambda dl, ds: problem.objective(scale.baseline_length_m + dl, ds, scale)
 
@@ -286,7 +289,12 @@ def _group_along_pass(row: list[Blockage], rz: float) -> list[list[Blockage]]:
 
 
 def _pass_clusters(
-    p: Pass, row: list[Blockage], zones: Sequence[Zone], checker: ClearanceChecker, problem: Problem
+    p: Pass,
+    row: list[Blockage],
+    zones: Sequence[Zone],
+    checker: ClearanceChecker,
+    problem: Problem,
+    cut: frozenset[int] = frozenset(),
 ) -> list[_PassCluster]:
     """The clusters of one pass with their feasible candidates.
 
@@ -295,14 +303,14 @@ def _pass_clusters(
     stay independent and the search over them stays exact.
     """
     groups = _group_along_pass(row, problem.turn_radius_m)
-    built = [_cluster(p, g, zones, checker, problem) for g in groups]
+    built = [_cluster(p, g, zones, checker, problem, cut) for g in groups]
     i = 0
     while i + 1 < len(built):
         reach = max(c.segments[-1].end[0] for c in built[i].candidates)
         start = min(c.segments[0].start[0] for c in built[i + 1].candidates)
         if reach > start - 1e-9:
             merged = list(built[i].blockages) + list(built[i + 1].blockages)
-            built[i : i + 2] = [_cluster(p, sorted(merged, key=lambda b: b.s_m), zones, checker, problem)]
+            built[i : i + 2] = [_cluster(p, sorted(merged, key=lambda b: b.s_m), zones, checker, problem, cut)]
             i = max(0, i - 1)
         else:
             i += 1
@@ -310,13 +318,17 @@ def _pass_clusters(
 
 
 def _cluster(
-    p: Pass, group: list[Blockage], zones: Sequence[Zone], checker: ClearanceChecker, problem: Problem
+    p: Pass,
+    group: list[Blockage],
+    zones: Sequence[Zone],
+    checker: ClearanceChecker,
+    problem: Problem,
+    cut: frozenset[int] = frozenset(),
 ) -> _PassCluster:
     rz = problem.turn_radius_m
     names = tuple(zones[b.zone_index].name for b in group)
     candidates: list[_Candidate] = []
     reasons: list[str] = []
-    cut = problem.cut_zones
     if len(group) > 1:
         candidates = _chain_candidates(p, group, zones, checker, rz, cut)
         if not candidates and len(group) <= MAX_ENUMERATED:
