@@ -11,7 +11,7 @@ from shapely.geometry import LineString, Polygon, box
 from shapely.prepared import prep
 
 from .obstacles import Zone
-from .outline_distance import outline_clearance
+from .outline_distance import ARC_BULGE_M, outline_clearance
 from .segments import Arc, Line, Segment, bounds, sample_path
 
 __all__ = ["ClearanceChecker", "Violation"]
@@ -89,7 +89,8 @@ class ClearanceChecker:
             outline = self._outlines[i]
             if outline is None:
                 return Violation(int(i), dist - float(self._radii[i]))
-            clearance = outline_clearance(segments, outline)  # inside the enclosing circle: the outline decides
+            # inside the enclosing circle the outline decides; arcs keep room for their densified legs
+            clearance = outline_clearance(segments, outline, ARC_BULGE_M)
             if clearance < -self._tol:
                 return Violation(int(i), clearance)
         return None

@@ -11,7 +11,12 @@ from shapely.geometry import LineString, Polygon
 
 from .segments import Arc, Line, Segment, bounds
 
-__all__ = ["outline_clearance", "arc_segment_distance"]
+__all__ = ["outline_clearance", "arc_segment_distance", "ARC_BULGE_M"]
+
+# The mission flies an arc as a polygon circumscribing it, up to the chord tolerance (0.1 m by
+# default) outside it: an arc must keep this much from a polygon outline (the validator, which
+# checks the legs themselves, allows 2 cm more).
+ARC_BULGE_M = 0.15
 
 # An arc is looked at inside the outline through points this close to it (sagitta): an intrusion
 # shallower than this between two such points could go unseen; the clearance of an arc that stays
@@ -47,11 +52,12 @@ def arc_segment_distance(arc: Arc, a: tuple[float, float], b: tuple[float, float
     return best
 
 
-def outline_clearance(segments: Sequence[Segment], outline: Polygon) -> float:
+def outline_clearance(segments: Sequence[Segment], outline: Polygon, arc_slack_m: float = 0.0) -> float:
     """Distance from ``segments`` to ``outline`` (m); negative: how deep the path goes inside.
 
     Exact for a path outside the outline (touching is 0); inside, the depth is measured on points
-    of the path every few centimetres (for the message; any depth is a violation).
+    of the path every few centimetres (for the message; any depth is a violation). Arcs count
+    ``arc_slack_m`` closer than they are (see ``ARC_BULGE_M``).
     """
     x0, y0, x1, y1 = outline.bounds
     ring = np.asarray(outline.exterior.coords)
@@ -60,7 +66,7 @@ def outline_clearance(segments: Sequence[Segment], outline: Polygon) -> float:
     for seg in segments:
         sx0, sy0, sx1, sy1 = bounds([seg])
         gap = max(x0 - sx1, sx0 - x1, y0 - sy1, sy0 - y1, 0.0)
-        if gap >= best:
+        if gap - arc_slack_m >= best:
             continue  # its bounding box is further than the closest piece so far
         if isinstance(seg, Line):
             line = LineString([seg.start, seg.end])
@@ -75,7 +81,7 @@ def outline_clearance(segments: Sequence[Segment], outline: Polygon) -> float:
                 depth = shapely.distance(outline.exterior, shapely.points(pts[inside]))
                 if float(depth.max()) > 1e-9:
                     return -float(depth.max())
-            d = min(arc_segment_distance(seg, a, b) for a, b in edges)
+            d = min(arc_segment_distance(seg, a, b) for a, b in edges) - arc_slack_m
         best = min(best, d)
     return best
 
