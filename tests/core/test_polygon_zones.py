@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import shapely
 from shapely.geometry import LineString, Point, Polygon
 
 from gcs_planner.core.cells import along_sweep, cut_zone_indices
@@ -165,3 +166,18 @@ def test_flown_clearance_of_a_polygon_zone_is_to_its_outline():
     assert c.clearance_m == pytest.approx(2.0)  # the enclosing circle would say 7 m inside
     (c,) = flown_clearance(across, np.array([0.0, 10.0]), [ditch])
     assert c.clearance_m == pytest.approx(-1.0) and c.t_s == pytest.approx(5.0)
+
+
+def test_arc_segment_distance_is_exact_against_dense_sampling():
+    from gcs_planner.core.outline_distance import arc_segment_distance
+    from gcs_planner.core.segments import Arc
+
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        c = tuple(rng.uniform(-5, 5, 2))
+        arc = Arc(c, float(rng.uniform(0.5, 4)), float(rng.uniform(-np.pi, np.pi)), float(rng.uniform(-5, 5)))
+        a, b = tuple(rng.uniform(-8, 8, 2)), tuple(rng.uniform(-8, 8, 2))
+        pts = np.vstack([arc.sample(1e-7), [arc.end]])
+        sampled = float(shapely.distance(LineString([a, b]), shapely.points(pts)).min())
+        exact = arc_segment_distance(arc, a, b)
+        assert exact <= sampled + 1e-9 and sampled - exact < 1e-3, (arc, a, b, exact, sampled)
