@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
 import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
@@ -100,10 +101,8 @@ def area_summary(
     ``cut``: indices of the polygon zones (outlines); ``spraying``: the spraying pieces.
     """
     field_m2 = float(field.area)
-    raw = shapely.union_all([p for p, _ in obstacles]) if obstacles else Polygon()
-    grown = (
-        shapely.union_all([p.buffer(g, quad_segs=16) if g > 0 else p for p, g in obstacles]) if obstacles else Polygon()
-    )
+    raw = np.array([p for p, _ in obstacles], dtype=object)
+    grown = shapely.buffer(raw, np.array([g for _, g in obstacles], dtype=float), quad_segs=16) if len(raw) else raw
     sprayed = coverage.target_m2 * coverage.coverage_pct / 100.0
     band = near_skip = 0.0
     if cut:
@@ -123,8 +122,8 @@ def area_summary(
                 near_skip = float(shapely.difference(region, shapely.union_all(polys[hit])).area)
     return AreaSummary(
         field_m2=field_m2,
-        obstacles_m2=float(raw.intersection(field).area),
-        obstacles_grown_m2=float(grown.intersection(field).area),
+        obstacles_m2=_union_area(raw, field),
+        obstacles_grown_m2=_union_area(grown, field),
         kept_out_m2=field_m2 - float(coverage.target_m2),
         target_m2=float(coverage.target_m2),
         sprayed_m2=sprayed,
@@ -133,3 +132,18 @@ def area_summary(
         turn_band_m2=band,
         unsprayed_near_cut_m2=near_skip,
     )
+
+
+def _union_area(polys: np.ndarray, field: Polygon) -> float:
+    """Area of the union of ``polys`` on ``field``: a sum where none overlap (a thousand trees in
+    bulk), the union of the overlapping ones otherwise."""
+    if not len(polys):
+        return 0.0
+    tree = shapely.STRtree(polys)
+    a, b = tree.query(polys, predicate="intersects")
+    touching = np.unique(np.concatenate([a[a != b], b[a != b]]))
+    alone = np.setdiff1d(np.arange(len(polys)), touching)
+    total = float(shapely.area(shapely.intersection(polys[alone], field)).sum())
+    if len(touching):
+        total += float(shapely.union_all(polys[touching]).intersection(field).area)
+    return total
