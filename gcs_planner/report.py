@@ -162,6 +162,7 @@ def route_report(
     report.update(
         {
             "turning_strategy": route.strategy,
+            "circled_polygon_zones": list(route.circled),  # fell back to their enclosing circle
             "pass_order": list(route.pass_order),
             "home": list(route.home),
             "turn_length_m": route.turn_length_m,

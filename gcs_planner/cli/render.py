@@ -31,7 +31,8 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
     avoided = report["avoided_obstacles"]
     not_avoided = [n for n in all_obstacles if n not in avoided]
     small = report["small_obstacles"]
-    cut = report.get("polygon_zones", [])
+    circled = report.get("circled_polygon_zones", [])
+    cut = [n for n in report.get("polygon_zones", []) if n not in circled]
     head = [
         [
             "sprayed path L",
@@ -87,6 +88,11 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
         + (f" (small-obstacle model: {', '.join(small)})" if small else ""),
         f"  not in the way   {', '.join(n for n in not_avoided if n not in cut) or 'none'}",
         *([f"  cut out          {', '.join(cut)} (passes end a turn before the outline)"] if cut else []),
+        *(
+            [f"  circled          {', '.join(circled)} (no route with them cut out: detoured by the enclosing circle)"]
+            if circled
+            else []
+        ),
         *([f"  area warning     {report['area_warning']}"] if report.get("area_warning") else []),
         f"  objective f      {report['objective']:.6f} ({report['search']} search, {report['evaluations']} evaluations"
         + (", optimal)" if report["optimal"] else ")"),

@@ -53,6 +53,7 @@ class Route:
     pass_order: tuple[int, ...]
     home: tuple[float, float]
     limits: VehicleLimits
+    circled: tuple[str, ...] = ()  # polygon zones detoured by their enclosing circle: no route with them cut out
 
     @property
     def total_length_m(self) -> float:
@@ -127,9 +128,10 @@ def plan_route(
     if not fitted and problem.cut_zones:
         # Safe before short: the polygon zones detoured by their enclosing circles (which hold
         # their outlines), as a field without cut zones is planned; the area lines show the cost.
-        return plan_route(
+        route = plan_route(
             replace(problem, cut_polygons=False), limits, turning=turning, method=method, search=search, home=home
         )
+        return replace(route, circled=tuple(problem.zones[i].name for i in sorted(problem.cut_zones)))
     if not fitted:
         what = f"the {names[0]} turning strategy does not fit" if len(names) == 1 else "no turning strategy fits"
         raise PlanningError(f"{what}: " + "; ".join(reasons), key="[planner] turning")

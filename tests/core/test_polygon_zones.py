@@ -181,3 +181,17 @@ def test_arc_segment_distance_is_exact_against_dense_sampling():
         sampled = float(shapely.distance(LineString([a, b]), shapely.points(pts)).min())
         exact = arc_segment_distance(arc, a, b)
         assert exact <= sampled + 1e-9 and sampled - exact < 1e-3, (arc, a, b, exact, sampled)
+
+
+def test_a_polygon_zone_that_cannot_be_cut_falls_back_to_its_circle_and_says_so(tmp_path):
+    from gcs_planner.corpus import random_polygon_field
+
+    (tmp_path / "m.toml").write_text(random_polygon_field(26).toml)  # a 30 m hedge near a notch
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        stages = Stages(load_mission(tmp_path / "m.toml"))
+    route, cov = stages.sprayed(stages.route())
+    assert route.circled == ("hedge1",)
+    assert_path_clears_zones(route.sampled(0.02)[0], stages.problem.zones)
+    warning = stages.areas(route, cov).warning
+    assert warning is not None and "left unsprayed" in warning
