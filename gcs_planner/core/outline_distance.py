@@ -56,8 +56,9 @@ def outline_clearance(segments: Sequence[Segment], outline: Polygon, arc_slack_m
     """Distance from ``segments`` to ``outline`` (m); negative: how deep the path goes inside.
 
     Exact for a path outside the outline (touching is 0); inside, the depth is measured on points
-    of the path every few centimetres (for the message; any depth is a violation). Arcs count
-    ``arc_slack_m`` closer than they are (see ``ARC_BULGE_M``).
+    of the path every few centimetres (for the message; any depth is a violation). An arc whose
+    circle the outline lies beyond counts ``arc_slack_m`` closer than it is (see ``ARC_BULGE_M``);
+    one hugging a zone from outside (its centre in the zone) bulges away from it.
     """
     x0, y0, x1, y1 = outline.bounds
     ring = np.asarray(outline.exterior.coords)
@@ -81,7 +82,9 @@ def outline_clearance(segments: Sequence[Segment], outline: Polygon, arc_slack_m
                 depth = shapely.distance(outline.exterior, shapely.points(pts[inside]))
                 if float(depth.max()) > 1e-9:
                     return -float(depth.max())
-            d = min(arc_segment_distance(seg, a, b) for a, b in edges) - arc_slack_m
+            d = min(arc_segment_distance(seg, a, b) for a, b in edges)
+            if arc_slack_m and outline.distance(shapely.Point(seg.center)) >= seg.radius_m:
+                d -= arc_slack_m  # the outline is beyond the arc's circle, where its legs bulge to
         best = min(best, d)
     return best
 
