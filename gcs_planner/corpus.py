@@ -108,6 +108,25 @@ def random_field(seed: int, kind: str | None = None, layout: str | None = None) 
     speed = float(rng.uniform(3.0, 6.0))
     count = int(rng.integers(13, 26)) if layout == "tree_row" else int(rng.integers(2, 26))
     centres = _obstacle_centres(rng, field, layout, count, math.radians(angle))
+    obstacles: list[str] = []
+    for i, c in enumerate(centres):
+        r = float(rng.uniform(0.3, 3.0))
+        obstacles += ["[[obstacles]]", f'name = "o{i + 1}"', f"center = [{c[0]:.4f}, {c[1]:.4f}]", f"radius = {r:.3f}"]
+    toml, side = _mission_text(pts, holes, angle, rp, speed, rz, safety, obstacles)
+    return RandomField(seed, kind, layout, len(centres), toml, side)
+
+
+def _mission_text(
+    pts: list[tuple[float, float]],
+    holes: list[list[tuple[float, float]]],
+    angle: float,
+    rp: float,
+    speed: float,
+    rz: float,
+    safety: float,
+    obstacles: list[str],
+) -> tuple[str, dict[str, str]]:
+    """The mission file of a random field (and its GeoJSON when it has holes)."""
     side: dict[str, str] = {}
     lines = ["schema = 1", "[mission]", f"origin = {{ lat = {_ORIGIN[0]}, lon = {_ORIGIN[1]}, alt = {_ORIGIN[2]} }}"]
     if holes:
@@ -123,11 +142,9 @@ def random_field(seed: int, kind: str | None = None, layout: str | None = None) 
         f"min_turn_radius = {rz:.3f}",
         f"safety_distance = {safety}",
         "altitude = 3.0",
+        *obstacles,
     ]
-    for i, c in enumerate(centres):
-        r = float(rng.uniform(0.3, 3.0))
-        lines += ["[[obstacles]]", f'name = "o{i + 1}"', f"center = [{c[0]:.4f}, {c[1]:.4f}]", f"radius = {r:.3f}"]
-    return RandomField(seed, kind, layout, len(centres), "\n".join(lines) + "\n", side)
+    return "\n".join(lines) + "\n", side
 
 
 _ORIGIN = (48.1, 11.5, 500.0)
@@ -191,25 +208,9 @@ def random_polygon_field(seed: int) -> RandomField:
                 f"center = [{c[0]:.4f}, {c[1]:.4f}]",
                 f"radius = {r:.3f}",
             ]
-    side: dict[str, str] = {}
-    lines = ["schema = 1", "[mission]", f"origin = {{ lat = {_ORIGIN[0]}, lon = {_ORIGIN[1]}, alt = {_ORIGIN[2]} }}"]
-    if holes:
-        side["field.geojson"] = _geojson(pts, holes)
-        lines += ["[field]", 'geojson = "field.geojson"']
-    else:
-        lines += ["[field]", "polygon = " + _coords(pts)]
-    lines += [
-        f"pass_angle_deg = {angle}",
-        "[vehicle]",
-        f"spray_radius = {rp:.3f}",
-        f"speed = {speed:.3f}",
-        f"min_turn_radius = {rz:.3f}",
-        f"safety_distance = {safety}",
-        "altitude = 3.0",
-        *obstacles,
-    ]
+    toml, side = _mission_text(pts, holes, angle, rp, speed, rz, safety, obstacles)
     layout = "+".join(sorted({s for s in shapes})) if taken else "none"
-    return RandomField(seed, kind, layout, len(taken) + trees, "\n".join(lines) + "\n", side)
+    return RandomField(seed, kind, layout, len(taken) + trees, toml, side)
 
 
 def _shape(

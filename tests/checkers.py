@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
+from typing import Any
 
 import numpy as np
 import shapely
@@ -44,3 +45,16 @@ def assert_turn_radius(segments: Sequence[Segment], min_radius_m: float, tol: fl
     for seg in segments:
         if isinstance(seg, Arc):
             assert seg.radius_m >= min_radius_m - tol, f"arc radius {seg.radius_m} < {min_radius_m}"
+
+
+def assert_planned_safely_or_refused_cleanly(out: Any) -> None:
+    """A safety-corpus outcome: no violation; a refusal is one line; a plan keeps out of every zone
+    (legs within the 2 cm the validator allows for degE7 rounding)."""
+    assert out.status != "violation", (
+        f"seed {out.seed} ({out.kind}, {out.layout}): route {out.route_clearance_m:.3f} m, legs "
+        f"{out.leg_clearance_m:.3f} m from a zone edge; {out.detail}"
+    )
+    if out.status == "refused":
+        assert "\n" not in out.detail and out.detail
+    else:
+        assert out.route_clearance_m >= -1e-6 and out.leg_clearance_m >= -0.02

@@ -8,21 +8,14 @@ import pytest
 
 from gcs_planner.corpus import SHAPES, random_polygon_field
 from gcs_planner.safety_check import check_polygon_field
+from tests.checkers import assert_planned_safely_or_refused_cleanly
 
 SEEDS = range(16)  # ~12 s of CPU; the suite stays under 90 s
 
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_polygon_field_is_planned_safely_or_refused_cleanly(seed):
-    out = check_polygon_field(seed)
-    assert out.status != "violation", (
-        f"seed {seed} ({out.kind}, {out.layout}): route {out.route_clearance_m:.3f} m, legs "
-        f"{out.leg_clearance_m:.3f} m from a zone edge; {out.detail}"
-    )
-    if out.status == "refused":
-        assert "\n" not in out.detail and out.detail
-    else:
-        assert out.route_clearance_m >= -1e-6 and out.leg_clearance_m >= -0.02  # degE7 rounding, see validate
+    assert_planned_safely_or_refused_cleanly(check_polygon_field(seed))
 
 
 def test_the_polygon_corpus_covers_every_shape():
