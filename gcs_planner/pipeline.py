@@ -8,6 +8,7 @@ from pathlib import Path
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
+from .core.areas import AreaSummary, area_summary
 from .core.coverage import Coverage, footprints, measure_coverage, target_area
 from .core.planner import Problem
 from .core.resume import Resumed, resume_after
@@ -106,6 +107,22 @@ class Stages:
         if self._target is None:
             self._target = target_area(self.problem.field, self.problem.zones, self.spec.hole_polygons())
         return self._target
+
+    def areas(self, route: Route, coverage: Coverage) -> AreaSummary:
+        """The area lines of a sprayed ``route`` and its ``coverage``: field, kept out, target, coverage."""
+        p = self.problem
+        return area_summary(
+            p.field,
+            self.target,
+            coverage,
+            self.spec.obstacle_shapes(),
+            p.zones,
+            frozenset(i for i, z in enumerate(p.zones) if z.outline is not None),
+            [r.segment for r in route.segments if r.spraying],
+            pass_angle_rad=p.pass_angle_rad,
+            spray_radius_m=p.spray_radius_m,
+            turn_radius_m=p.turn_radius_m,
+        )
 
     def route(self, method: str | None = None, search: str | None = None, turning: str | None = None) -> Route:
         """The planned route (no spray switching yet); a plan that cannot be made is the mission
@@ -312,8 +329,9 @@ def checks_for(spec: MissionSpec) -> Checks:
     spray = spec.vehicle.spray
     return Checks(
         frame=frame,
-        circles=tuple((z.name, z.center, z.radius_m) for z in problem.zones),
-        exclusion_polygons=tuple(Polygon(h) for h in spec.field.holes),
+        circles=tuple((z.name, z.center, z.radius_m) for z in problem.zones if z.outline is None),
+        # polygon obstacles and holes by their grown outlines (each holds its hole)
+        exclusion_polygons=tuple(Polygon(z.outline) for z in problem.zones if z.outline is not None),
         inclusion=problem.flight_area.buffer(spec.mission.chord_tolerance_m),  # legs may bulge this much
         max_altitude_m=spec.vehicle.max_altitude_m,
         limits=spec.vehicle.limits(),

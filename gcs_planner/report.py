@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from .core.areas import AreaSummary
 from .core.coverage import Coverage
 from .core.pass_angle import AngleChoice
 from .core.planner import Plan
@@ -46,6 +47,7 @@ class PlanReport:
     chord_tol_m: float = 0.05
     pass_angle_deg: float | None = None  # the angle flown
     angle_choice: AngleChoice | None = None  # how "auto" chose it
+    areas: AreaSummary | None = None  # field, kept out, target and coverage of both
 
     def to_json(self) -> dict[str, Any]:
         """The JSON-ready report: plain dicts, lists and numbers."""
@@ -57,6 +59,8 @@ class PlanReport:
             chord_tol_m=self.chord_tol_m,
         )
         out.update(coverage_report(self.coverage, self.route, self.spray_control))
+        if self.areas is not None:
+            out.update(self.areas.to_json())
         out["warnings"] = [{"key": w.key, "message": w.message} for w in self.warnings]
         if self.pass_angle_deg is not None:
             out["pass_angle_deg"] = self.pass_angle_deg
@@ -90,6 +94,7 @@ def plan_report(
     ``optimal``: None lets the search speak for itself (the exact solver is optimal by
     construction); otherwise the outcome of an explicit check against the exact solver.
     """
+    cut = [plan.zones[i].name for i in range(len(plan.zones)) if plan.zones[i].outline is not None]
     return {
         "mission": source,
         "method": plan.method,
@@ -115,6 +120,7 @@ def plan_report(
             for p in plan.passes
         ],
         "avoided_obstacles": list(plan.avoided),
+        "polygon_zones": [n for n in cut if n not in plan.avoided],  # kept out of the passes by their outline
         "small_obstacles": list(plan.small),
         "detours": [
             {
@@ -180,6 +186,7 @@ def route_report(
     report.update(
         {
             "turning_strategy": route.strategy,
+            "circled_polygon_zones": list(route.circled),  # fell back to their enclosing circle
             "pass_order": list(route.pass_order),
             "home": list(route.home),
             "turn_length_m": route.turn_length_m,

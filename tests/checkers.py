@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
+from typing import Any
 
 import numpy as np
+import shapely
 from shapely.geometry import LineString, Polygon
 
 from gcs_planner.core.obstacles import Zone
@@ -13,9 +15,14 @@ from gcs_planner.core.segments import Arc, Segment
 
 
 def assert_path_clears_zones(path_xy: Sequence[Sequence[float]], zones: Iterable[Zone], tol: float = 1e-6) -> None:
-    """Every sampled point is at least a zone radius (minus ``tol``) from every zone centre."""
+    """Every sampled point is at least a zone radius (minus ``tol``) from every zone centre; for a
+    polygon zone, no sampled point is inside its outline (by more than ``tol``)."""
     pts = np.asarray(path_xy, dtype=float)
     for z in zones:
+        if z.outline is not None:
+            inside = shapely.contains_xy(Polygon(z.outline).buffer(-tol), pts[:, 0], pts[:, 1])
+            assert not inside.any(), f"path enters polygon zone {z.name} at {pts[inside][0].tolist()}"
+            continue
         d = np.hypot(pts[:, 0] - z.center[0], pts[:, 1] - z.center[1]).min()
         assert d >= z.radius_m - tol, f"path enters zone {z.name}: {d:.6f} < {z.radius_m}"
 
@@ -38,3 +45,16 @@ def assert_turn_radius(segments: Sequence[Segment], min_radius_m: float, tol: fl
     for seg in segments:
         if isinstance(seg, Arc):
             assert seg.radius_m >= min_radius_m - tol, f"arc radius {seg.radius_m} < {min_radius_m}"
+
+
+def assert_planned_safely_or_refused_cleanly(out: Any) -> None:
+    """A safety-corpus outcome: no violation; a refusal is one line; a plan keeps out of every zone
+    (legs within the 2 cm the validator allows for degE7 rounding)."""
+    assert out.status != "violation", (
+        f"seed {out.seed} ({out.kind}, {out.layout}): route {out.route_clearance_m:.3f} m, legs "
+        f"{out.leg_clearance_m:.3f} m from a zone edge; {out.detail}"
+    )
+    if out.status == "refused":
+        assert "\n" not in out.detail and out.detail
+    else:
+        assert out.route_clearance_m >= -1e-6 and out.leg_clearance_m >= -0.02

@@ -97,6 +97,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         warnings=spec.warnings,
         pass_angle_deg=math.degrees(stages.problem.pass_angle_rad),
         angle_choice=stages.problem.angle_choice,
+        areas=stages.areas(planned.route, planned.coverage),
     ).to_json()
     if spec.field.headland_passes and spec.field.holes:
         report["headland_notes"].append("the holes get no headland rounds of their own (not implemented yet)")

@@ -6,10 +6,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from shapely.geometry import LineString, Polygon, box
 from shapely.prepared import prep
 
 from .obstacles import Zone
+from .outline_distance import ARC_BULGE_M, outline_clearance
 from .segments import Arc, Line, Segment, bounds, sample_path
 
 __all__ = ["ClearanceChecker", "Violation"]
@@ -41,6 +43,11 @@ def _lower_bound(segments: Sequence[Segment], points: np.ndarray) -> np.ndarray:
     return best
 
 
+def _prepared(poly: Polygon) -> Polygon:
+    shapely.prepare(poly)
+    return poly
+
+
 @dataclass(frozen=True, slots=True)
 class Violation:
     """Why a path is unsafe: the zone it enters (by index) or the flight area it leaves (None)."""
@@ -50,13 +57,15 @@ class Violation:
 
 
 class ClearanceChecker:
-    """Checks paths against every zone (distance >= zone radius) and the flight-area polygon."""
+    """Checks paths against every zone (distance >= zone radius, or outside a polygon zone's
+    outline) and the flight-area polygon."""
 
     def __init__(self, zones: Sequence[Zone], flight_area: Polygon, tol_m: float = 1e-9) -> None:
         self.zones = list(zones)
         self._centers = np.array([z.center for z in zones], dtype=float).reshape(-1, 2)
         self._radii = np.array([z.radius_m for z in zones], dtype=float)
         self._max_r = float(self._radii.max()) if len(zones) else 0.0
+        self._outlines = [None if z.outline is None else _prepared(Polygon(z.outline)) for z in zones]
         self._area = prep(flight_area.buffer(-_CONTAIN_TOL_M))
         self._tol = tol_m
 
@@ -75,8 +84,15 @@ class ClearanceChecker:
                 continue
             c = (float(self._centers[i, 0]), float(self._centers[i, 1]))
             dist = min(seg.distance_to(c) for seg in segments)
-            if dist < self._radii[i] - self._tol:
+            if dist >= self._radii[i] - self._tol:
+                continue
+            outline = self._outlines[i]
+            if outline is None:
                 return Violation(int(i), dist - float(self._radii[i]))
+            # inside the enclosing circle the outline decides; arcs keep room for their densified legs
+            clearance = outline_clearance(segments, outline, ARC_BULGE_M)
+            if clearance < -self._tol:
+                return Violation(int(i), clearance)
         return None
 
     def leaves_area(self, segments: Sequence[Segment]) -> bool:

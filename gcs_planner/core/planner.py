@@ -14,6 +14,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from ..errors import PlanningError
+from .cells import cut_zone_indices, field_passes
 from .chain import ChainZone, pareto_front
 from .clearance import ClearanceChecker
 from .cluster import Blocker, cluster_path, interaction_interval
@@ -22,7 +23,7 @@ from .modes import Method
 from .objective import Objective, Scale
 from .obstacles import Blockage, Zone, find_blockages, is_small
 from .pass_angle import AngleChoice, choose_pass_angle
-from .passes import Pass, boustrophedon, generate_passes
+from .passes import Pass, boustrophedon
 from .search import ClusterChoices, Evaluate, ExactSearch, Option, Search
 from .segments import Line, Segment, area_between_path_and_axis, path_length, sample_path
 from .traditional import shortest_taut_path
@@ -62,6 +63,7 @@ class Problem:
     headland_passes: int = 0  # sprayed rounds along the field's edge (core.headland)
     headland_first: bool = False  # fly them before the passes (default: after)
     angle_choice: AngleChoice | None = None  # how ``pass_angle_rad`` was chosen, for "auto"
+    cut_polygons: bool = True  # False: every polygon zone is detoured by its enclosing circle
 
     def __post_init__(self) -> None:
         for name in ("spray_radius_m", "turn_radius_m"):
@@ -105,6 +107,25 @@ class Problem:
                 f"{self.headland_passes} headland pass(es) leave {what}: expected fewer", key="[field] headland_passes"
             )
         return parts[0]
+
+    @property
+    def cut_zones(self) -> frozenset[int]:
+        """Indices of the polygon zones cut out of the passes instead of detoured (see ``cells``)."""
+        return cut_zone_indices(self.zones, self.spray_radius_m) if self.cut_polygons else frozenset()
+
+    def swath_passes(self) -> list[Pass]:
+        """The passes of the pass region (the field, or inside its headland), ``pass_spacing_m``
+        apart, the cut polygon zones taken out of them (see ``cells.field_passes``)."""
+        zones = self.zones if self.cut_polygons else ()
+        return field_passes(
+            self.pass_region(),
+            self.pass_angle_rad,
+            2.0 * self.spray_radius_m,
+            zones,
+            self.turn_radius_m,
+            spacing_m=self.pass_spacing_m,
+            edge_inset_m=self.line_inset_m,
+        )
 
     @property
     def flight_area(self) -> Polygon:
@@ -233,14 +254,9 @@ def _auto_angle(
 
 def pass_lines(problem: Problem) -> list[Pass]:
     """The problem's swath lines: in its pass region, ``pass_spacing_m`` apart, the outer ones half a
-    swath inside the field's edge (or one spacing inside the innermost headland pass)."""
-    return generate_passes(
-        problem.pass_region(),
-        problem.pass_angle_rad,
-        2.0 * problem.spray_radius_m,
-        spacing_m=problem.pass_spacing_m,
-        edge_inset_m=problem.line_inset_m,
-    )
+    swath inside the field's edge (or one spacing inside the innermost headland pass), the cut
+    polygon zones taken out."""
+    return problem.swath_passes()
 
 
 def plan(
@@ -265,7 +281,8 @@ def plan(
     if not passes:
         raise PlanningError("the field yields no pass: is it narrower than the swath?")
     zones = problem.zones
-    blockages = find_blockages(passes, list(zones))
+    cut = problem.cut_zones  # kept out of the passes themselves: nothing to detour
+    blockages = [b for b in find_blockages(passes, list(zones)) if b.zone_index not in cut]
     by_pass: dict[int, list[Blockage]] = defaultdict(list)
     for b in blockages:
         by_pass[b.pass_index].append(b)
@@ -289,7 +306,7 @@ def plan(
     for p in passes:
         key = (p.index, p.start)
         if key not in cache:
-            cache[key] = _pass_clusters(p, by_pass.get(p.index, []), zones, checker, problem)
+            cache[key] = _pass_clusters(p, by_pass.get(p.index, []), zones, checker, problem, cut)
         groups += cache[key]
     choices = _choices(groups)
     result = strategy(choices, lambda dl, ds: problem.objective(baseline + dl, ds, scale))
@@ -326,10 +343,14 @@ def side_choices(problem: Problem) -> tuple[list[ClusterChoices], Evaluate]:
     swath = 2.0 * problem.spray_radius_m
     passes = boustrophedon(pass_lines(problem))
     by_pass: dict[int, list[Blockage]] = defaultdict(list)
+    cut = problem.cut_zones
     for b in find_blockages(passes, list(problem.zones)):
-        by_pass[b.pass_index].append(b)
+        if b.zone_index not in cut:
+            by_pass[b.pass_index].append(b)
     checker = ClearanceChecker(problem.zones, problem.flight_area)
-    groups = [g for p in passes for g in _pass_clusters(p, by_pass.get(p.index, []), problem.zones, checker, problem)]
+    groups = [
+        g for p in passes for g in _pass_clusters(p, by_pass.get(p.index, []), problem.zones, checker, problem, cut)
+    ]
     scale = Scale(sum(p.length_m for p in passes), swath)
     return _choices(groups), lambda dl, ds: problem.objective(scale.baseline_length_m + dl, ds, scale)
 
@@ -356,7 +377,12 @@ def _group_along_pass(row: list[Blockage], rz: float) -> list[list[Blockage]]:
 
 
 def _pass_clusters(
-    p: Pass, row: list[Blockage], zones: Sequence[Zone], checker: ClearanceChecker, problem: Problem
+    p: Pass,
+    row: list[Blockage],
+    zones: Sequence[Zone],
+    checker: ClearanceChecker,
+    problem: Problem,
+    cut: frozenset[int] = frozenset(),
 ) -> list[_PassCluster]:
     """The clusters of one pass with their feasible candidates.
 
@@ -365,14 +391,14 @@ def _pass_clusters(
     stay independent and the search over them stays exact.
     """
     groups = _group_along_pass(row, problem.turn_radius_m)
-    built = [_cluster(p, g, zones, checker, problem) for g in groups]
+    built = [_cluster(p, g, zones, checker, problem, cut) for g in groups]
     i = 0
     while i + 1 < len(built):
         reach = max(c.segments[-1].end[0] for c in built[i].candidates)
         start = min(c.segments[0].start[0] for c in built[i + 1].candidates)
         if reach > start - 1e-9:
             merged = list(built[i].blockages) + list(built[i + 1].blockages)
-            built[i : i + 2] = [_cluster(p, sorted(merged, key=lambda b: b.s_m), zones, checker, problem)]
+            built[i : i + 2] = [_cluster(p, sorted(merged, key=lambda b: b.s_m), zones, checker, problem, cut)]
             i = max(0, i - 1)
         else:
             i += 1
@@ -380,19 +406,24 @@ def _pass_clusters(
 
 
 def _cluster(
-    p: Pass, group: list[Blockage], zones: Sequence[Zone], checker: ClearanceChecker, problem: Problem
+    p: Pass,
+    group: list[Blockage],
+    zones: Sequence[Zone],
+    checker: ClearanceChecker,
+    problem: Problem,
+    cut: frozenset[int] = frozenset(),
 ) -> _PassCluster:
     rz = problem.turn_radius_m
     names = tuple(zones[b.zone_index].name for b in group)
     candidates: list[_Candidate] = []
     reasons: list[str] = []
     if len(group) > 1:
-        candidates = _chain_candidates(p, group, zones, checker, rz)
+        candidates = _chain_candidates(p, group, zones, checker, rz, cut)
         if not candidates and len(group) <= MAX_ENUMERATED:
             reasons.append("no chain round them clears every zone")
     if len(group) == 1 or (not candidates and len(group) <= MAX_ENUMERATED):
         for sides in itertools.product((1, -1), repeat=len(group)):
-            cand, why = _candidate(p, group, sides, zones, checker, rz)
+            cand, why = _candidate(p, group, sides, zones, checker, rz, cut)
             if cand is None:
                 reasons.append(f"{'/'.join(SIDE_NAMES[s] for s in sides)}: {why}")
             else:
@@ -406,7 +437,13 @@ def _cluster(
 
 
 def _candidate(
-    p: Pass, group: list[Blockage], sides: tuple[int, ...], zones: Sequence[Zone], checker: ClearanceChecker, rz: float
+    p: Pass,
+    group: list[Blockage],
+    sides: tuple[int, ...],
+    zones: Sequence[Zone],
+    checker: ClearanceChecker,
+    rz: float,
+    cut: frozenset[int] = frozenset(),
 ) -> tuple[_Candidate | None, str]:
     """The detour of one side choice, or why there is none.
 
@@ -437,7 +474,7 @@ def _candidate(
         hit = checker.zone_violation(segs)
         if hit is not None and hit.zone_index is not None:
             z = zones[hit.zone_index]
-            if hit.zone_index in inside:
+            if hit.zone_index in inside or hit.zone_index in cut:  # a cut zone is no circle to weave round
                 return None, f"the detour enters zone {z.name!r}"
             ((s_z, t_z),) = p.to_local(np.array([z.center]))
             blockers.append(Blocker(float(s_z), float(t_z), z.radius_m))
@@ -457,7 +494,12 @@ _MAX_NEIGHBOURS = 4
 
 
 def _chain_candidates(
-    p: Pass, group: list[Blockage], zones: Sequence[Zone], checker: ClearanceChecker, rz: float
+    p: Pass,
+    group: list[Blockage],
+    zones: Sequence[Zone],
+    checker: ClearanceChecker,
+    rz: float,
+    cut: frozenset[int] = frozenset(),
 ) -> list[_Candidate]:
     """The Pareto front of a cluster's side choices, by dynamic programming along the chain.
 
@@ -472,7 +514,7 @@ def _chain_candidates(
     chain: list[tuple[float, ChainZone, int | None]] = [
         (b.s_m, ChainZone(Blocker(b.s_m, b.t_m, b.radius_m)), k) for k, b in enumerate(group)
     ]
-    others = [i for i in range(len(zones)) if i not in inside]
+    others = [i for i in range(len(zones)) if i not in inside and i not in cut]
     if others:
         st = p.to_local(np.array([zones[i].center for i in others]))
         for i, (s_z, t_z) in zip(others, st):

@@ -7,19 +7,20 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from shapely.geometry import LineString, Point
+from shapely.geometry import LineString, Point, Polygon
 from shapely.prepared import prep
 
 from ..errors import PlanningError
+from .cells import ordered_passes
 from .clearance import ClearanceChecker
 from .dubins import dubins_shortest
 from .headland import Piece, cut, headland_rounds, loop_from, reversed_path
 from .modes import Turning
-from .passes import Pass, fly_lines, lines_of, pass_axes
+from .passes import Pass, pass_axes
 from .planner import ClusterCache, Plan, Problem, pass_lines, plan
 from .search import Search
 from .segments import Segment, points_along, sample_path, split_segment
-from .turns import STRATEGIES, line_order, turn_segments, turn_speed_radius
+from .turns import STRATEGIES, turn_segments, turn_speed_radius
 from .vehicle import VehicleLimits
 
 __all__ = ["RouteSegment", "Route", "plan_route", "way_home", "NoWayHome", "TURNING", "STRATEGIES"]
@@ -54,6 +55,7 @@ class Route:
     home: tuple[float, float]
     limits: VehicleLimits
     notes: tuple[str, ...] = ()  # what the route leaves out that was asked for (headland rounds)
+    circled: tuple[str, ...] = ()  # polygon zones detoured by their enclosing circle: no route with them cut out
 
     @property
     def total_length_m(self) -> float:
@@ -123,6 +125,17 @@ def plan_route(
             fitted.append(replace(route, notes=notes + route.notes))
         except _DoesNotFit as exc:
             reasons.append(str(exc) if len(names) == 1 else f"{name}: {exc}")
+        except PlanningError:
+            if not problem.cut_zones:
+                raise
+            reasons.append(f"{name}: no safe plan with the polygon zones cut out")
+    if not fitted and problem.cut_zones:
+        # Safe before short: the polygon zones detoured by their enclosing circles (which hold
+        # their outlines), as a field without cut zones is planned; the area lines show the cost.
+        route = plan_route(
+            replace(problem, cut_polygons=False), limits, turning=turning, method=method, search=search, home=home
+        )
+        return replace(route, circled=tuple(problem.zones[i].name for i in sorted(problem.cut_zones)))
     if not fitted:
         what = f"the {names[0]} turning strategy does not fit" if len(names) == 1 else "no turning strategy fits"
         raise PlanningError(f"{what}: " + "; ".join(reasons), key="[planner] turning")
@@ -208,17 +221,23 @@ def _route(
     cache: ClusterCache | None = None,
     headland: tuple[Round, ...] = (),
 ) -> Route:
-    lines = lines_of(pass_lines(problem))
-    if not lines:
+    swaths = pass_lines(problem)
+    if not swaths:
         raise PlanningError("the field yields no pass: is it narrower than the swath?")
-    order = line_order(strategy, len(lines), problem.pass_spacing_m / 2.0, limits.turn_radius_m)
-    passes = fly_lines(lines, list(order.order))
+    router = _Router(problem, limits.turn_radius_m)
+    passes, slow_after = ordered_passes(
+        swaths,
+        strategy,
+        problem.spray_radius_m,
+        limits.turn_radius_m,
+        problem.zones if problem.cut_polygons else (),
+        router.clear,
+        spacing_m=problem.pass_spacing_m,
+    )
     p = plan(problem, method, search, passes, cache)
     _, normal = pass_axes(problem.pass_angle_rad)
-    v, rz = limits.speed_m_s, limits.turn_radius_m
-    line_pos = {line[0].line_index: k for k, line in enumerate(lines)}
+    v = limits.speed_m_s
     out: list[RouteSegment] = []
-    router = _Router(problem, rz)
     first = p.passes[0]
     start_xy = first.segments[0].start
     home_xy = start_xy if home is None else home
@@ -242,8 +261,7 @@ def _route(
         nxt = p.passes[i + 1]
         a, b = pp.pass_, nxt.pass_
         gap = abs(_lateral(b.start, normal) - _lateral(a.start, normal))
-        k = order.order.index(line_pos[a.line_index])
-        may_slow = k in order.slow_turns and a.line_index != b.line_index
+        may_slow = i in slow_after
         speed, radius = turn_speed_radius(limits, gap, may_slow)
         a_pose, b_pose = _pose(a, pp.segments[-1].end), _pose(b, nxt.segments[0].start)
         path = turn_segments(a_pose, b_pose, radius)
@@ -379,6 +397,7 @@ class _Router:
     def __init__(self, problem: Problem, rz: float) -> None:
         self.rz = rz
         self.checker = ClearanceChecker(problem.zones, problem.flight_area)
+        self.polygons = any(z.outline is not None for z in problem.zones)  # legs must turn away from outlines
         self.area = prep(problem.flight_area.buffer(1e-6))
         hull = problem.field.convex_hull.buffer(problem.margin_m / 2.0, join_style="mitre")
         inner = problem.field.buffer(-rz, join_style="mitre")
@@ -391,15 +410,26 @@ class _Router:
     def clear(self, segs: list[Segment]) -> bool:
         return self.checker.zone_violation(segs) is None and not self.checker.leaves_area(segs)
 
-    def _leg(self, a: tuple[float, float, float], b: tuple[float, float], headings: int = 36) -> list[Segment]:
+    def _leg(
+        self, a: tuple[float, float, float], b: tuple[float, float], headings: int = 36, clear: bool = False
+    ) -> list[Segment]:
+        """The shortest Dubins path from pose ``a`` to point ``b``; with ``clear``, the shortest
+        clear one among the shorter half, or none (a pose facing a polygon zone must turn away first)."""
         arrive = [2 * math.pi * k / headings for k in range(headings)]
-        return min((dubins_shortest(a, (*b, h), self.rz) for h in arrive), key=lambda d: d.length_m).segments()
+        paths = sorted((dubins_shortest(a, (*b, h), self.rz) for h in arrive), key=lambda d: d.length_m)
+        if clear:
+            for d in paths[:8]:
+                segs = d.segments()
+                if self.clear(segs):
+                    return segs
+            return []
+        return paths[0].segments()
 
     def _via(
         self, start: tuple[float, float, float], end: tuple[float, float, float] | tuple[float, float], what: str
     ) -> list[Segment]:
         goal = (end[0], end[1])
-        vias = self.vias + self._round_zones(start, end)
+        vias = self.vias + self._round_zones(start, end) + self._round_outlines_near(start, goal)
         options: list[list[tuple[float, float]]] = [[c] for c in vias]
         options += [[c, d] for c in vias for d in vias if c != d]
         options.sort(key=lambda w: sum(math.dist(a, b) for a, b in zip([start[:2], *w], [*w, goal])))
@@ -413,12 +443,19 @@ class _Router:
             segs: list[Segment] = []
             pose = start
             for w in waypoints:
-                piece = self._leg(pose, w)
+                piece = self._leg(pose, w, clear=self.polygons)
+                if not piece and math.dist(pose[:2], w) > 1e-9:
+                    break  # no clear way to this point: the option fails here
                 segs += piece
                 pose = (w[0], w[1], piece[-1].end_heading_rad) if piece else pose
-            segs += dubins_shortest(pose, end, self.rz).segments() if len(end) == 3 else self._leg(pose, goal)
-            if self.clear(segs):
-                return segs
+            else:
+                last = (
+                    dubins_shortest(pose, end, self.rz).segments()
+                    if len(end) == 3
+                    else self._leg(pose, goal, clear=self.polygons)
+                )
+                if (last or math.dist(pose[:2], goal) <= 1e-9) and self.clear(segs + last):
+                    return segs + last
         raise _DoesNotFit(f"no clear way for the {what} (inside the flight area, clear of every zone)")
 
     def _round_zones(
@@ -432,11 +469,27 @@ class _Router:
         if hit is None or hit.zone_index is None:
             return []
         z = self.checker.zones[hit.zone_index]
+        if z.outline is not None:  # the corners of its outline, grown by more than a turn
+            grown = Polygon(z.outline).buffer(1.2 * self.rz, join_style="mitre", mitre_limit=3.0)
+            return [(float(x), float(y)) for x, y in list(grown.exterior.coords)[:-1]]
         r = z.radius_m + 1.2 * self.rz
         return [
             (z.center[0] + r * math.cos(a), z.center[1] + r * math.sin(a))
             for a in (2.0 * math.pi * k / 8 for k in range(8))
         ]
+
+    def _round_outlines_near(self, a: tuple[float, ...], b: tuple[float, float]) -> list[tuple[float, float]]:
+        """Points round the polygon zones close to either end: a pass end a turn before an outline
+        is left, or entered, round that outline."""
+        out: list[tuple[float, float]] = []
+        for z in self.checker.zones:
+            if z.outline is None:
+                continue
+            poly = Polygon(z.outline)
+            if min(poly.distance(Point(a[:2])), poly.distance(Point(b))) < 3.0 * self.rz:
+                grown = poly.buffer(1.2 * self.rz, join_style="mitre", mitre_limit=3.0)
+                out += [(float(x), float(y)) for x, y in list(grown.exterior.coords)[:-1]]
+        return out
 
     def connect(self, a: tuple[float, float, float], b: tuple[float, float, float], what: str) -> list[Segment]:
         """From pose ``a`` to pose ``b``, clear, at r_z."""

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from shapely.geometry import Polygon
+from shapely.geometry import LineString, Polygon
 from shapely.validation import explain_validity
 
 from ..core.modes import AltitudeFrame, Autopilot
@@ -182,8 +182,11 @@ def _field(
                 ((x, y),) = frame.to_local(np.array([o.point]))
                 obstacles.append(ObstacleSpec(o.name, (float(x), float(y)), o.radius_m))
             elif o.outline is not None:
-                c, r = enclosing_circle(_local(frame, o.outline))
-                obstacles.append(ObstacleSpec(o.name, c, r, from_polygon=True))
+                ring = _local(frame, o.outline)
+                obstacles.append(_polygon_obstacle(rd, f"[field] {kind} {o.name}", o.name, ring))
+            elif o.line is not None and o.width_m is not None:
+                line = _local(frame, o.line)
+                obstacles.append(_line_obstacle(rd, f"[field] {kind} {o.name}", o.name, line, o.width_m))
     where = f"[field] {kind}"
     poly = Polygon(pts)
     if not poly.is_valid:
@@ -277,8 +280,53 @@ def _obstacles(rd: Reader, raw: list[dict[str, Any]], from_files: list[ObstacleS
         if name in seen:
             raise rd.fail(f"{label}name", f"duplicate obstacle name {name!r}")
         seen.add(name)
-        out.append(ObstacleSpec(name, v["center"], v["radius"]))
+        out.append(_obstacle(rd, label, name, v))
     return tuple(out)
+
+
+def _obstacle(rd: Reader, label: str, name: str, v: dict[str, Any]) -> ObstacleSpec:
+    """One ``[[obstacles]]`` table: a circle (center, radius), a polygon, or a line with a width."""
+    given = [k for k in ("center", "polygon", "line") if v[k] is not None]
+    if len(given) != 1:
+        what = f"got {' and '.join(given)}" if given else "missing"
+        raise rd.fail(
+            f"{label}{given[1] if len(given) > 1 else 'center'}",
+            f"{what} (expected exactly one of center = [x, y] with radius, polygon = [[x, y], ...], "
+            "or line = [[x, y], ...] with width, in metres)",
+        )
+    kind = given[0]
+    needs = {"center": "radius", "line": "width"}.get(kind)
+    for k in ("radius", "width"):
+        if k == needs and v[k] is None:
+            raise rd.fail(f"{label}{k}", f"missing (expected {key('obstacles', k).expected}, with {kind})")
+        if k != needs and v[k] is not None:
+            raise rd.fail(f"{label}{k}", f"only goes with {'center' if k == 'radius' else 'line'}, not with {kind}")
+    if kind == "center":
+        return ObstacleSpec(name, v["center"], v["radius"])
+    if kind == "line":
+        return _line_obstacle(rd, f"{label}line", name, v["line"], v["width"])
+    return _polygon_obstacle(rd, f"{label}polygon", name, v["polygon"])
+
+
+def _line_obstacle(
+    rd: Reader, where: str, name: str, pts: tuple[tuple[float, float], ...], width_m: float
+) -> ObstacleSpec:
+    """A line with a width: the strip ``width_m`` wide along it (flat ends, mitred bends)."""
+    strip = LineString(pts).buffer(width_m / 2.0, cap_style="flat", join_style="mitre")
+    if not isinstance(strip, Polygon) or strip.is_empty:
+        raise rd.fail(where, "expected a line of non-zero length that does not cross itself")
+    ring = tuple((float(x), float(y)) for x, y in list(strip.exterior.coords)[:-1])
+    return _polygon_obstacle(rd, where, name, ring)
+
+
+def _polygon_obstacle(rd: Reader, where: str, name: str, ring: tuple[tuple[float, float], ...]) -> ObstacleSpec:
+    poly = Polygon(ring)
+    if not poly.is_valid:
+        raise rd.fail(where, f"not a simple polygon ({explain_validity(poly)}); expected vertices in order")
+    if poly.area <= 0.0:
+        raise rd.fail(where, "has zero area")
+    c, r = enclosing_circle(ring)
+    return ObstacleSpec(name, c, r, from_polygon=True, polygon=ring)
 
 
 def _planner(rd: Reader, t: dict[str, Any]) -> PlannerSpec:

@@ -154,6 +154,12 @@ def _polygons(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[tuple[
     return tuple(_polygon(rd, p, spec, f"{where}[{k}]") for k, p in enumerate(value))
 
 
+def _line(rd: Reader, value: Any, spec: KeySpec, where: str) -> tuple[tuple[float, float], ...]:
+    if not isinstance(value, list) or len(value) < 2:
+        raise rd.fail(where, f"expected [[x, y], ...] with at least 2 points, got {value!r}")
+    return tuple(rd.point(p, f"{where}[{i}]") for i, p in enumerate(value))
+
+
 def _table(rd: Reader, value: Any, spec: KeySpec, where: str) -> dict[str, Any]:
     if not isinstance(value, dict):
         raise rd.fail(where, f"expected a table, got {kind_of(value)}")
@@ -182,6 +188,7 @@ _READERS = {
     Kind.PLACE: _place,
     Kind.POLYGON: _polygon,
     Kind.POLYGONS: _polygons,
+    Kind.LINE: _line,
     Kind.TABLE: _table,
     Kind.TABLES: _tables,
 }
