@@ -31,6 +31,7 @@ from .coverage import LocalClip, areas_within, footprints, skip_area
 from .modes import SprayMode
 from .route import Route, RouteSegment
 from .segments import Arc, Segment, bounds, points_along, split_segment
+from .step_areas import piece_parts, swath_step_areas
 
 __all__ = ["SprayControl", "apply_spray_control", "stamp_pump"]
 
@@ -176,47 +177,6 @@ def _within(runs: list[tuple[float, float]], run_starts: list[float], d: float) 
     return any(runs[i][0] <= d <= runs[i][1] for i in (k - 1, k) if 0 <= i < len(runs))
 
 
-def _slab_areas(geom: BaseGeometry, origin: np.ndarray, u: np.ndarray, cuts: np.ndarray) -> np.ndarray:
-    """Area of ``geom`` between consecutive ``cuts`` along the direction ``u`` from ``origin``.
-
-    Exact for polygons: with rings oriented (shells counter-clockwise), the area of the part with
-    s <= c is -sum of the integral of t ds along every edge clipped to s <= c (the cut itself has
-    ds = 0), a closed form per edge, taken for every edge and cut at once.
-    """
-    rings, _ = shapely.get_rings(shapely.orient_polygons(shapely.get_parts(geom)), return_index=True)
-    if not len(rings):
-        return np.zeros(len(cuts) - 1)
-    xy, ring = shapely.get_coordinates(rings, return_index=True)
-    rel = xy - origin
-    st = np.column_stack((rel @ u, rel @ np.array([-u[1], u[0]])))
-    same = ring[1:] == ring[:-1]
-    (s0, t0), (s1, t1) = st[:-1][same].T, st[1:][same].T
-    c = cuts[:, None]
-    a, b = np.minimum(s0, c), np.minimum(s1, c)
-    ds = s1 - s0
-    slope = np.divide(t1 - t0, ds, out=np.zeros_like(ds), where=ds != 0.0)
-    t_a, t_b = t0 + (a - s0) * slope, t0 + (b - s0) * slope
-    below = -((b - a) * (t_a + t_b) / 2.0).sum(axis=1)  # area with s <= each cut
-    return np.diff(below)
-
-
-def _line_steps(
-    seg: Segment, offset: float, at: np.ndarray, steps: np.ndarray, geoms: list[BaseGeometry], r_p: float
-) -> np.ndarray:
-    """(len(geoms), len(steps)) areas of each of ``geoms`` under consecutive ``steps`` of a line.
-
-    The steps' swaths are slabs of one rectangle along the line: one overlay per geometry with
-    that rectangle, then the slab areas in closed form.
-    """
-    start, end = np.asarray(seg.start, dtype=float), np.asarray(seg.end, dtype=float)
-    u = (end - start) / seg.length_m
-    cuts = np.append(at[4 * steps], at[4 * steps[-1] + 4]) - offset
-    n = np.array([-u[1], u[0]]) * r_p
-    a, b = start + cuts[0] * u, start + cuts[-1] * u
-    rect = shapely.Polygon([a + n, b + n, b - n, a - n])
-    return np.array([_slab_areas(shapely.intersection(g, rect), start, u, cuts) for g in geoms])
-
-
 def _pieces_between(block: list[RouteSegment], runs: list[tuple[float, float]]) -> list[Segment]:
     """The parts of a pass's segments inside the on-runs (block-local distances)."""
     cuts = sorted({d for run in runs for d in run})
@@ -357,27 +317,24 @@ class _Section:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Areas of ``geoms`` (remaining, target, field) under the steps ``idx``, and the steps' own.
 
-        Steps within one straight piece are rectangles: slabs of the piece's swath (exact, in
-        bulk). The others (on arcs, across joints) are their path's polyline buffered, as a boom
-        sweeps it, each weighed by overlay.
+        In closed form (``swath_step_areas``): each step's swath is the slabs of the lines' and
+        the annular sectors of the arcs' swaths it spans. Steps on an arc tighter than r_p (its
+        swath folds over the centre) are their path's polyline buffered, as a boom sweeps it,
+        each weighed by overlay.
         """
         r_p = self.r_p
         out = np.zeros((4, len(idx)))
-        lengths = np.array([s.length_m for s in segs])
-        ends = np.cumsum(lengths)
-        offsets = ends - lengths
         lo, hi = at[4 * idx], at[4 * idx + 4]
-        k = np.searchsorted(ends, hi, side="left").clip(0, len(segs) - 1)
-        straight = (lo >= offsets[k] - _EPS_M) & np.array([not isinstance(segs[i], Arc) for i in k], dtype=bool)
-        # runs of consecutive straight steps on the same piece
-        brk = np.flatnonzero(~straight[1:] | ~straight[:-1] | (np.diff(idx) != 1) | (np.diff(k) != 0)) + 1
-        for run in np.split(np.arange(len(idx)), brk):
-            if not straight[run[0]]:
-                continue
-            areas = _line_steps(segs[k[run[0]]], offsets[k[run[0]]], at, idx[run], list(geoms), r_p)
-            out[:3, run] = areas
-            out[3, run] = 2 * r_p * (hi[run] - lo[run])
-        curved = np.flatnonzero(~straight)
+        tight = np.zeros(len(idx), dtype=bool)
+        for k, j, _, _ in piece_parts(segs, lo, hi):
+            seg = segs[k]
+            if isinstance(seg, Arc) and seg.radius_m < r_p:
+                tight[j] = True
+        exact = np.flatnonzero(~tight)
+        if len(exact):
+            out[:3, exact] = swath_step_areas(segs, lo[exact], hi[exact], geoms, r_p)
+            out[3, exact] = 2 * r_p * (hi[exact] - lo[exact])
+        curved = np.flatnonzero(tight)
         if len(curved):
             pts = points_along(segs, at[4 * idx[curved, None] + np.arange(5)].ravel()).reshape(-1, 5, 2)
             lines = shapely.linestrings(pts)

@@ -136,6 +136,7 @@ import shapely  # noqa: E402
 from gcs_planner.core import spray  # noqa: E402
 from gcs_planner.core.coverage import LocalClip, footprints  # noqa: E402
 from gcs_planner.core.segments import points_along  # noqa: E402
+from gcs_planner.core.step_areas import ring_edges, strip_areas  # noqa: E402
 from gcs_planner.pipeline import Stages  # noqa: E402
 
 
@@ -145,7 +146,7 @@ def test_slab_areas_match_the_overlay_of_each_slab():
     u = np.array([math.cos(0.3), math.sin(0.3)])
     origin = np.array([-1.0, -2.0])
     cuts = np.linspace(0.0, 14.0, 23)
-    got = spray._slab_areas(geom, origin, u, cuts)
+    got = strip_areas(ring_edges(geom), origin, u, math.inf, cuts[:-1], cuts[1:])
     n = np.array([-u[1], u[0]])
     want = []
     for a, b in zip(cuts, cuts[1:]):

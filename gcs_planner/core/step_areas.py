@@ -1,0 +1,273 @@
+"""Exact areas of a polygon under stretches of a swath along lines and arcs, in closed form.
+
+A stretch of a line's swath is the slab s in [a, b], |t| <= r_p of the line's own frame; a
+stretch of an arc's swath is the annular sector R +- r_p between two angles. Both areas come
+from Green's theorem on the polygon's oriented edges alone, for every edge and stretch at once
+(numpy), with no overlay: the cut lines (s = c, or rays from the arc's centre) add nothing to
+the boundary integral, so only the polygon's own edges, clipped to the stretch, count.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from .segments import Arc, Segment
+
+__all__ = ["ring_edges", "strip_areas", "annulus_areas", "piece_parts", "swath_step_areas"]
+
+_FLAT = 1e-6  # t-ramps flatter than this along an edge: the clamp taken at the middle
+_HALF_TURN = 3.0  # arcs sweeping less (rad) have a convex wedge: edges outside it are left out
+_BOX_PAD_M = 0.01  # an arc's geometry is cut to a box this much wider than its outer circle
+
+
+def ring_edges(geom: BaseGeometry) -> np.ndarray:
+    """(E, 4) edges (x0, y0, x1, y1) of the polygons in ``geom``, shells counter-clockwise,
+    holes clockwise; lines and points in ``geom`` have no area and are left out."""
+    parts = shapely.get_parts(geom)
+    parts = parts[shapely.get_type_id(parts) == 3]
+    if not len(parts):
+        return np.zeros((0, 4))
+    rings = shapely.get_rings(shapely.orient_polygons(parts))
+    xy, ring = shapely.get_coordinates(rings, return_index=True)
+    same = ring[1:] == ring[:-1]
+    return np.column_stack((xy[:-1][same], xy[1:][same]))
+
+
+def _clamped_ramp_integral(ta: np.ndarray, tb: np.ndarray, r: float) -> np.ndarray:
+    """Mean of clamp(t, -r, r) for t running linearly from ``ta`` to ``tb``."""
+    if math.isinf(r):
+        return np.asarray(0.5 * (ta + tb))
+
+    def antiderivative(t: np.ndarray) -> np.ndarray:
+        at = np.abs(t)
+        return np.asarray(np.where(at <= r, 0.5 * t * t, r * at - 0.5 * r * r))
+
+    dt = tb - ta
+    flat = np.abs(dt) < _FLAT
+    ramp = (antiderivative(tb) - antiderivative(ta)) / np.where(flat, 1.0, dt)
+    return np.asarray(np.where(flat, np.clip(0.5 * (ta + tb), -r, r), ramp))
+
+
+def strip_areas(
+    edges: np.ndarray, origin: np.ndarray, u: np.ndarray, r: float, a: np.ndarray, b: np.ndarray
+) -> np.ndarray:
+    """Area of the polygon with oriented ``edges`` inside each slab a_j <= s <= b_j, |t| <= r,
+    where s runs along the unit vector ``u`` from ``origin`` and t square to it (r may be inf;
+    the slabs sorted and disjoint).
+
+    Green's theorem with the field (-clamp(t, -r, r), 0): its curl is 1 inside |t| <= r and 0
+    outside, and a cut s = c has ds = 0, so the area with s <= c is minus the integral of
+    clamp(t) ds along the edges clipped to s <= c. An edge wholly before a slab adds the same
+    to both its ends, one wholly after adds nothing: each slab needs only the edges that
+    overlap it in s, paired with it in bulk.
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if not len(a) or not len(edges):
+        return np.zeros(len(a))
+    n = np.array([-u[1], u[0]])
+    p0, p1 = edges[:, :2] - origin, edges[:, 2:] - origin
+    s0, s1, t0, t1 = p0 @ u, p1 @ u, p0 @ n, p1 @ n
+    first = np.searchsorted(b, np.minimum(s0, s1), side="left")
+    count = np.maximum(np.searchsorted(a, np.maximum(s0, s1), side="right") - first, 0)
+    edge = np.repeat(np.arange(len(s0)), count)
+    slab = np.arange(len(edge)) - np.repeat(np.cumsum(count) - count, count) + first[edge]
+    s0, s1, t0, t1 = s0[edge], s1[edge], t0[edge], t1[edge]
+    ds = s1 - s0
+    slope = np.divide(t1 - t0, ds, out=np.zeros_like(ds), where=ds != 0.0)
+
+    def below(c: np.ndarray) -> np.ndarray:
+        lo, hi = np.minimum(s0, c), np.minimum(s1, c)
+        ta, tb = t0 + (lo - s0) * slope, t0 + (hi - s0) * slope
+        return np.asarray(-(hi - lo) * _clamped_ramp_integral(ta, tb, r))
+
+    return np.bincount(slab, below(b[slab]) - below(a[slab]), minlength=len(a))
+
+
+def _angle(ux: np.ndarray, uy: np.ndarray, vx: np.ndarray, vy: np.ndarray) -> np.ndarray:
+    """Signed angle from u to v (each < pi from the origin's view)."""
+    return np.asarray(np.arctan2(ux * vy - uy * vx, ux * vx + uy * vy))
+
+
+def _disk_terms(px: np.ndarray, py: np.ndarray, qx: np.ndarray, qy: np.ndarray, radius: float) -> np.ndarray:
+    """Signed area of the triangle (origin, p, q) inside the disk of ``radius`` about the origin:
+    the triangle along the chord inside the circle, circular sectors where the edge is outside."""
+    dx, dy = qx - px, qy - py
+    a = dx * dx + dy * dy
+    b = px * dx + py * dy
+    c = px * px + py * py - radius * radius
+    disc = b * b - a * c
+    cut = (a > 0.0) & (disc > 0.0)
+    root = np.sqrt(np.where(cut, disc, 0.0))
+    den = np.where(a > 0.0, a, 1.0)
+    t1 = np.where(cut, np.clip((-b - root) / den, 0.0, 1.0), 0.0)
+    t2 = np.where(cut, np.clip((-b + root) / den, 0.0, 1.0), 0.0)
+    m1x, m1y, m2x, m2y = px + t1 * dx, py + t1 * dy, px + t2 * dx, py + t2 * dy
+    r2 = 0.5 * radius * radius
+    return np.asarray(r2 * _angle(px, py, m1x, m1y) + 0.5 * (m1x * m2y - m1y * m2x) + r2 * _angle(m2x, m2y, qx, qy))
+
+
+def _wedge_clip(fa: np.ndarray, fb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The t range (lo, hi) of an edge where the linear f(t) (fa at 0, fb at 1) is >= 0."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        star = fa / (fa - fb)
+    lo = np.where(fa >= 0.0, 0.0, np.where(fb > fa, star, 1.0))
+    hi = np.where(fb >= 0.0, 1.0, np.where(fa > fb, star, 0.0))
+    return lo, hi
+
+
+def annulus_areas(
+    edges: np.ndarray,
+    edge_group: np.ndarray,
+    arcs: Sequence[Arc],
+    arc_group: np.ndarray,
+    r_p: float,
+    which: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+) -> np.ndarray:
+    """Area inside the annular sector R +- r_p of the arc ``arcs[which_j]`` between its
+    distances a_j and b_j of the polygon whose oriented edges are those of ``edges`` in the
+    arc's group (``edge_group`` = ``arc_group``), for every j at once (each stretch shorter
+    than pi R; every R >= r_p).
+
+    The area in a wedge and a disk is the sum over the edges clipped to the wedge of their
+    triangle with the centre inside the disk (the rays bounding the wedge add nothing); an edge
+    through the centre adds nothing, however it is clipped. A group must hold every edge of the
+    geometry its arcs' wedges meet (e.g. the geometry cut to a box round the outer circles).
+    """
+    if not len(a) or not len(edges):
+        return np.zeros(len(a))
+    radius = np.array([arc.radius_m for arc in arcs])
+    if (radius < r_p).any():
+        raise ValueError(f"an arc tighter than the swath (R {radius.min()} < r_p {r_p}) has no annular sector")
+    # (arc, edge) pairs within each group (edges sorted by group)
+    first = np.searchsorted(edge_group, arc_group, side="left")
+    n = np.searchsorted(edge_group, arc_group, side="right") - first
+    ai = np.repeat(np.arange(len(arcs)), n)
+    ei = np.arange(len(ai)) - np.repeat(np.cumsum(n) - n, n) + first[ai]
+    centre = np.array([arc.center for arc in arcs])[ai]
+    start = np.array([arc.start_angle_rad for arc in arcs])[ai]
+    sweep = np.array([arc.sweep_rad for arc in arcs])[ai]
+    # each arc's frame: centre at the origin, the arc starting on +x, turning counter-clockwise
+    # (a right turn mirrored, its edges reversed so that the rings keep their orientation)
+    c, s = np.cos(start), np.sin(start)
+    e = edges[ei]
+    ex0, ey0, ex1, ey1 = e[:, 0] - centre[:, 0], e[:, 1] - centre[:, 1], e[:, 2] - centre[:, 0], e[:, 3] - centre[:, 1]
+    x0, y0, x1, y1 = ex0 * c + ey0 * s, ey0 * c - ex0 * s, ex1 * c + ey1 * s, ey1 * c - ex1 * s
+    right = sweep < 0.0
+    x0, x1 = np.where(right, x1, x0), np.where(right, x0, x1)
+    y0, y1 = np.where(right, -y1, y0), np.where(right, -y0, y1)
+    # only edges that reach beyond the inner circle and, for arcs under a half turn, into the
+    # arc's own wedge add anything
+    r_in = radius[ai] - r_p
+    keep = np.maximum(x0 * x0 + y0 * y0, x1 * x1 + y1 * y1) > r_in * r_in
+    turn = np.abs(sweep)
+    lo1, hi1 = _wedge_clip(y0, y1)
+    lo2, hi2 = _wedge_clip(x0 * np.sin(turn) - y0 * np.cos(turn), x1 * np.sin(turn) - y1 * np.cos(turn))
+    keep &= (turn >= _HALF_TURN) | (np.minimum(hi1, hi2) >= np.maximum(lo1, lo2))
+    ai, x0, y0, x1, y1 = ai[keep], x0[keep], y0[keep], x1[keep], y1[keep]
+    # (pair, stretch of that pair's arc) triples
+    order = np.argsort(which, kind="stable")
+    first = np.searchsorted(which[order], np.arange(len(arcs)))
+    n = np.bincount(which, minlength=len(arcs))[ai]
+    pair = np.repeat(np.arange(len(ai)), n)
+    j = order[np.arange(len(pair)) - np.repeat(np.cumsum(n) - n, n) + first[ai][pair]]
+    ai, px0, py0, px1, py1 = ai[pair], x0[pair], y0[pair], x1[pair], y1[pair]
+    alpha, beta = a[j] / radius[ai], b[j] / radius[ai]
+    ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
+    # the wedge: left of the ray at alpha, right of the ray at beta
+    lo1, hi1 = _wedge_clip(ca * py0 - sa * px0, ca * py1 - sa * px1)
+    lo2, hi2 = _wedge_clip(px0 * sb - py0 * cb, px1 * sb - py1 * cb)
+    lo, hi = np.maximum(lo1, lo2), np.minimum(hi1, hi2)
+    hi = np.maximum(hi, lo)
+    dx, dy = px1 - px0, py1 - py0
+    px, py, qx, qy = px0 + lo * dx, py0 + lo * dy, px0 + hi * dx, py0 + hi * dy
+    ring = _disk_terms(px, py, qx, qy, radius[ai] + r_p) - _disk_terms(px, py, qx, qy, radius[ai] - r_p)
+    return np.bincount(j, ring, minlength=len(a))
+
+
+def piece_parts(
+    segs: Sequence[Segment], lo: np.ndarray, hi: np.ndarray
+) -> list[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
+    """The stretches [lo_j, hi_j] (path distances, sorted) cut at the pieces' joints: per piece
+    k that holds some, (k, which stretches, their start and end in the piece's own distance)."""
+    lengths = np.array([seg.length_m for seg in segs])
+    ends = np.cumsum(lengths)
+    starts = ends - lengths
+    out = []
+    for k in range(len(segs)):
+        j0 = int(np.searchsorted(hi, starts[k], side="right"))
+        j1 = int(np.searchsorted(lo, ends[k], side="left"))
+        if j1 <= j0:
+            continue
+        j = np.arange(j0, j1)
+        a = np.maximum(lo[j], starts[k]) - starts[k]
+        b = np.minimum(hi[j], ends[k]) - starts[k]
+        real = b > a
+        if real.any():
+            out.append((k, j[real], a[real], b[real]))
+    return out
+
+
+def swath_step_areas(
+    segs: Sequence[Segment],
+    lo: np.ndarray,
+    hi: np.ndarray,
+    geoms: Sequence[BaseGeometry],
+    r_p: float,
+) -> np.ndarray:
+    """(len(geoms), len(lo)) areas of each of ``geoms`` under the swath (2 r_p, square to the
+    track) of the path ``segs`` between the distances lo_j and hi_j (sorted, disjoint).
+
+    Every arc must be at least r_p in radius (its swath an annular sector). Consecutive arcs
+    (one detour) share one cut of each geometry to a box round their outer circles.
+    """
+    out = np.zeros((len(geoms), len(lo)))
+    parts = piece_parts(segs, lo, hi)
+    lines = [p for p in parts if not isinstance(segs[p[0]], Arc)]
+    detours: list[list[tuple[int, np.ndarray, np.ndarray, np.ndarray]]] = []
+    for p in parts:
+        if isinstance(segs[p[0]], Arc):
+            if detours and detours[-1][-1][0] == p[0] - 1:
+                detours[-1].append(p)
+            else:
+                detours.append([p])
+    reach = [_arc_box(seg, r_p) for seg in segs]
+    corners = [np.array([reach[k] for k, *_ in detour]) for detour in detours]
+    boxes = [(*c[:, :2].min(axis=0), *c[:, 2:].max(axis=0)) for c in corners]
+    # every detour's arcs in every geometry at once: group g * len(detours) + d
+    near = [ring_edges(shapely.clip_by_rect(geom, *box)) for geom in geoms for box in boxes]
+    arc_parts = [p for detour in detours for p in detour]
+    arc_detour = np.concatenate([np.full(len(detour), d) for d, detour in enumerate(detours)] or [np.zeros(0, int)])
+    per_arc = np.array([len(p[1]) for p in arc_parts], dtype=int)
+    for g, geom in enumerate(geoms):
+        edges = ring_edges(geom)
+        for k, j, a, b in lines:
+            start, end = np.asarray(segs[k].start, dtype=float), np.asarray(segs[k].end, dtype=float)
+            np.add.at(out[g], j, strip_areas(edges, start, (end - start) / segs[k].length_m, r_p, a, b))
+    if arc_parts:
+        n_g = len(geoms)
+        arcs = [segs[k] for _ in range(n_g) for k, *_ in arc_parts]
+        arc_group = np.concatenate([g * len(detours) + arc_detour for g in range(n_g)])
+        edge_group = np.repeat(np.arange(len(near)), [len(e) for e in near])
+        which = np.repeat(np.arange(len(arcs)), np.tile(per_arc, n_g))
+        j = np.concatenate([p[1] for p in arc_parts])
+        flat = np.concatenate([g * len(lo) + j for g in range(n_g)])
+        a = np.tile(np.concatenate([p[2] for p in arc_parts]), n_g)
+        b = np.tile(np.concatenate([p[3] for p in arc_parts]), n_g)
+        areas = annulus_areas(np.concatenate(near), edge_group, arcs, arc_group, r_p, which, a, b)  # type: ignore[arg-type]
+        np.add.at(out.reshape(-1), flat, areas)
+    return out
+
+
+def _arc_box(seg: Segment, r_p: float) -> tuple[float, float, float, float]:
+    """A box round an arc's outer circle (lines: unused)."""
+    if not isinstance(seg, Arc):
+        return (0.0, 0.0, 0.0, 0.0)
+    (cx, cy), reach = seg.center, seg.radius_m + r_p + _BOX_PAD_M
+    return (cx - reach, cy - reach, cx + reach, cy + reach)
