@@ -13,12 +13,18 @@ __all__ = ["LocalFrame"]
 
 @lru_cache(maxsize=16)
 def _transformers(lat_deg: float, lon_deg: float) -> tuple[Any, Any]:
-    """(local -> WGS84, WGS84 -> local) for a frame at the origin; pyproj loads on first use."""
-    from pyproj import CRS, Transformer  # a tenth of a second to import: only commands with lat/lon pay it
+    """(local -> WGS84, WGS84 -> local) for a frame at the origin; pyproj loads on first use.
 
-    local = CRS.from_proj4(f"+proj=aeqd +lat_0={lat_deg!r} +lon_0={lon_deg!r} +ellps=WGS84 +units=m")
-    wgs84 = CRS.from_epsg(4326)
-    return Transformer.from_crs(local, wgs84, always_xy=True), Transformer.from_crs(wgs84, local, always_xy=True)
+    The pipelines pyproj derives from the aeqd CRS and EPSG:4326 (always_xy), given as such: the
+    same operations, without the 30 ms search of PROJ's database for them.
+    """
+    from pyproj import Transformer  # a tenth of a second to import: only commands with lat/lon pay it
+
+    aeqd = f"+proj=aeqd +lat_0={lat_deg!r} +lon_0={lon_deg!r} +x_0=0 +y_0=0 +ellps=WGS84"
+    return (
+        Transformer.from_pipeline(f"+proj=pipeline +step +inv {aeqd} +step +proj=unitconvert +xy_in=rad +xy_out=deg"),
+        Transformer.from_pipeline(f"+proj=pipeline +step +proj=unitconvert +xy_in=deg +xy_out=rad +step {aeqd}"),
+    )
 
 
 @dataclass(frozen=True, slots=True)

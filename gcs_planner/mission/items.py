@@ -51,10 +51,28 @@ class MissionType:
     RALLY = 2
 
 
+# hasLocation of the commands this project writes, so that planning never loads pymavlink's
+# dialect (30 ms); a test checks this against the dialect for every Cmd
+OWN_LOCATED: frozenset[int] = frozenset(
+    {
+        Cmd.NAV_WAYPOINT,
+        Cmd.NAV_LAND,
+        Cmd.NAV_TAKEOFF,
+        Cmd.NAV_ARC_WAYPOINT,
+        Cmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+        Cmd.NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+        Cmd.NAV_FENCE_CIRCLE_INCLUSION,
+        Cmd.NAV_FENCE_CIRCLE_EXCLUSION,
+        Cmd.NAV_RALLY_POINT,
+    }
+)
+_OWN = frozenset(int(c) for c in Cmd)
+
+
 @cache
 def _location_commands() -> frozenset[int]:
     """Every MAV_CMD the dialect marks ``hasLocation`` (read once; pymavlink is imported only here,
-    on first use, so planning without a position check never loads it)."""
+    on first use, for a command that is not one of ours)."""
     from pymavlink.dialects.v20 import ardupilotmega as dialect
 
     return frozenset(n for n, e in dialect.enums["MAV_CMD"].items() if getattr(e, "has_location", False))
@@ -62,6 +80,8 @@ def _location_commands() -> frozenset[int]:
 
 def has_location(command: int) -> bool:
     """Whether x/y/z of ``command`` are a position (MAVLink's ``hasLocation``), as MAVProxy reads it."""
+    if command in _OWN:
+        return command in OWN_LOCATED
     return command in _location_commands()
 
 

@@ -8,9 +8,10 @@ from its origin) instead of a planner symptom.
 from __future__ import annotations
 
 import math
+from functools import cache
+from typing import Any
 
 import numpy as np
-from pyproj import Geod
 from shapely.geometry import Point, Polygon
 
 from ..core.passes import pass_axes
@@ -36,7 +37,13 @@ PLAUSIBLE_AREA_M2 = (100.0, 10e6)  # under 100 m^2 or over 10 km^2: probably a u
 PLAUSIBLE_LATERAL_G = 0.5
 G_M_S2 = 9.80665
 
-_GEOD = Geod(ellps="WGS84")
+
+@cache
+def _geod() -> Any:
+    """WGS84 geodesics; pyproj loads on first use (only files with lat/lon fields need it)."""
+    from pyproj import Geod
+
+    return Geod(ellps="WGS84")
 
 
 def _km(m: float) -> str:
@@ -52,7 +59,7 @@ def check_origin_near(rd: Reader, where: str, latlon: np.ndarray, origin: tuple[
     lat, lon = latlon[:, 0], latlon[:, 1]
 
     def far(olat: float, olon: float, la: np.ndarray, lo: np.ndarray) -> float:
-        _, _, d = _GEOD.inv(np.full(len(la), olon), np.full(len(la), olat), lo, la)
+        _, _, d = _geod().inv(np.full(len(la), olon), np.full(len(la), olat), lo, la)
         return float(np.max(d))
 
     d = far(origin[0], origin[1], lat, lon)

@@ -1,0 +1,64 @@
+"""What `plan` leaves unloaded, and the shortcuts that let it: each checked against what it replaces."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from gcs_planner.geo import LocalFrame
+from gcs_planner.mission.items import Cmd, _location_commands, has_location
+from tests.conftest import MISSIONS
+
+
+def test_own_commands_located_exactly_as_the_dialect_says():
+    dialect = _location_commands()
+    for cmd in Cmd:
+        assert has_location(cmd) == (int(cmd) in dialect), cmd.name
+    # a command that is not ours is read from the dialect
+    assert has_location(17) and 17 in dialect  # NAV_LOITER_UNLIM
+    assert not has_location(176) and 176 not in dialect  # DO_SET_MODE
+
+
+def _modules_after(code: str) -> set[str]:
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return set(out.stdout.split())
+
+
+def test_plan_loads_neither_pymavlink_nor_matplotlib():
+    code = (
+        "import sys, io, contextlib\n"
+        "from gcs_planner.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):\n"
+        f"    assert main(['plan', {str(MISSIONS / 'paper_sec4.toml')!r}]) == 0\n"
+        "print(' '.join(m.split('.')[0] for m in sys.modules))\n"
+    )
+    loaded = _modules_after(code)
+    assert "gcs_planner" in loaded and "pyproj" in loaded  # it did plan, with lat/lon
+    assert "pymavlink" not in loaded and "matplotlib" not in loaded and "mavsdk" not in loaded
+
+
+def test_reading_a_mission_file_loads_no_pyproj():
+    code = (
+        "import sys\n"
+        "from gcs_planner.spec import load_mission\n"
+        f"load_mission({str(MISSIONS / 'paper_sec4.toml')!r})\n"
+        "print(' '.join(m.split('.')[0] for m in sys.modules))\n"
+    )
+    loaded = _modules_after(code)
+    assert "gcs_planner" in loaded and "pyproj" not in loaded
+
+
+@pytest.mark.parametrize("origin", [(30.5728, 114.3546), (52.2, 0.12), (-33.9, -70.6)])
+def test_frame_pipelines_are_the_ones_pyproj_derives(origin):
+    from pyproj import CRS, Transformer
+
+    lat, lon = origin
+    local = CRS.from_proj4(f"+proj=aeqd +lat_0={lat!r} +lon_0={lon!r} +ellps=WGS84 +units=m")
+    to_geo = Transformer.from_crs(local, CRS.from_epsg(4326), always_xy=True)
+    xy = np.random.default_rng(3).uniform(-5000.0, 5000.0, (500, 2))
+    frame = LocalFrame(lat, lon)
+    lon_deg, lat_deg = to_geo.transform(xy[:, 0], xy[:, 1])
+    assert np.array_equal(frame.to_geo(xy), np.column_stack((lat_deg, lon_deg)))
+    x, y = Transformer.from_crs(CRS.from_epsg(4326), local, always_xy=True).transform(lon_deg, lat_deg)
+    assert np.array_equal(frame.to_local(np.column_stack((lat_deg, lon_deg))), np.column_stack((x, y)))
