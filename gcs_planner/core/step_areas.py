@@ -23,6 +23,8 @@ __all__ = ["ring_edges", "strip_areas", "annulus_areas", "piece_parts", "swath_s
 _FLAT = 1e-6  # t-ramps flatter than this along an edge: the clamp taken at the middle
 _HALF_TURN = 3.0  # arcs sweeping less (rad) have a convex wedge: edges outside it are left out
 _BOX_PAD_M = 0.01  # an arc's geometry is cut to a box this much wider than its outer circle
+_KEY = 16.0  # > 3 pi: stretches keyed arc * _KEY + angle sort by arc, then angle
+_ANGLE_EPS = 1e-9  # an edge's angular range widened by this (rad): wedges it touches are kept
 
 
 def ring_edges(geom: BaseGeometry) -> np.ndarray:
@@ -171,12 +173,26 @@ def annulus_areas(
     lo2, hi2 = _wedge_clip(x0 * np.sin(turn) - y0 * np.cos(turn), x1 * np.sin(turn) - y1 * np.cos(turn))
     keep &= (turn >= _HALF_TURN) | (np.minimum(hi1, hi2) >= np.maximum(lo1, lo2))
     ai, x0, y0, x1, y1 = ai[keep], x0[keep], y0[keep], x1[keep], y1[keep]
-    # (pair, stretch of that pair's arc) triples
-    order = np.argsort(which, kind="stable")
-    first = np.searchsorted(which[order], np.arange(len(arcs)))
-    n = np.bincount(which, minlength=len(arcs))[ai]
-    pair = np.repeat(np.arange(len(ai)), n)
-    j = order[np.arange(len(pair)) - np.repeat(np.cumsum(n) - n, n) + first[ai][pair]]
+    # (pair, stretch) for the stretches of the pair's arc whose wedge the edge's angular range
+    # [u, v] meets (or [u - 2 pi, v - 2 pi], past the arc's start); stretches sorted by arc,
+    # then angle, their keys arc * _KEY + angle
+    order = np.lexsort((a, which))
+    key_lo = which[order] * _KEY + a[order] / radius[which[order]]
+    key_hi = which[order] * _KEY + b[order] / radius[which[order]]
+    start_angle = np.arctan2(y0, x0)
+    span = _angle(x0, y0, x1, y1)
+    u = np.mod(np.where(span >= 0.0, start_angle, start_angle + span), 2 * np.pi)
+    v = u + np.abs(span)
+    block = np.searchsorted(key_lo, ai * _KEY - 1.0)
+    block_end = np.searchsorted(key_lo, (ai + 1) * _KEY - 1.0)
+    lo_1 = np.searchsorted(key_hi, ai * _KEY + u - _ANGLE_EPS, side="left")
+    hi_1 = np.minimum(np.searchsorted(key_lo, ai * _KEY + v + _ANGLE_EPS, side="right"), block_end)
+    lo_2 = np.maximum(np.searchsorted(key_hi, ai * _KEY + u - 2 * np.pi - _ANGLE_EPS, side="left"), block)
+    hi_2 = np.minimum(np.searchsorted(key_lo, ai * _KEY + v - 2 * np.pi + _ANGLE_EPS, side="right"), lo_1)
+    lo_all = np.concatenate((lo_1, lo_2))
+    n = np.maximum(np.concatenate((hi_1, hi_2)) - lo_all, 0)
+    pair = np.repeat(np.tile(np.arange(len(ai)), 2), n)
+    j = order[np.arange(len(pair)) - np.repeat(np.cumsum(n) - n, n) + np.repeat(lo_all, n)]
     ai, px0, py0, px1, py1 = ai[pair], x0[pair], y0[pair], x1[pair], y1[pair]
     alpha, beta = a[j] / radius[ai], b[j] / radius[ai]
     ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
