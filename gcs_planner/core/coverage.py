@@ -258,8 +258,9 @@ def measure_coverage(
         outside_total += out_here.area - (shapely.intersection(out_here, prior).area if prior is not None else 0.0)
     total = float(target.area)
     passes = []
+    own = {k: mines[j] for j, k in enumerate(cover.order)}
     for k, sprayed, ov, out in per_pass:
-        strip_skip = _strip_skip(strips[k], local_target, mines, tree) if strips and k in strips else 0.0
+        strip_skip = _strip_skip(strips[k], own[k], local_target, mines, tree) if strips and k in strips else 0.0
         passes.append(PassCoverage(k, sprayed, ov, out, strip_skip))
 
     def pictures() -> tuple[BaseGeometry, BaseGeometry]:
@@ -277,11 +278,19 @@ def measure_coverage(
     )
 
 
-def _strip_skip(strip: BaseGeometry, target: LocalClip, swaths: np.ndarray, tree: shapely.STRtree | None) -> float:
-    """Area of ``strip`` on the target that none of ``swaths`` covers."""
-    on_target = shapely.intersection(strip, target.box(*strip.bounds))
-    near = tree.query(strip, predicate="intersects") if tree is not None else []
-    return float(on_target.difference(shapely.union_all(swaths[near])).area if len(near) else on_target.area)
+def _strip_skip(
+    strip: BaseGeometry, mine: BaseGeometry, target: LocalClip, swaths: np.ndarray, tree: shapely.STRtree | None
+) -> float:
+    """Area of ``strip`` on the target that none of ``swaths`` covers.
+
+    The pass's own swath ``mine`` first: what it leaves of the strip is small (detours, ends),
+    often nothing, and only that is tested against the other swaths.
+    """
+    rest = shapely.difference(shapely.intersection(strip, target.box(*strip.bounds)), mine)
+    if rest.is_empty or tree is None:
+        return float(rest.area)
+    near = tree.query(rest, predicate="intersects")
+    return float(rest.difference(shapely.union_all(swaths[near])).area if len(near) else rest.area)
 
 
 def _multi_covered(polys: list[BaseGeometry]) -> BaseGeometry:
