@@ -19,7 +19,7 @@ from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from .obstacles import Zone
-from .segments import Line, Segment
+from .segments import Arc, Line, Segment
 
 __all__ = [
     "PassCoverage",
@@ -91,10 +91,45 @@ def footprints(segments: Sequence[Segment], spray_radius_m: float) -> np.ndarray
             axis=1,
         )
         out[lines] = shapely.polygons(ring)
+    wide = [i for i, seg in enumerate(segments) if isinstance(seg, Arc) and seg.radius_m >= spray_radius_m]
+    if wide:
+        out[wide] = _annular_sectors([segments[i] for i in wide], spray_radius_m)  # type: ignore[misc]
     for i, seg in enumerate(segments):
-        if not isinstance(seg, Line):
+        if isinstance(seg, Arc) and seg.radius_m < spray_radius_m:
             out[i] = footprint(seg, spray_radius_m)
     return out
+
+
+def _annular_sectors(arcs: Sequence[Arc], r: float) -> np.ndarray:
+    """``footprint`` of arcs at least ``r`` in radius, built in bulk: the same vertices, to the bit
+    (an arc of radius r: the sector, its inner ring the centre alone)."""
+    sweep = np.array([a.sweep_rad for a in arcs])
+    n = np.maximum(2, np.ceil(np.abs(sweep) / _ARC_STEP_RAD).astype(int) + 1)
+    arc_i = np.repeat(np.arange(len(arcs)), n)
+    i = np.arange(len(arc_i)) - np.repeat(np.cumsum(n) - n, n)
+    # np.linspace(0, sweep, n): i * (sweep / (n - 1)), its last value sweep itself
+    y = i * (sweep / (n - 1))[arc_i]
+    y[np.cumsum(n) - 1] = sweep
+    ang = np.array([a.start_angle_rad for a in arcs])[arc_i] + y
+    cx, cy = np.array([a.center for a in arcs]).T
+    radius = np.array([a.radius_m for a in arcs])
+    cos, sin = np.cos(ang), np.sin(ang)
+    outer = np.column_stack((cx[arc_i] + (radius + r)[arc_i] * cos, cy[arc_i] + (radius + r)[arc_i] * sin))
+    inner = np.column_stack((cx[arc_i] + (radius - r)[arc_i] * cos, cy[arc_i] + (radius - r)[arc_i] * sin))
+    # each ring: its outer points forward, then its inner points backward (or the centre)
+    m = np.where(radius > r, n, 1)
+    size = n + m
+    ring_start = np.cumsum(size) - size
+    start = np.cumsum(n) - n
+    coords = np.empty((int(size.sum()), 2))
+    coords[np.repeat(ring_start, n) + i] = outer
+    annular = m[arc_i] > 1
+    back = np.repeat(start + n - 1, n) - i  # the inner point taken at each position
+    coords[(np.repeat(ring_start + n, n) + i)[annular]] = inner[back][annular]
+    sector = np.flatnonzero(m == 1)
+    coords[ring_start[sector] + n[sector]] = np.column_stack((cx[sector], cy[sector]))
+    rings = shapely.linearrings(coords, indices=np.repeat(np.arange(len(arcs)), size))
+    return np.asarray(shapely.polygons(rings))
 
 
 class LocalClip:

@@ -7,7 +7,7 @@ import pytest
 import shapely
 from shapely.geometry import Point, Polygon
 
-from gcs_planner.core.coverage import footprint
+from gcs_planner.core.coverage import footprint, footprints
 from gcs_planner.core.segments import Arc, Line, split_segment
 from gcs_planner.core.step_areas import annulus_areas, ring_edges, strip_areas, swath_step_areas
 
@@ -111,3 +111,17 @@ def test_swath_step_areas_across_joints_and_consecutive_arcs(seed):
                 if q > p:
                     want[i] += _overlay(reference, seg, [p], [q], r_p)[0]
         assert got[g] == pytest.approx(want, abs=2e-5)
+
+
+def test_footprints_in_bulk_are_footprint_to_the_bit():
+    """coverage.footprints builds the arcs' annular sectors in bulk: the same vertices as footprint."""
+    rng = np.random.default_rng(7)
+    r_p = 2.0
+    arcs = [
+        Arc(tuple(rng.uniform(0.0, 50.0, 2)), float(rng.choice([r_p, rng.uniform(r_p, 10.0)])), *rng.uniform(-6, 6, 2))
+        for _ in range(200)
+    ]
+    segs = [*arcs, Line((0.0, 0.0), (3.0, 4.0)), Arc((1.0, 1.0), 1.5, 0.0, 1.0)]  # a line, a tight arc
+    assert sum(a.radius_m == r_p for a in arcs) > 20
+    for got, seg in zip(footprints(segs, r_p), segs):
+        assert np.array_equal(shapely.get_coordinates(got), shapely.get_coordinates(footprint(seg, r_p)))
