@@ -156,13 +156,13 @@ class LocalClip:
             return shapely.intersection(self._plain, box)
         b = self._shell_bounds
         near = (b[:, 0] <= xmax) & (b[:, 2] >= xmin) & (b[:, 1] <= ymax) & (b[:, 3] >= ymin)
-        kept: BaseGeometry = shapely.union_all(
-            [shapely.intersection(self._shells[i], box) for i in np.flatnonzero(near)]
-        )
+        pieces = [shapely.intersection(self._shells[i], box) for i in np.flatnonzero(near)]
+        kept: BaseGeometry = pieces[0] if len(pieces) == 1 else shapely.union_all(pieces)
         if self._tree is not None and not kept.is_empty:
             hit = self._tree.query(box)
             if len(hit):
-                kept = shapely.difference(kept, shapely.union_all(self._holes[hit]))
+                # the holes of valid polygons never overlap: one multipolygon, no union needed
+                kept = shapely.difference(kept, shapely.multipolygons(self._holes[hit]))
         return kept
 
 

@@ -56,7 +56,14 @@ def _clamped_ramp_integral(ta: np.ndarray, tb: np.ndarray, r: float) -> np.ndarr
 
 
 def strip_areas(
-    edges: np.ndarray, origin: np.ndarray, u: np.ndarray, r: float, a: np.ndarray, b: np.ndarray
+    edges: np.ndarray,
+    origin: np.ndarray,
+    u: np.ndarray,
+    r: float,
+    a: np.ndarray,
+    b: np.ndarray,
+    edge_group: np.ndarray | None = None,
+    groups: int = 1,
 ) -> np.ndarray:
     """Area of the polygon with oriented ``edges`` inside each slab a_j <= s <= b_j, |t| <= r,
     where s runs along the unit vector ``u`` from ``origin`` and t square to it (r may be inf;
@@ -67,10 +74,13 @@ def strip_areas(
     clamp(t) ds along the edges clipped to s <= c. An edge wholly before a slab adds the same
     to both its ends, one wholly after adds nothing: each slab needs only the edges that
     overlap it in s, paired with it in bulk.
+
+    ``edge_group`` (sorted) and ``groups``: the edges of several polygons at once; the result
+    is then (groups, len(a)), row g the areas of the polygon of the edges in group g.
     """
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     if not len(a) or not len(edges):
-        return np.zeros(len(a))
+        return np.zeros(len(a)) if edge_group is None else np.zeros((groups, len(a)))
     n = np.array([-u[1], u[0]])
     p0, p1 = edges[:, :2] - origin, edges[:, 2:] - origin
     s0, s1, t0, t1 = p0 @ u, p1 @ u, p0 @ n, p1 @ n
@@ -87,7 +97,10 @@ def strip_areas(
         ta, tb = t0 + (lo - s0) * slope, t0 + (hi - s0) * slope
         return np.asarray(-(hi - lo) * _clamped_ramp_integral(ta, tb, r))
 
-    return np.bincount(slab, below(b[slab]) - below(a[slab]), minlength=len(a))
+    if edge_group is None:
+        return np.bincount(slab, below(b[slab]) - below(a[slab]), minlength=len(a))
+    out = edge_group[edge] * len(a) + slab
+    return np.bincount(out, below(b[slab]) - below(a[slab]), minlength=groups * len(a)).reshape(groups, len(a))
 
 
 def _angle(ux: np.ndarray, uy: np.ndarray, vx: np.ndarray, vy: np.ndarray) -> np.ndarray:
@@ -261,11 +274,13 @@ def swath_step_areas(
     arc_parts = [p for detour in detours for p in detour]
     arc_detour = np.concatenate([np.full(len(detour), d) for d, detour in enumerate(detours)] or [np.zeros(0, int)])
     per_arc = np.array([len(p[1]) for p in arc_parts], dtype=int)
-    for g, geom in enumerate(geoms):
-        edges = ring_edges(geom)
+    if lines:
+        each = [ring_edges(geom) for geom in geoms]
+        edges, group = np.concatenate(each), np.repeat(np.arange(len(geoms)), [len(e) for e in each])
         for k, j, a, b in lines:
             start, end = np.asarray(segs[k].start, dtype=float), np.asarray(segs[k].end, dtype=float)
-            np.add.at(out[g], j, strip_areas(edges, start, (end - start) / segs[k].length_m, r_p, a, b))
+            u = (end - start) / segs[k].length_m
+            out[:, j] += strip_areas(edges, start, u, r_p, a, b, group, len(geoms))
     if arc_parts:
         n_g = len(geoms)
         arcs = [segs[k] for _ in range(n_g) for k, *_ in arc_parts]
