@@ -1,6 +1,6 @@
 """Benchmark: every stage of `gcs-plan plan` from the paper's field to a 5 km² one.
 
-Run: python bench/pipeline.py [--cases paper,20ha,km,km1000,5km2] [--repeat N] [--json FILE]
+Run: python bench/pipeline.py [--cases paper,20ha,km,km1000,5km2,cli] [--repeat N] [--json FILE] [--base DIR]
 
 Each case runs in its own process (so that its peak memory is its own) and times, once the
 mission file is parsed: the route, spray control, coverage, the mission build (items, fence,
@@ -12,6 +12,13 @@ steadier figure on a machine shared with other work. ``--repeat N`` keeps each t
 Growth exponents come from the bare squares (20 ha, 1 km², 5 km², same vehicle) and from the
 1 km² square with 250 and 1,000 trees: log(t2 / t1) / log(x2 / x1).
 
+``cli`` times two commands as a user runs them, process start and imports included:
+``gcs-plan plan missions/paper_sec4.toml`` and ``gcs-plan compare missions/twenty_ha.toml`` (wall
+and the child's CPU; one warm-up run first, bytecode written as an installed package has it).
+
+``--base DIR``: a checkout of the code before (e.g. ``git worktree`` or ``git archive`` of main),
+each case run with it alternately in the same session: the ``before`` columns.
+
 Fields2Cover 2.1 (C++; not installed here) plans the bare 1 km² path in 0.257 s on a machine of
 this project's kind (issue 12): the column ``f2c`` is whole / 0.257 s for that field.
 """
@@ -21,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import resource
 import subprocess
 import sys
@@ -133,6 +141,41 @@ def run_case(name: str) -> dict[str, Any]:
     }
 
 
+COMMANDS = {
+    "plan paper_sec4": ["plan", "missions/paper_sec4.toml"],
+    "compare twenty_ha": ["compare", "missions/twenty_ha.toml"],
+}
+
+
+def _command(root: Path, argv: list[str]) -> tuple[float, float]:
+    """Wall and CPU seconds of ``python -m gcs_planner ARGV`` run from ``root`` (its own code)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPATH"] = str(root)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "gcs_planner", *argv], cwd=root, env=env, capture_output=True, check=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def run_commands(roots: dict[str, Path], repeat: int) -> dict[str, dict[str, float]]:
+    """Each command's best wall and CPU over ``repeat`` runs, per code tree, the trees alternating."""
+    out: dict[str, dict[str, float]] = {}
+    for name, argv in COMMANDS.items():
+        for root in roots.values():
+            _command(root, argv)  # warm-up: bytecode written, files in the page cache
+        best: dict[str, list[tuple[float, float]]] = {label: [] for label in roots}
+        for _ in range(repeat):
+            for label, root in roots.items():
+                best[label].append(_command(root, argv))
+        out[name] = {}
+        for label, runs in best.items():
+            out[name][f"{label}_wall_s"] = min(w for w, _ in runs)
+            out[name][f"{label}_cpu_s"] = min(c for _, c in runs)
+    return out
+
+
 def _fastest(runs: list[dict[str, Any]]) -> dict[str, Any]:
     """One row from repeated runs of a case: each time (stage, whole, bare route) its minimum."""
     row = dict(runs[0])
@@ -146,53 +189,86 @@ def _fastest(runs: list[dict[str, Any]]) -> dict[str, Any]:
     return row
 
 
-def _exponent(rows: dict[str, dict[str, Any]], a: str, b: str, x: str) -> float | None:
+def _exponent(rows: dict[str, dict[str, Any]], a: str, b: str, x: str, y: str = "whole_s") -> float | None:
     if a not in rows or b not in rows:
         return None
-    ya, yb = rows[a]["whole_s"], rows[b]["whole_s"]
+    ya, yb = rows[a][y], rows[b][y]
     xa, xb = rows[a][x], rows[b][x]
     return math.log(yb / ya) / math.log(xb / xa)
 
 
+def _growth(rows: dict[str, dict[str, Any]], y: str = "whole_s") -> dict[str, float | None]:
+    """Growth exponents of ``y`` with area (bare squares) and with trees (1 km², 250 -> 1,000)."""
+    return {
+        "area_20ha_to_1km2": _exponent(rows, "sq20ha", "km", "area_m2", y),
+        "area_1km2_to_5km2": _exponent(rows, "km", "5km2", "area_m2", y),
+        "area_20ha_to_5km2": _exponent(rows, "sq20ha", "5km2", "area_m2", y),
+        "obstacles_250_to_1000": _exponent(rows, "km250", "km1000", "obstacles", y),
+    }
+
+
+def _runs(script: Path, name: str, repeat: int) -> list[dict[str, Any]]:
+    env = {**os.environ, "PYTHONPATH": str(script.parents[1])}
+    cmd = [sys.executable, str(script), "--one", name]
+    return [
+        json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True, env=env).stdout)
+        for _ in range(repeat)
+    ]
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", default=",".join(CASES), help="comma-separated: " + ", ".join(CASES))
+    ap.add_argument("--cases", default=",".join([*CASES, "cli"]), help="comma-separated: " + ", ".join([*CASES, "cli"]))
     ap.add_argument("--json", help="also write the results to this file")
     ap.add_argument("--repeat", type=int, default=1, help="run each case N times, keep each time's minimum")
+    ap.add_argument("--base", type=Path, help="a checkout of the code before, run alternately: the before columns")
     ap.add_argument("--one", help=argparse.SUPPRESS)  # child process: one case, JSON on stdout
     args = ap.parse_args()
     if args.one:
         print(json.dumps(run_case(args.one)))
         return 0
     rows: dict[str, dict[str, Any]] = {}
+    before: dict[str, dict[str, Any]] = {}
     head = f"{'case':8} {'ha':>7} {'obst':>5} " + " ".join(f"{s:>8}" for s in STAGES)
-    print(head + f" {'whole':>8} {'cpu':>8} {'bare rt':>8} {'ratio':>6} {'MB':>6}")
-    for name in args.cases.split(","):
-        runs = [
-            json.loads(
-                subprocess.run(
-                    [sys.executable, __file__, "--one", name], capture_output=True, text=True, check=True
-                ).stdout
-            )
-            for _ in range(args.repeat)
-        ]
+    head += f" {'whole':>8} {'cpu':>8} {'bare rt':>8} {'ratio':>6} {'MB':>6}"
+    print(head + (f" {'before':>8} {'bef cpu':>8} {'bef MB':>6}" if args.base else ""))
+    names = args.cases.split(",")
+    for name in (n for n in names if n != "cli"):
+        runs, base_runs = [], []
+        for _ in range(args.repeat):  # the two trees alternate, so that both see the same load
+            runs += _runs(Path(__file__).resolve(), name, 1)
+            if args.base:
+                base_runs += _runs(args.base.resolve() / "bench" / "pipeline.py", name, 1)
         r = rows[name] = _fastest(runs)
         cells = " ".join(f"{r['stages_s'].get(s, 0.0):8.3f}" for s in STAGES)
-        print(
+        line = (
             f"{name:8} {r['area_m2'] / 1e4:7.1f} {r['obstacles']:5d} {cells} {r['whole_s']:8.3f} "
             f"{r['whole_cpu_s']:8.3f} {r['bare_route_s']:8.3f} {r['ratio']:6.2f} {r['peak_rss_mb']:6.0f}"
         )
-    growth = {
-        "area_20ha_to_1km2": _exponent(rows, "sq20ha", "km", "area_m2"),
-        "area_1km2_to_5km2": _exponent(rows, "km", "5km2", "area_m2"),
-        "area_20ha_to_5km2": _exponent(rows, "sq20ha", "5km2", "area_m2"),
-        "obstacles_250_to_1000": _exponent(rows, "km250", "km1000", "obstacles"),
-    }
-    print("\ngrowth exponents (whole time):", ", ".join(f"{k} {v:.2f}" for k, v in growth.items() if v is not None))
+        if base_runs:
+            b = before[name] = _fastest(base_runs)
+            line += f" {b['whole_s']:8.3f} {b['whole_cpu_s']:8.3f} {b['peak_rss_mb']:6.0f}"
+        print(line)
+    commands = {}
+    if "cli" in names:
+        roots = {"new": ROOT, **({"before": args.base.resolve()} if args.base else {})}
+        commands = run_commands(roots, args.repeat)
+        print()
+        for name, t in commands.items():
+            extra = f"   before: {t['before_wall_s']:.3f} s wall, {t['before_cpu_s']:.3f} s CPU" if args.base else ""
+            print(f"gcs-plan {name}: {t['new_wall_s']:.3f} s wall, {t['new_cpu_s']:.3f} s CPU{extra}")
+    growth = _growth(rows)
+    shown = ", ".join(f"{k} {v:.2f}" for k, v in growth.items() if v is not None)
+    print("\ngrowth exponents (whole time):", shown)
+    growth_cpu = _growth(rows, "whole_cpu_s")
+    print("growth exponents (whole CPU):", ", ".join(f"{k} {v:.2f}" for k, v in growth_cpu.items() if v is not None))
     if "km" in rows:
         print(f"1 km² bare whole plan / Fields2Cover's bare path ({F2C_BARE_KM2_S} s): {rows['km']['f2c']:.2f}")
     if args.json:
-        Path(args.json).write_text(json.dumps({"cases": rows, "growth": growth}, indent=1) + "\n")
+        out = {"cases": rows, "growth": growth, "growth_cpu": growth_cpu, "commands": commands}
+        if before:
+            out["before"] = {"cases": before, "growth": _growth(before), "growth_cpu": _growth(before, "whole_cpu_s")}
+        Path(args.json).write_text(json.dumps(out, indent=1) + "\n")
     return 0
 
 
