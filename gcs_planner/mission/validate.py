@@ -171,13 +171,26 @@ def _leg_line(a: tuple[float, float], b: tuple[float, float], arc_deg: float) ->
     return LineString(np.column_stack((cx + r * np.cos(angles), cy + r * np.sin(angles))))
 
 
+def _leg_lines(pts: list[tuple[MissionItem, tuple[float, float], float]]) -> np.ndarray:
+    """``_leg_line`` of every leg between consecutive ``pts``: the straight ones built in bulk."""
+    xy = np.array([p for _, p, _ in pts], dtype=float)
+    arc = np.array([deg for _, _, deg in pts[1:]], dtype=float)
+    a, c = xy[:-1], xy[1:]
+    straight = (arc == 0.0) & np.any(a != c, axis=1)
+    legs = np.empty(len(arc), dtype=object)
+    legs[straight] = shapely.linestrings(np.stack((a[straight], c[straight]), axis=1))
+    for k in np.flatnonzero(~straight):
+        legs[k] = _leg_line(pts[k][1], pts[k + 1][1], pts[k + 1][2])
+    return legs
+
+
 def _legs(b: MissionBundle, checks: Checks) -> list[Finding]:
     """Legs against the zones, hole polygons and inclusion fence: all legs in bulk, an STRtree
     of the legs picking the few each zone or polygon can reach."""
     pts = _flight_points(b, checks.frame)
     if len(pts) < 2:
         return []
-    legs = np.array([_leg_line(a, c, arc) for (_, a, _), (_, c, arc) in zip(pts, pts[1:])], dtype=object)
+    legs = _leg_lines(pts)
     items = [it for it, _, _ in pts[1:]]
     ends = shapely.points([c for _, c, _ in pts[1:]])
     tree = shapely.STRtree(legs)
