@@ -10,10 +10,12 @@ Off-gaps shorter than ``min_spray_segment_m`` are bridged. Either way the pump i
 and transits, and every switch is commanded ``pump_latency_s`` early (speed x latency before the
 point where spray must start or stop), so the spray itself starts and stops at the planned points.
 
-The steps are weighed exactly (swath polygons against the target) but only where the boom meets
-an edge: each straight piece's swath less the target still to spray, projected onto the piece,
-gives the stretches where anything but new target lies under the boom; every other step is
-wholly on new target (on, nothing wasted) and needs no polygon at all.
+The steps are weighed exactly but only where the boom meets an edge: each straight piece's swath
+less the target still to spray, projected onto the piece, gives the stretches where anything but
+new target lies under the boom (arcs and joints are taken whole); every other step is wholly on
+new target (on, nothing wasted) and needs no polygon at all. A weighed step's areas come in
+closed form from the geometry's edges (``step_areas``: slabs of the lines' swaths, annular
+sectors of the arcs'), for all the steps of a pass at once.
 """
 
 from __future__ import annotations
