@@ -270,7 +270,9 @@ def swath_step_areas(
     corners = [np.array([reach[k] for k, *_ in detour]) for detour in detours]
     boxes = [(*c[:, :2].min(axis=0), *c[:, 2:].max(axis=0)) for c in corners]
     # every detour's arcs in every geometry at once: group g * len(detours) + d
-    near = [ring_edges(shapely.clip_by_rect(geom, *box)) for geom in geoms for box in boxes]
+    # an exact overlay with every detour's box at once (GEOS's clip_by_rect fails on some rings)
+    cut = shapely.box(*np.array(boxes).reshape(-1, 4).T) if boxes else np.zeros(0, dtype=object)
+    near = [ring_edges(piece) for geom in geoms for piece in shapely.intersection(geom, cut)]
     arc_parts = [p for detour in detours for p in detour]
     arc_detour = np.concatenate([np.full(len(detour), d) for d, detour in enumerate(detours)] or [np.zeros(0, int)])
     per_arc = np.array([len(p[1]) for p in arc_parts], dtype=int)
