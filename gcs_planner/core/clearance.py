@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from shapely.geometry import LineString, Polygon, box
 from shapely.prepared import prep
 
@@ -57,7 +58,9 @@ class ClearanceChecker:
         self._centers = np.array([z.center for z in zones], dtype=float).reshape(-1, 2)
         self._radii = np.array([z.radius_m for z in zones], dtype=float)
         self._max_r = float(self._radii.max()) if len(zones) else 0.0
-        self._area = prep(flight_area.buffer(-_CONTAIN_TOL_M))
+        shrunk = flight_area.buffer(-_CONTAIN_TOL_M)
+        self._area = prep(shrunk)
+        self._shrunk = shrunk
         self._tol = tol_m
 
     def zone_violation(self, segments: Sequence[Segment], skip: int | None = None) -> Violation | None:
@@ -78,6 +81,16 @@ class ClearanceChecker:
             if dist < self._radii[i] - self._tol:
                 return Violation(int(i), dist - float(self._radii[i]))
         return None
+
+    def pieces_leaving_area(self, segments: Sequence[Segment]) -> list[int]:
+        """Indices of the ``segments`` (each on its own) that ``leaves_area``: the bounding boxes
+        all tested in one call, the exact test only for the few not wholly inside."""
+        if not segments:
+            return []
+        boxes = shapely.box(*np.array([bounds([seg]) for seg in segments]).T)
+        shapely.prepare(self._shrunk)
+        unsure = np.flatnonzero(~shapely.contains(self._shrunk, boxes))
+        return [i for i in map(int, unsure) if self.leaves_area([segments[i]])]
 
     def leaves_area(self, segments: Sequence[Segment]) -> bool:
         """True when any part of ``segments`` is outside the flight area."""

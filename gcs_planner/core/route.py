@@ -333,7 +333,7 @@ _last_router: list[Any] = [None, None, None]
 def _check_fits(route: Route, problem: Problem) -> None:
     # the checker samples arcs finely inside a slightly shrunk area: no arc bulges out between samples
     checker = ClearanceChecker(problem.zones, problem.flight_area)
-    outside = [r.kind for r in route.segments if checker.leaves_area([r.segment])]
+    outside = [route.segments[i].kind for i in checker.pieces_leaving_area([r.segment for r in route.segments])]
     if outside:
         raise _DoesNotFit(f"the {outside[0]} leaves the flight area (field + margin)")
     for r in route.segments:
