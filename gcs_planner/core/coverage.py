@@ -248,8 +248,10 @@ class _NewCover:
             mine = self.mines[j]
             t_here = self.target.box(*mine.bounds)
             mine_t = shapely.intersection(mine, t_here)
-            hits = self.tree.query(mine, predicate="intersects") if self.tree is not None else []
-            earlier = [i for i in hits if i < j]
+            # the earlier swaths whose boxes meet this one's, then the exact test on those alone
+            near = np.sort(self.tree.query(mine)) if self.tree is not None else np.zeros(0, dtype=int)
+            near = near[near < j]
+            earlier = near[shapely.intersects(self.mines[near], mine)].tolist() if len(near) else []
             prior = shapely.union_all(self.mines[earlier]) if earlier else None
             again = shapely.intersection(mine_t, prior).area if prior is not None else 0.0
             yield k, mine, t_here, mine_t, prior, again
