@@ -66,7 +66,9 @@ class ClearanceChecker:
         self._radii = np.array([z.radius_m for z in zones], dtype=float)
         self._max_r = float(self._radii.max()) if len(zones) else 0.0
         self._outlines = [None if z.outline is None else _prepared(Polygon(z.outline)) for z in zones]
-        self._area = prep(flight_area.buffer(-_CONTAIN_TOL_M))
+        shrunk = flight_area.buffer(-_CONTAIN_TOL_M)
+        self._area = prep(shrunk)
+        self._shrunk = shrunk
         self._tol = tol_m
 
     def zone_violation(self, segments: Sequence[Segment], skip: int | None = None) -> Violation | None:
@@ -94,6 +96,16 @@ class ClearanceChecker:
             if clearance < -self._tol:
                 return Violation(int(i), clearance)
         return None
+
+    def pieces_leaving_area(self, segments: Sequence[Segment]) -> list[int]:
+        """Indices of the ``segments`` (each on its own) that ``leaves_area``: the bounding boxes
+        all tested in one call, the exact test only for the few not wholly inside."""
+        if not segments:
+            return []
+        boxes = shapely.box(*np.array([bounds([seg]) for seg in segments]).T)
+        shapely.prepare(self._shrunk)
+        unsure = np.flatnonzero(~shapely.contains(self._shrunk, boxes))
+        return [i for i in map(int, unsure) if self.leaves_area([segments[i]])]
 
     def leaves_area(self, segments: Sequence[Segment]) -> bool:
         """True when any part of ``segments`` is outside the flight area."""

@@ -19,7 +19,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from .obstacles import Zone, zone_shape
-from .segments import Line, Segment
+from .segments import Arc, Line, Segment
 
 __all__ = [
     "PassCoverage",
@@ -91,10 +91,45 @@ def footprints(segments: Sequence[Segment], spray_radius_m: float) -> np.ndarray
             axis=1,
         )
         out[lines] = shapely.polygons(ring)
+    wide = [i for i, seg in enumerate(segments) if isinstance(seg, Arc) and seg.radius_m >= spray_radius_m]
+    if wide:
+        out[wide] = _annular_sectors([segments[i] for i in wide], spray_radius_m)  # type: ignore[misc]
     for i, seg in enumerate(segments):
-        if not isinstance(seg, Line):
+        if isinstance(seg, Arc) and seg.radius_m < spray_radius_m:
             out[i] = footprint(seg, spray_radius_m)
     return out
+
+
+def _annular_sectors(arcs: Sequence[Arc], r: float) -> np.ndarray:
+    """``footprint`` of arcs at least ``r`` in radius, built in bulk: the same vertices, to the bit
+    (an arc of radius r: the sector, its inner ring the centre alone)."""
+    sweep = np.array([a.sweep_rad for a in arcs])
+    n = np.maximum(2, np.ceil(np.abs(sweep) / _ARC_STEP_RAD).astype(int) + 1)
+    arc_i = np.repeat(np.arange(len(arcs)), n)
+    i = np.arange(len(arc_i)) - np.repeat(np.cumsum(n) - n, n)
+    # np.linspace(0, sweep, n): i * (sweep / (n - 1)), its last value sweep itself
+    y = i * (sweep / (n - 1))[arc_i]
+    y[np.cumsum(n) - 1] = sweep
+    ang = np.array([a.start_angle_rad for a in arcs])[arc_i] + y
+    cx, cy = np.array([a.center for a in arcs]).T
+    radius = np.array([a.radius_m for a in arcs])
+    cos, sin = np.cos(ang), np.sin(ang)
+    outer = np.column_stack((cx[arc_i] + (radius + r)[arc_i] * cos, cy[arc_i] + (radius + r)[arc_i] * sin))
+    inner = np.column_stack((cx[arc_i] + (radius - r)[arc_i] * cos, cy[arc_i] + (radius - r)[arc_i] * sin))
+    # each ring: its outer points forward, then its inner points backward (or the centre)
+    m = np.where(radius > r, n, 1)
+    size = n + m
+    ring_start = np.cumsum(size) - size
+    start = np.cumsum(n) - n
+    coords = np.empty((int(size.sum()), 2))
+    coords[np.repeat(ring_start, n) + i] = outer
+    annular = m[arc_i] > 1
+    back = np.repeat(start + n - 1, n) - i  # the inner point taken at each position
+    coords[(np.repeat(ring_start + n, n) + i)[annular]] = inner[back][annular]
+    sector = np.flatnonzero(m == 1)
+    coords[ring_start[sector] + n[sector]] = np.column_stack((cx[sector], cy[sector]))
+    rings = shapely.linearrings(coords, indices=np.repeat(np.arange(len(arcs)), size))
+    return np.asarray(shapely.polygons(rings))
 
 
 class LocalClip:
@@ -121,13 +156,13 @@ class LocalClip:
             return shapely.intersection(self._plain, box)
         b = self._shell_bounds
         near = (b[:, 0] <= xmax) & (b[:, 2] >= xmin) & (b[:, 1] <= ymax) & (b[:, 3] >= ymin)
-        kept: BaseGeometry = shapely.union_all(
-            [shapely.intersection(self._shells[i], box) for i in np.flatnonzero(near)]
-        )
+        pieces = [shapely.intersection(self._shells[i], box) for i in np.flatnonzero(near)]
+        kept: BaseGeometry = pieces[0] if len(pieces) == 1 else shapely.union_all(pieces)
         if self._tree is not None and not kept.is_empty:
             hit = self._tree.query(box)
             if len(hit):
-                kept = shapely.difference(kept, shapely.union_all(self._holes[hit]))
+                # the holes of valid polygons never overlap: one multipolygon, no union needed
+                kept = shapely.difference(kept, shapely.multipolygons(self._holes[hit]))
         return kept
 
 
@@ -213,8 +248,10 @@ class _NewCover:
             mine = self.mines[j]
             t_here = self.target.box(*mine.bounds)
             mine_t = shapely.intersection(mine, t_here)
-            hits = self.tree.query(mine, predicate="intersects") if self.tree is not None else []
-            earlier = [i for i in hits if i < j]
+            # the earlier swaths whose boxes meet this one's, then the exact test on those alone
+            near = np.sort(self.tree.query(mine)) if self.tree is not None else np.zeros(0, dtype=int)
+            near = near[near < j]
+            earlier = near[shapely.intersects(self.mines[near], mine)].tolist() if len(near) else []
             prior = shapely.union_all(self.mines[earlier]) if earlier else None
             again = shapely.intersection(mine_t, prior).area if prior is not None else 0.0
             yield k, mine, t_here, mine_t, prior, again
@@ -258,8 +295,9 @@ def measure_coverage(
         outside_total += out_here.area - (shapely.intersection(out_here, prior).area if prior is not None else 0.0)
     total = float(target.area)
     passes = []
+    own = {k: mines[j] for j, k in enumerate(cover.order)}
     for k, sprayed, ov, out in per_pass:
-        strip_skip = _strip_skip(strips[k], local_target, mines, tree) if strips and k in strips else 0.0
+        strip_skip = _strip_skip(strips[k], own[k], local_target, mines, tree) if strips and k in strips else 0.0
         passes.append(PassCoverage(k, sprayed, ov, out, strip_skip))
 
     def pictures() -> tuple[BaseGeometry, BaseGeometry]:
@@ -277,11 +315,19 @@ def measure_coverage(
     )
 
 
-def _strip_skip(strip: BaseGeometry, target: LocalClip, swaths: np.ndarray, tree: shapely.STRtree | None) -> float:
-    """Area of ``strip`` on the target that none of ``swaths`` covers."""
-    on_target = shapely.intersection(strip, target.box(*strip.bounds))
-    near = tree.query(strip, predicate="intersects") if tree is not None else []
-    return float(on_target.difference(shapely.union_all(swaths[near])).area if len(near) else on_target.area)
+def _strip_skip(
+    strip: BaseGeometry, mine: BaseGeometry, target: LocalClip, swaths: np.ndarray, tree: shapely.STRtree | None
+) -> float:
+    """Area of ``strip`` on the target that none of ``swaths`` covers.
+
+    The pass's own swath ``mine`` first: what it leaves of the strip is small (detours, ends),
+    often nothing, and only that is tested against the other swaths.
+    """
+    rest = shapely.difference(shapely.intersection(strip, target.box(*strip.bounds)), mine)
+    if rest.is_empty or tree is None:
+        return float(rest.area)
+    near = tree.query(rest, predicate="intersects")
+    return float(rest.difference(shapely.union_all(swaths[near])).area if len(near) else rest.area)
 
 
 def _multi_covered(polys: list[BaseGeometry]) -> BaseGeometry:
