@@ -5,16 +5,18 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import numpy as np
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from .core.coverage import Coverage, footprints, measure_coverage, target_area
 from .core.planner import Problem
-from .core.resume import Resumed, resume_after
+from .core.resume import Resumed, SprayStop, resume_after, spray_stop
 from .core.route import Route, plan_route
 from .core.segments import Line
 from .core.sorties import SortieJob, plan_sorties
 from .core.spray import apply_spray_control
+from .core.work import distances_along, sprayed_before
 from .errors import InputError, PlanningError
 from .mission.build import build_bundle
 from .mission.bundle import MissionBundle
@@ -77,13 +79,15 @@ class Resume:
     """A mission restarting an interrupted one: where the flown one stopped (item, metres flown and
     sprayed), the resumed sortie and its bundle, validated."""
 
-    from_item: int
+    from_item: int | None  # None: the stop is from a flown track
     sortie: int | None  # the sortie that was flown (None: the whole job)
     flown_m: float
     sprayed_m: float
     resumed: Resumed
     mission: SortieMission
     by_position: bool = False  # the stop is the vehicle's position on the leg after the item
+    stop: SprayStop | None = None  # the stop is the last sprayed point of a flown track
+    unsure_m: float = 0.0  # spray on the leg after the item: the item cannot tell how much was sprayed
 
 
 class Stages:
@@ -215,10 +219,18 @@ class Stages:
             raise InputError(self.spec.source, "--sortie", f"expected 1 to {len(job.sorties)}, got {number}")
         return self.sortie_missions(replace(job, sorties=(job.sorties[number - 1],)))[0]
 
-    def resume(self, from_item: int, sortie: int | None = None, position: tuple[float, float] | None = None) -> Resume:
+    def resume(
+        self,
+        from_item: int | None,
+        sortie: int | None = None,
+        position: tuple[float, float] | None = None,
+        runs: tuple[np.ndarray, float] | None = None,
+    ) -> Resume:
         """The mission finishing the flown one (the whole job, or sortie ``sortie``) after it reached
         item ``from_item`` (and stopped at ``position``, lat/lon, when that lies on the leg after
-        it): its spray from where the flown spray stopped, to that mission's end."""
+        it), or after the flown track's spray-on ``runs`` (``track.spray_runs``: their ends and the
+        track's step; ``from_item`` then unused): its spray from where the flown spray stopped, to
+        that mission's end."""
         spec = self.spec
         planned = self.plan()
         job = self.sorties(planned.route)
@@ -232,11 +244,24 @@ class Stages:
         if bundle is None or frame is None:
             raise InputError(spec.source, "[mission] origin", "missing (needed to read the mission items)")
         route = planned.route if flown is None else flown.sortie.route
-        try:
-            tol = 0.5 + spec.mission.chord_tolerance_m
-            sprayed, flown_m, by_position = sprayed_at_item(route, bundle.mission, frame, from_item, tol, position)
-        except ValueError as exc:
-            raise InputError(spec.source, "--from-item", str(exc)) from None
+        tol = 0.5 + spec.mission.chord_tolerance_m
+        stop, unsure, by_position = None, 0.0, False
+        if runs is not None:
+            try:  # each point within half the pass spacing (the spray radius) of its own pass
+                stop = spray_stop(route, runs[0], tol, spec.vehicle.spray_radius_m, runs[1])
+            except ValueError as exc:
+                why = f"the spray flown is not on this mission's route: {exc}"
+                raise InputError(spec.source, "--track", why) from None
+            sprayed, flown_m = stop.sprayed_m, stop.flown_m
+        else:
+            if from_item is None:
+                raise InputError(spec.source, "--from-item", "missing (expected --from-item N or --track FILE.csv)")
+            try:
+                sprayed, flown_m, by_position = sprayed_at_item(route, bundle.mission, frame, from_item, tol, position)
+                if not by_position:
+                    unsure = self._unsure(route, bundle, from_item, flown_m, sprayed, tol)
+            except ValueError as exc:
+                raise InputError(spec.source, "--from-item", str(exc)) from None
         profile, settings = spec.profile(), spec.mission_settings()
 
         def count(r: Route) -> int:
@@ -257,10 +282,28 @@ class Stages:
                 count_items=count,
             )
         except PlanningError as exc:
-            raise InputError(spec.source, exc.key or "--from-item", f"item {from_item}: {exc}") from None
+            where = "the track" if stop is not None else f"item {from_item}"
+            key = "--track" if stop is not None else exc.key or "--from-item"
+            raise InputError(spec.source, key, f"{where}: {exc}") from None
         refill = resumed.sortie.route.home
         (mission,) = self.sortie_missions(SortieJob((resumed.sortie,), 1, refill))
-        return Resume(from_item, sortie, flown_m, sprayed, resumed, mission, by_position)
+        return Resume(from_item, sortie, flown_m, sprayed, resumed, mission, by_position, stop, unsure)
+
+    def _unsure(
+        self, route: Route, bundle: MissionBundle, seq: int, flown_m: float, sprayed: float, tol: float
+    ) -> float:
+        """Metres of spray on the leg after item ``seq`` (to the next waypoint): the item alone cannot
+        tell how much of it was sprayed before the vehicle left the mission."""
+        items = bundle.mission
+        later = [k for k in range(seq + 1, len(items)) if items[k].has_position]
+        if not later:
+            return 0.0
+        frame = self.spec.frame()
+        assert frame is not None
+        it = items[later[0]]
+        xy = frame.to_local(np.array([(it.lat_deg, it.lon_deg)]))
+        d = float(distances_along([r.segment for r in route.segments], xy, tol, flown_m)[0])
+        return sprayed_before(route, d) - sprayed
 
     def sortie_missions(self, job: SortieJob) -> tuple[SortieMission, ...]:
         """Each sortie's bundle, validated against the file's checks (none without an origin)."""

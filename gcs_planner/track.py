@@ -33,6 +33,7 @@ __all__ = [
     "flown_cover",
     "read_track",
     "sortie_runs",
+    "spray_runs",
     "track_summary",
     "zone_clearance",
 ]
@@ -120,6 +121,21 @@ def sortie_runs(track: Track) -> list[slice]:
         if up[a:b].any():
             out.append(slice(max(0, a - 1), min(len(up), b + 1)))
     return out
+
+
+def spray_runs(xy: np.ndarray, track: Track, flight: slice, max_alt_m: float) -> tuple[np.ndarray, float]:
+    """The spray-on runs of one flight of ``track`` while on the mission (at most ``max_alt_m`` up:
+    a failsafe RTL climbs first), as (k, 2, 2) first and last points (``xy``: the track in local
+    metres), and the longest step between two track points of the flight (its sampling)."""
+    pts, on = xy[flight], track.spraying[flight] & (track.alt_m[flight] <= max_alt_m)
+    if not on.any():
+        return np.zeros((0, 2, 2)), 0.0
+    edges = np.flatnonzero(np.diff(on.astype(np.int8))) + 1
+    runs = [r for r in np.split(np.arange(len(on)), edges) if on[r[0]]]
+    ends = np.array([[pts[r[0]], pts[r[-1]]] for r in runs])
+    both = on[1:] & on[:-1]
+    step = float(np.hypot(*np.diff(pts, axis=0).T)[both].max()) if both.any() else 0.0
+    return ends, step
 
 
 @dataclass(frozen=True, slots=True)
