@@ -14,6 +14,7 @@ Tolerances, per breakpoint, as areas of the 5 m swath:
 
 from __future__ import annotations
 
+import json
 import tomllib
 
 import numpy as np
@@ -25,18 +26,37 @@ from gcs_planner.mavlink.sim.flight import FlightModel, fly_mission
 from gcs_planner.pipeline import Stages
 from gcs_planner.spec import parse_mission
 from gcs_planner.track import Track, boom_swath, spray_runs
-from tests.conftest import ROOT
 from tests.core.test_resume import check_joins
 
 STEP_S = 0.1
 SEAM_M2 = 1.5  # 0.3 m of the 5 m swath: the switch-on waypoint reached early or late
 
 
-def pond(latency_s: float) -> Stages:
-    data = tomllib.loads((ROOT / "missions" / "pond.toml").read_text())
-    data["spray"] = {"rate_l_ha": 10.0}
+FIELD = """
+schema = 1
+[mission]
+origin = { lat = 45.7640, lon = 4.8357, alt = 170.0 }
+[field]
+polygon = [[0, 0], [20, 0], [20, 40], [0, 40]]
+pass_angle_deg = 90
+[vehicle]
+spray_radius = 2.5
+speed = 5.0
+min_turn_radius = 2.5
+max_lateral_accel = 12.5
+safety_distance = 0.5
+altitude = 3.0
+[spray]
+rate_l_ha = 10
+"""
+TANK_L = 0.3  # 0.005 L/m at 10 L/ha over 5 m: the first 40 m pass takes 0.2 L, the second runs dry
+
+
+def field(latency_s: float) -> Stages:
+    """Four 40 m passes, 5 m apart."""
+    data = tomllib.loads(FIELD)
     data["vehicle"]["pump_latency_s"] = latency_s
-    return Stages(parse_mission(data, "pond.toml"))
+    return Stages(parse_mission(data, "field.toml"))
 
 
 def fly(stages: Stages, bundle, tank_l: float | None) -> tuple[FlightModel, np.ndarray, Track]:
@@ -64,12 +84,12 @@ def fly(stages: Stages, bundle, tank_l: float | None) -> tuple[FlightModel, np.n
 
 @pytest.mark.parametrize(("latency_s", "twice_m2"), [(0.0, SEAM_M2), (0.3, 5.0 * 0.3 * 5.0)])
 def test_a_tank_run_dry_mid_pass_resumes_from_the_track_with_no_gap_and_no_double_dose(latency_s, twice_m2):
-    stages = pond(latency_s)
+    stages = field(latency_s)
     planned = stages.plan()
     r = stages.problem.spray_radius_m
     target = stages.target
     _, xu, unbroken = fly(stages, planned.bundle, None)
-    fm, xa, broken = fly(stages, planned.bundle, 0.4)  # 0.4 L: dry in the second pass
+    fm, xa, broken = fly(stages, planned.bundle, TANK_L)
     assert fm.rtl_reason == "tank empty"
 
     runs = spray_runs(xa, broken, slice(0, len(xa)), stages.spec.vehicle.altitude_m + 1.0)
@@ -77,7 +97,7 @@ def test_a_tank_run_dry_mid_pass_resumes_from_the_track_with_no_gap_and_no_doubl
     stop = res.stop
     assert stop is not None and not stop.snapped and stop.off_m < 0.05
     # on the second pass (x = 7.5 m), not the nearest of its neighbours 5 m either side
-    assert stop.x_m == pytest.approx(7.5, abs=0.05) and 10.0 < stop.y_m < 68.0
+    assert stop.x_m == pytest.approx(7.5, abs=0.05) and 5.0 < stop.y_m < 35.0
     # the plan's own footprints: the flown part and the resumed mission spray what the plan does
     check_joins(stages, planned.route, res, stop.flown_m)
     assert res.mission.findings == ()
@@ -99,3 +119,41 @@ def test_a_tank_run_dry_mid_pass_resumes_from_the_track_with_no_gap_and_no_doubl
     twice = shapely.intersection(flown, again).area - shapely.intersection(swath(xu, before), swath(xu, after)).area
     assert gap < SEAM_M2
     assert twice < twice_m2
+
+
+def test_fly_with_a_small_tank_then_resume_from_its_track(tmp_path, capsys):
+    """As a user: ``fly --tank-l`` runs dry mid-pass (RTL), ``resume --track`` writes the mission
+    finishing the field from where the spray stopped, and ``validate`` passes it."""
+    from gcs_planner.cli import main
+
+    mission = tmp_path / "field.toml"
+    mission.write_text(FIELD.replace("[vehicle]\n", "[vehicle]\npump_latency_s = 0.0\n"))
+    track = tmp_path / "track.csv"
+    argv = ["fly", str(mission), "--tank-l", str(TANK_L), "--track", str(track), "--speedup", "1000", "--json"]
+    assert main(argv) == 0
+    flown = json.loads(capsys.readouterr().out)
+    assert not flown["complete"] and flown["ended_early"][0]["reason"] == "tank empty: RTL"
+    out = tmp_path / "out"
+    assert main(["resume", str(mission), "--track", str(track), "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "stopped where its track's spray stopped (7.5," in text and "valid            ok" in text
+    report = json.loads((out / "resume.json").read_text())
+    assert report["stop_from"] == "track" and report["from_item"] is None and report["valid"]
+    assert report["track_stop"]["off_route_m"] < 0.05 and not report["track_stop"]["at_switch_off"]
+    # it restarts in the second pass, a run-in before the stop: not at the pass start, not at item 0
+    assert report["run_in_m"] > 0 and 40.0 + 5.0 < report["resumes_at_work_m"] < 40.0 + 5.0 + 40.0
+    assert main(["validate", str(out / "resume.plan"), "--mission", str(mission)]) == 0
+
+
+def test_a_track_of_another_mission_is_a_one_line_error(tmp_path, capsys):
+    from gcs_planner.cli import main
+
+    mission = tmp_path / "field.toml"
+    mission.write_text(FIELD)
+    track = tmp_path / "track.csv"
+    lat, lon = 45.7641, 4.83557  # about (-10, 11) m: beside the field
+    rows = [f"{t:.1f},{lat + 1e-6 * t:.8f},{lon:.8f},3.0,5.0,1" for t in range(5)]
+    track.write_text("time_s,lat_deg,lon_deg,alt_m,speed_m_s,spraying\n" + "\n".join(rows) + "\n")
+    assert main(["resume", str(mission), "--track", str(track)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--track: the spray flown is not on this mission's route" in err[-1]

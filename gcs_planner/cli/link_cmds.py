@@ -99,6 +99,7 @@ def add_link_commands(sub: Any) -> None:
     f.set_defaults(port="sim")
     f.add_argument("--speedup", type=float, default=20.0, help="simulated time per real second (default 20)")
     f.add_argument("--track", metavar="FILE.csv", help="keep the simulator's flown track here")
+    f.add_argument("--tank-l", type=float, help="the simulator's tank (L), if not the file's: a failsafe RTL to resume")
     f.add_argument("--force", action="store_true", help="fly even when validation finds problems")
     f.set_defaults(run=cmd_fly)
     from .monitor import add_monitor_command
@@ -400,7 +401,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
             boot_s=0.0,
             spray_on_pwm=v.spray.on_pwm,
             pump_latency_s=v.pump_latency_s,
-            tank_l=v.tank_l,
+            tank_l=v.tank_l if args.tank_l is None else args.tank_l,
             battery_min=v.flight_time_min,
             litres_per_m=app.litres(1.0) if app is not None else 0.0,
             flow_with_speed=v.spray.kind == "sprayer",

@@ -11,7 +11,7 @@ from typing import Any
 from ..errors import EXIT_OK, InputError, LinkError
 from ..report import h_min
 
-__all__ = ["add_resume_command", "cmd_resume", "resume_on_vehicle"]
+__all__ = ["add_resume_command", "cmd_resume", "resume_on_vehicle", "track_runs"]
 
 
 def add_resume_command(sub: Any) -> None:
@@ -24,6 +24,11 @@ def add_resume_command(sub: Any) -> None:
     r.add_argument("mission", help="mission file (TOML) the interrupted mission was planned from")
     r.add_argument(
         "--from-item", type=int, metavar="N", help="the last item the vehicle reached (MISSION_ITEM_REACHED)"
+    )
+    r.add_argument(
+        "--track",
+        metavar="FILE.csv",
+        help="the flown track (fly/sim/monitor --track): resume exactly where its spray stopped",
     )
     r.add_argument("--sortie", type=int, metavar="K", help="the sortie that was flown (a job split into sorties)")
     r.add_argument("--out", metavar="DIR", help="write resume.plan, resume.waypoints and resume.json here")
@@ -42,7 +47,16 @@ def _report(res: Any, app: Any, source: str) -> dict[str, Any]:
         "from_item": res.from_item,
         "sortie": res.sortie,
         "flown_m": res.flown_m,
-        "stop_from": "position" if res.by_position else "item",
+        "stop_from": "track" if res.stop is not None else "position" if res.by_position else "item",
+        "track_stop": None
+        if res.stop is None
+        else {
+            "x_m": round(res.stop.x_m, 3),
+            "y_m": round(res.stop.y_m, 3),
+            "off_route_m": round(res.stop.off_m, 3),
+            "at_switch_off": res.stop.snapped,
+        },
+        "unsure_m": res.unsure_m,
         "sprayed_before_m": res.sprayed_m,
         "resumes_at_work_m": res.resumed.at_m,
         "entry_work_m": res.resumed.entry_m,
@@ -71,12 +85,15 @@ def _resume(args: argparse.Namespace) -> int:
     from ..pipeline import Stages
     from ..spec import load_mission
 
-    if args.from_item is None and args.port is None:
-        raise InputError("resume", "--from-item", "missing (expected --from-item N, or --port CONN to ask the vehicle)")
+    if args.from_item is None and args.port is None and args.track is None:
+        raise InputError(
+            "resume", "--from-item", "missing (expected --from-item N, --track FILE.csv, or --port CONN to ask)"
+        )
     spec = load_mission(args.mission)
     stages = Stages(spec)
     if args.port is None:
-        res = stages.resume(args.from_item, args.sortie)
+        runs = None if args.track is None else track_runs(args.track, stages, args.sortie)
+        res = stages.resume(args.from_item, args.sortie, runs=runs)
         return _finish(args, spec, res, None)
     from .link_cmds import _on_vehicle
 
@@ -90,6 +107,11 @@ def resume_on_vehicle(args: argparse.Namespace, stages: Any, link: Any, vehicle:
     from .link_cmds import replace_ns
 
     item, sortie = args.from_item, args.sortie
+    if args.track is not None:  # where the spray stopped: the track; the sortie: the vehicle's mission
+        if sortie is None:
+            sortie = _flown_here(args, stages, link, vehicle)
+        res = stages.resume(None, sortie, runs=track_runs(args.track, stages, sortie))
+        return _finish(replace_ns(args, types=None), stages.spec, res, (link, vehicle))
     if item is None:
         from ..mavlink.commands import last_item_reached
 
@@ -103,7 +125,49 @@ def resume_on_vehicle(args: argparse.Namespace, stages: Any, link: Any, vehicle:
     else:
         position = None
     res = stages.resume(item, sortie, position)
+    if args.from_item is None and position is None and res.unsure_m > 0.01:
+        from ..errors import VehicleStateError
+
+        raise VehicleStateError(
+            f"the vehicle is not over its route (landed, or no position heard) and item {item} says only that "
+            f"its spray stopped somewhere on the next {res.unsure_m:.1f} m: give --track FILE.csv (fly, sim or "
+            f"monitor --track) for where it stopped, or --from-item {item} to spray that leg again"
+        )
     return _finish(replace_ns(args, types=None), stages.spec, res, (link, vehicle))
+
+
+def track_runs(path: str, stages: Any, sortie: int | None) -> tuple[Any, float]:
+    """The spray-on runs of the flight in the track at ``path`` that flew the mission resumed (the
+    whole job, or sortie ``sortie``), and the track's step: ``track.spray_runs``.
+
+    A track of one flight is that flight; a track with one flight per sortie (``fly --track`` of a
+    split job) gives sortie K's as the K-th; a whole job flown in several flights, the last."""
+    from ..track import read_track, sortie_runs, spray_runs
+
+    spec = stages.spec
+    frame = spec.frame()
+    if frame is None:
+        raise InputError(spec.source, "[mission] origin", "missing (needed to place the track)")
+    track = read_track(path)
+    if not len(track.t_s):
+        raise InputError(path, "rows", "expected the flown track's points, got none")
+    xy = frame.to_local(track.latlon)
+    flights = sortie_runs(track) or [slice(0, len(xy))]
+    job = stages.sorties(stages.plan().route)
+    if len(flights) == 1:
+        flight = flights[0]
+    elif job is None:
+        flight = flights[-1]
+    elif sortie is not None and len(flights) == len(job.sorties):
+        flight = flights[sortie - 1]
+    else:
+        raise InputError(
+            path,
+            "flights",
+            f"holds {len(flights)} flights and the job is {len(job.sorties)} sorties: expected one flight, "
+            "or one per sortie with --sortie K",
+        )
+    return spray_runs(xy, track, flight, spec.vehicle.altitude_m + 1.0)
 
 
 def _flown_here(args: argparse.Namespace, stages: Any, link: Any, vehicle: Any) -> int | None:
@@ -176,11 +240,22 @@ def _finish(args: argparse.Namespace, spec: Any, res: Any, online: tuple[Any, An
 
 def _print(args: argparse.Namespace, r: dict[str, Any], files: dict[str, str], uploaded: list[Any]) -> None:
     which = f"sortie {r['sortie']}" if r["sortie"] is not None else "the mission"
-    where = " (the vehicle's position, on the leg after it)" if r["stop_from"] == "position" else ""
+    if r["stop_from"] == "track":
+        t = r["track_stop"]
+        at = "at its switch-off" if t["at_switch_off"] else f"{t['off_route_m']:.2f} m off the route"
+        where = f"where its track's spray stopped ({t['x_m']:.1f}, {t['y_m']:.1f} m; {at})"
+    else:
+        extra = " (the vehicle's position, on the leg after it)" if r["stop_from"] == "position" else ""
+        where = f"at item {r['from_item']}{extra}"
     print(
-        f"{r['file']}: {which} stopped at item {r['from_item']}{where}, "
+        f"{r['file']}: {which} stopped {where}, "
         f"after {r['flown_m']:.1f} m flown and {r['sprayed_before_m']:.1f} m sprayed"
     )
+    if r["unsure_m"] > 0.01:
+        print(
+            f"  warning          the spray may have gone on up to {r['unsure_m']:.1f} m past item {r['from_item']}: "
+            "that is sprayed again (--track FILE.csv says where it stopped)"
+        )
     entry = (
         f"joining the route {r['run_in_m']:.1f} m before, on the pass (run-in, spray off)"
         if r["run_in_m"] > 1e-6
