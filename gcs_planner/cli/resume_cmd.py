@@ -119,17 +119,19 @@ def resume_on_vehicle(args: argparse.Namespace, stages: Any, link: Any, vehicle:
         if item is None:
             raise LinkError("the vehicle reports neither MISSION_ITEM_REACHED nor MISSION_CURRENT: give --from-item N")
         sortie = _flown_here(args, stages, link, vehicle)
-        from ..mavlink.commands import airborne_position
+        from ..mavlink.commands import position_above_home
 
-        position = airborne_position(link, vehicle)  # still hovering where it stopped?
+        where = position_above_home(link, vehicle)
+        landed = where is not None and (where[2] is None or where[2] < 1.0)
+        position = None if where is None or landed else (where[0], where[1])  # hovering where it stopped?
     else:
-        position = None
+        position, landed = None, False
     res = stages.resume(item, sortie, position)
-    if args.from_item is None and position is None and res.unsure_m > 0.01:
+    if landed and res.unsure_m > 0.01:
         from ..errors import VehicleStateError
 
         raise VehicleStateError(
-            f"the vehicle is not over its route (landed, or no position heard) and item {item} says only that "
+            f"the vehicle is on the ground and item {item} says only that "
             f"its spray stopped somewhere on the next {res.unsure_m:.1f} m: give --track FILE.csv (fly, sim or "
             f"monitor --track) for where it stopped, or --from-item {item} to spray that leg again"
         )

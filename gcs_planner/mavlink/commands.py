@@ -84,10 +84,19 @@ def airborne_position(
 ) -> tuple[float, float] | None:
     """The vehicle's (lat, lon) while it is in the air (at least ``min_alt_m`` above home, e.g.
     hovering where it stopped); None when it is on the ground, or says nothing in time."""
+    where = position_above_home(link, vehicle, timeout_s)
+    if where is None or where[2] is None or where[2] < min_alt_m:
+        return None
+    return where[0], where[1]
+
+
+def position_above_home(
+    link: Transport, vehicle: Vehicle, timeout_s: float = 2.0
+) -> tuple[float, float, float | None] | None:
+    """The vehicle's next GLOBAL_POSITION_INT: (lat, lon, metres above home); None if it says nothing in time."""
     end = link.now() + timeout_s
     while link.now() < end:
         rx = link.receive(0.2)
         if rx is not None and isinstance(rx.msg, Position) and rx.src == vehicle.target:
-            alt = rx.msg.alt_rel_m
-            return (rx.msg.lat_deg, rx.msg.lon_deg) if alt is not None and alt >= min_alt_m else None
+            return rx.msg.lat_deg, rx.msg.lon_deg, rx.msg.alt_rel_m
     return None

@@ -162,7 +162,9 @@ def _hovering_at(lb, lat_lon, alt_m):
 @pytest.mark.parametrize(("alt_m", "by_position"), [(3.0, True), (0.0, False)])
 def test_online_resume_uses_where_the_vehicle_hovers_not_where_it_landed(job, stages, capsys, alt_m, by_position):
     """Flying to item n + 1, halfway along a straight spraying leg: hovering there (3 m up) is
-    the stop; on the ground (landed, say, under the leg) the last item reached is."""
+    the stop; on the ground (landed, say, under the leg) the last item reached says only that the
+    spray stopped somewhere on that leg: refused, asking for the track (or --from-item to accept
+    spraying the leg again)."""
     m = stages.sortie(2)
     frame = stages.spec.frame()
     items = m.bundle.mission
@@ -177,6 +179,11 @@ def test_online_resume_uses_where_the_vehicle_hovers_not_where_it_landed(job, st
     _holding(lb, vehicle, m.bundle)
     _hovering_at(lb, (float(mid[0]), float(mid[1])), alt_m)
     args = _parser().parse_args(["resume", str(job), "--sortie", "2", "--port", "loopback", "--json"])
+    if not by_position:
+        with pytest.raises(VehicleStateError, match=rf"item {n} says only .* give --track FILE.csv"):
+            resume_on_vehicle(args, stages, lb, vehicle)
+        assert not any(isinstance(rx.msg, Count) for rx in lb.sent), "nothing uploaded"
+        return
     assert resume_on_vehicle(args, stages, lb, vehicle) == 0
     report = json.loads(capsys.readouterr().out)
-    assert report["stop_from"] == ("position" if by_position else "item") and report["verified"]
+    assert report["stop_from"] == "position" and report["verified"]
