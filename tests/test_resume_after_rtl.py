@@ -157,3 +157,66 @@ def test_a_track_of_another_mission_is_a_one_line_error(tmp_path, capsys):
     assert main(["resume", str(mission), "--track", str(track)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--track: the spray flown is not on this mission's route" in err[-1]
+
+
+class _Stream:
+    """A link replaying pymavlink messages from system (1, 1), one per 0.5 s of its own clock."""
+
+    def __init__(self, msgs):
+        self.msgs, self.t = list(msgs), 0.0
+
+    def now(self):
+        return self.t
+
+    def recv(self, timeout_s):
+        self.t += 0.5
+        return self.msgs.pop(0) if self.msgs else None
+
+
+def test_monitor_records_a_track_that_resume_reads(tmp_path, capsys):
+    """``monitor --track``'s recorder on a fake telemetry stream: spraying while the vehicle flies a
+    leg the mission sprays, off from the RTL on; ``resume --track`` restarts at its last sprayed fix."""
+    import io
+    from types import SimpleNamespace
+
+    from pymavlink.dialects.v20 import ardupilotmega as apm
+
+    from gcs_planner.cli import main
+    from gcs_planner.cli.monitor import TrackRecorder, job_plan, pump_on_to
+    from gcs_planner.cli.progress import Tracker
+    from gcs_planner.cli.progress_output import ProgressOutput, follow
+
+    mission = tmp_path / "field.toml"
+    mission.write_text(FIELD)
+    stages = field(0.3)
+    spec, bundle = stages.spec, stages.plan().bundle
+    frame = spec.frame()
+    items = bundle.mission
+    pumps = pump_on_to(items, spec.vehicle.spray.on_pwm)
+    xy = frame.to_local(np.array([(it.lat_deg, it.lon_deg) if it.has_position else (0.0, 0.0) for it in items]))
+    # the waypoint ending the second pass (x = 7.5 m, flown south): flying to it, the pump is on
+    k = next(k for k in range(len(items)) if items[k].has_position and abs(xy[k, 0] - 7.5) < 0.05 and xy[k, 1] < 5)
+    assert pumps[k] and not pumps[1]
+    mav = apm.MAVLink(None, 1, 1)
+
+    def pos(x, y, alt):
+        ((lat, lon),) = frame.to_geo(np.array([[x, y]]))
+        return mav.global_position_int_encode(0, round(lat * 1e7), round(lon * 1e7), 0, round(alt * 1000), 500, 0, 0, 0)
+
+    armed = mav.heartbeat_encode(2, 3, 128 | 1, 3, 4)
+    msgs = [armed, mav.mission_current_encode(k, len(items), 0, 0)]
+    msgs += [pos(7.5, y, 3.0) for y in (35.0, 30.0, 25.0, 21.3)]
+    msgs += [mav.statustext_encode(4, b"tank empty: RTL"), pos(7.5, 21.3, 8.0), pos(4.0, 10.0, 15.0)]
+    msgs += [mav.heartbeat_encode(2, 3, 1, 6, 4)]  # landed, disarmed
+    for m in msgs:
+        m.pack(mav)  # sets the header: from (1, 1)
+    tracker = Tracker(job_plan(spec, [bundle], False))
+    rec = TrackRecorder(_Stream(msgs), (1, 1), tracker, [pumps])
+    follow(rec, SimpleNamespace(target=(1, 1)), tracker, ProgressOutput.auto(io.StringIO(), True), 60.0)
+    track = tmp_path / "track.csv"
+    rec.write(str(track))
+    assert [r[5] for r in rec.rows] == [True, True, True, True, False, False]
+    assert main(["resume", str(mission), "--track", str(track), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    stop = report["track_stop"]
+    assert (stop["x_m"], stop["y_m"]) == pytest.approx((7.5, 21.3), abs=0.01) and stop["off_route_m"] < 0.01
