@@ -220,3 +220,70 @@ def test_monitor_records_a_track_that_resume_reads(tmp_path, capsys):
     report = json.loads(capsys.readouterr().out)
     stop = report["track_stop"]
     assert (stop["x_m"], stop["y_m"]) == pytest.approx((7.5, 21.3), abs=0.01) and stop["off_route_m"] < 0.01
+
+
+def _write_track(path, flights):
+    """A track CSV of several flights (each one's home-frame ``FlightModel`` track and frame)."""
+    rows = ["time_s,lat_deg,lon_deg,alt_m,speed_m_s,spraying"]
+    t0 = 0.0
+    for fm, home in flights:
+        ll = home.to_geo(np.array([[p.x_m, p.y_m] for p in fm.track]))
+        rows += [
+            f"{t0 + p.t_s:.2f},{a:.8f},{b:.8f},{p.alt_m:.2f},{p.speed_m_s:.2f},{int(p.spraying)}"
+            for p, (a, b) in zip(fm.track, ll)
+        ]
+        t0 += fm.t + 60.0
+    path.write_text("\n".join(rows) + "\n")
+
+
+def test_a_split_job_resumes_the_sortie_named_from_a_track_of_every_sortie(tmp_path, capsys):
+    """The job split by a 0.4 L tank; the vehicle's tank holds 0.3 L, so each sortie runs dry: the
+    track of both flights (as ``fly --track`` writes it) resumes sortie K from the K-th flight."""
+    from gcs_planner.cli import main
+
+    mission = tmp_path / "job.toml"
+    mission.write_text(FIELD.replace("[vehicle]\n", "[vehicle]\ntank_l = 0.4\n"))
+    stages = Stages(parse_mission(tomllib.loads(mission.read_text()), str(mission)))
+    job = stages.sorties(stages.plan().route)
+    flights = []
+    for m in stages.sortie_missions(job):
+        fm, _, _ = fly(stages, m.bundle, TANK_L)
+        assert fm.rtl_reason == "tank empty"
+        flights.append((fm, LocalFrame(m.bundle.home_lat_deg, m.bundle.home_lon_deg, m.bundle.home_alt_m)))
+    track = tmp_path / "track.csv"
+    _write_track(track, flights)
+    for k in range(1, len(job.sorties) + 1):
+        assert main(["resume", str(mission), "--track", str(track), "--sortie", str(k), "--json"]) == 0
+        report = json.loads(capsys.readouterr().out)
+        # 0.3 L of the sortie's spray flown (60 m at 0.005 L/m): it resumes about 60 m into its work,
+        # less what the pump sprayed early on the slow lead leg (speed x latency, 1.5 m) when the
+        # sortie starts inside a pass, and one track step
+        start = job.sorties[k - 1].work_m[0]
+        assert report["sortie"] == k and report["sprayed_before_m"] == pytest.approx(60.0, abs=1.5 + 0.5)
+        assert report["resumes_at_work_m"] > start + 60.0 and report["valid"]
+    assert main(["resume", str(mission), "--track", str(track)]) == 2  # which sortie?
+    assert "--sortie: missing" in capsys.readouterr().err
+
+
+def test_an_item_at_the_start_of_a_spraying_leg_warns_of_the_leg_sprayed_again(tmp_path, capsys):
+    from gcs_planner.cli import main
+
+    mission = tmp_path / "field.toml"
+    mission.write_text(FIELD)
+    stages = field(0.3)
+    items = stages.plan().bundle.mission
+    xy = stages.spec.frame().to_local(np.array([(it.lat_deg, it.lon_deg) for it in items]))
+
+    def at(x, y):
+        return next(k for k in range(len(items)) if items[k].has_position and np.hypot(*(xy[k] - (x, y))) < 0.05)
+
+    # the second pass: its start (7.5, 40), the pump-off waypoint 1.5 m before its end, its end
+    start, off, end = at(7.5, 40.0), at(7.5, 1.5), at(7.5, 0.0)
+    assert main(["resume", str(mission), "--from-item", str(start), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    leg = float(np.hypot(*(xy[off] - xy[start])))
+    assert report["unsure_m"] == pytest.approx(leg, abs=0.01) and leg > 30.0
+    assert main(["resume", str(mission), "--from-item", str(start)]) == 0
+    assert f"may have gone on up to {leg:.1f} m past item {start}" in capsys.readouterr().out
+    assert main(["resume", str(mission), "--from-item", str(end), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["unsure_m"] < 0.01  # the turn after the pass is dry

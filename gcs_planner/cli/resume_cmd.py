@@ -156,6 +156,9 @@ def track_runs(path: str, stages: Any, sortie: int | None) -> tuple[Any, float]:
     xy = frame.to_local(track.latlon)
     flights = sortie_runs(track) or [slice(0, len(xy))]
     job = stages.sorties(stages.plan().route)
+    if job is not None and sortie is None:
+        n = len(job.sorties)
+        raise InputError(spec.source, "--sortie", f"missing (the job is {n} sorties: which one was flown?)")
     if len(flights) == 1:
         flight = flights[0]
     elif job is None:
