@@ -248,7 +248,9 @@ class Stages:
         stop, unsure, by_position = None, 0.0, False
         if runs is not None:
             try:  # each point within half the pass spacing (the spray radius) of its own pass
-                stop = spray_stop(route, runs[0], tol, spec.vehicle.spray_radius_m, runs[1])
+                # a switch-off's pump lead flown slowly ends the spray up to that lead early
+                snap_m = runs[1] + spec.vehicle.speed_m_s * spec.vehicle.pump_latency_s
+                stop = spray_stop(route, runs[0], tol, spec.vehicle.spray_radius_m, snap_m)
             except ValueError as exc:
                 why = f"the spray flown is not on this mission's route: {exc}"
                 raise InputError(spec.source, "--track", why) from None

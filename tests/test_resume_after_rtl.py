@@ -59,7 +59,9 @@ def field(latency_s: float) -> Stages:
     return Stages(parse_mission(data, "field.toml"))
 
 
-def fly(stages: Stages, bundle, tank_l: float | None) -> tuple[FlightModel, np.ndarray, Track]:
+def fly(
+    stages: Stages, bundle, tank_l: float | None, battery_s: float | None = None
+) -> tuple[FlightModel, np.ndarray, Track]:
     """``bundle`` flown by the simulator's flight model from home; the track in the file's frame."""
     spec = stages.spec
     v, limits = spec.vehicle, spec.vehicle.limits()
@@ -72,6 +74,7 @@ def fly(stages: Stages, bundle, tank_l: float | None) -> tuple[FlightModel, np.n
         pump_latency_s=v.pump_latency_s,
         litres_per_m=spec.application().litres(1.0),
         tank_l=tank_l,
+        battery_s=battery_s,
     )
     fly_mission(fm, list(bundle.mission), 1 if bundle.profile.home_at_seq0 else 0, limit_s=2000.0, dt_s=STEP_S)
     latlon = home.to_geo(np.array([[p.x_m, p.y_m] for p in fm.track]))
@@ -287,3 +290,21 @@ def test_an_item_at_the_start_of_a_spraying_leg_warns_of_the_leg_sprayed_again(t
     assert f"may have gone on up to {leg:.1f} m past item {start}" in capsys.readouterr().out
     assert main(["resume", str(mission), "--from-item", str(end), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["unsure_m"] < 0.01  # the turn after the pass is dry
+
+
+@pytest.mark.parametrize("latency_s", [0.0, 0.3])
+def test_a_battery_empty_in_the_turn_resumes_at_the_next_pass_start(latency_s):
+    """The spray went off at the first pass's end (early by the pump lead flown slowly, with a
+    latency), the battery ran out in the turn after it: the first pass is done, nothing sprayed
+    again; the resumed mission starts at the second pass with no run-in."""
+    stages = field(latency_s)
+    planned = stages.plan()
+    _, _, unbroken = fly(stages, planned.bundle, None)
+    off = int(np.flatnonzero(unbroken.spraying[:-1] & ~unbroken.spraying[1:])[0])
+    fm, xy, track = fly(stages, planned.bundle, None, battery_s=float(unbroken.t_s[off]) + 1.5)
+    assert fm.rtl_reason == "battery empty"
+    res = stages.resume(None, None, runs=spray_runs(xy, track, slice(0, len(xy)), 4.0))
+    assert res.stop is not None and res.stop.snapped and res.sprayed_m == pytest.approx(40.0)  # the whole first pass
+    pass2 = next(r for r in res.resumed.sortie.route.segments if r.spraying)
+    assert pass2.segment.start == pytest.approx((7.5, 40.0), abs=1e-6)
+    assert res.resumed.entry_m == res.resumed.at_m

@@ -102,8 +102,9 @@ def spray_stop(route: Route, runs: np.ndarray, tol_m: float, loose_m: float, ste
     so the last point is placed on the route piece being flown, not on the nearest of several
     close, parallel passes. The last point is then placed within ``tol_m`` (the straight or arc it
     was spraying), or ``loose_m`` where the vehicle cut a corner there. A stop within ``step_m``
-    (the track's spacing) of the end of its spraying stretch is that end: the mission's own
-    switch-off, the sampling alone keeping the last point short of it.
+    of the end of its spraying stretch is that end: the mission's own switch-off, which the
+    sampling (the track's spacing) and a pump lead flown slowly (the vehicle crawls along the
+    short leg it makes, so the pump goes off up to that lead early) keep the last point short of.
 
     Raises ValueError when a run does not lie on the route (another mission's track).
     """
