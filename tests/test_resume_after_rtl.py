@@ -308,3 +308,27 @@ def test_a_battery_empty_in_the_turn_resumes_at_the_next_pass_start(latency_s):
     pass2 = next(r for r in res.resumed.sortie.route.segments if r.spraying)
     assert pass2.segment.start == pytest.approx((7.5, 40.0), abs=1e-6)
     assert res.resumed.entry_m == res.resumed.at_m
+
+
+def test_online_resume_with_a_track_uploads_the_mission_from_its_stop(tmp_path, capsys):
+    """``resume --port CONN --track FILE``: the vehicle (fake clock) says which mission it holds, the
+    track where the spray stopped; the resumed mission is uploaded and verified."""
+    from gcs_planner.cli import _parser
+    from gcs_planner.cli.resume_cmd import resume_on_vehicle, track_runs
+    from tests.cli.test_resume_cli import _holding, _vehicle_that_stopped_at
+
+    mission = tmp_path / "field.toml"
+    mission.write_text(FIELD)
+    stages = Stages(parse_mission(tomllib.loads(FIELD), str(mission)))
+    bundle = stages.plan().bundle
+    fm, _, _ = fly(stages, bundle, TANK_L)
+    track = tmp_path / "track.csv"
+    _write_track(track, [(fm, LocalFrame(bundle.home_lat_deg, bundle.home_lon_deg, bundle.home_alt_m))])
+    lb, core, vehicle = _vehicle_that_stopped_at(None)  # landed: it says nothing of its progress
+    _holding(lb, vehicle, bundle)
+    args = _parser().parse_args(["resume", str(mission), "--port", "loopback", "--track", str(track), "--json"])
+    assert resume_on_vehicle(args, stages, lb, vehicle) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["stop_from"] == "track" and report["verified"] and report["sortie"] is None
+    expected = stages.resume(None, None, runs=track_runs(str(track), stages, None)).mission.bundle.mission
+    assert [(i.command, i.x, i.y) for i in core.server.stored[0][1:]] == [(i.command, i.x, i.y) for i in expected[1:]]
