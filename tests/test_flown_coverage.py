@@ -69,7 +69,7 @@ def fly(spec, bundle, **kw):
         battery_s=kw.pop("battery_s", 60.0 * v.flight_time_min),
         **kw,
     )
-    fly_mission(fm, list(bundle.mission), 1, limit_s=2000.0)
+    fly_mission(fm, list(bundle.mission), 1, limit_s=2000.0, dt_s=0.02)  # 3 cm apart at the seams
     xy = spec.frame().to_local(frame.to_geo(np.array([[p.x_m, p.y_m] for p in fm.track])))
     return fm, xy, np.array([p.spraying for p in fm.track])
 
@@ -100,13 +100,9 @@ def test_every_sortie_flies_to_its_end_and_the_seam_is_neither_skipped_nor_doubl
     assert flown.skipped_m2 + flown.twice_m2 > 0.0  # a real flight is not exact
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the plan commands each pump switch speed x pump_latency_s (1.2 m) early, as if at cruise speed; "
-    "ArduCopter reaches those waypoints at 0.2-0.4 m/s, so every pass end loses about 1.1 m of swath "
-    "(core/spray.py and core/sorties.py own the lead): flown 95.2 % against 99.5 % planned",
-)
 def test_the_flown_coverage_is_within_one_percent_of_the_plan(split_job, flown):
+    """Each pump switch is commanded early by what the vehicle flies in the pump's latency at its
+    pace there (``core.pace``), not at cruise speed: the spray lands where the plan says."""
     spec, stages, planned, job, missions = split_job
     r = stages.problem.spray_radius_m
     swaths = [boom_swath(xy, spraying, r) for _, xy, spraying in flown]

@@ -21,6 +21,7 @@ import numpy as np
 from shapely.geometry import Point
 
 from ..errors import PlanningError
+from .pace import PaceLimits, pump_commands, route_pace
 from .passes import Pass
 from .planner import Problem
 from .route import NoWayHome as _NoWayHome
@@ -45,6 +46,8 @@ __all__ = [
 _EPS = 1e-6
 _OVERHEAD_ITEMS = 6  # home, take-off, speed, pump off, return and a spare, besides the legs
 _RETRIES = 8  # shrinking one sortie's budgets when its built route overshoots the estimate
+_GROW = 3  # tries at a later break when a built sortie has time to spare
+_NO_WAY_RETRIES = 64  # other breaks tried when the chosen one has no clear transit
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,8 +82,10 @@ class SortieLimits:
     litres: float | None = None
     flight_time_s: float | None = None
     items: int | None = None
-    pump_lead_m: float = 0.0  # the pump is commanded this far before the spray must start or stop
+    pump_lead_m: float = 0.0  # at most this far the pump is commanded before the spray must switch (run-ins)
     chord_tol_m: float = 0.1  # for estimating how many waypoints an arc becomes
+    pump_latency_s: float = 0.0  # the spray switches this long after the pump command
+    pace: PaceLimits | None = None  # how the vehicle flies (default: ArduCopter's at the route's limits)
 
     def __post_init__(self) -> None:
         for name in ("litres", "flight_time_s", "items"):
@@ -152,16 +157,23 @@ class SortieBuilder:
         self.route, self.problem, self.refill, self.limits = route, problem, refill, limits
         self.app = application
         self.count_items = count_items
-        self.work = Work(route, limits.chord_tol_m)
+        self.pace = limits.pace or PaceLimits(route.limits.max_lateral_accel_m_s2, chord_tol_m=limits.chord_tol_m)
+        self.work = Work(route, limits.chord_tol_m, self.pace)
         v, a = route.limits.speed_m_s, route.limits.max_accel_m_s2
         # on the line long enough to settle at cruise speed (as if from rest) with the pump's lead on top
         self.run_in_m = v * v / (2.0 * a) + limits.pump_lead_m
         self.passes = {pp.pass_.index: pp.pass_ for pp in route.plan.passes}
         self.breaks = breaks(self.work, self.run_in_m, self.passes)
+        self.banned = np.zeros(len(self.breaks.at), dtype=bool)  # breaks with no clear way home
         self.turn_m = math.pi * route.limits.turn_radius_m
         # two transits of about a half turn each way and a line (an estimate: the built sortie is counted)
         half_turn = Arc((0.0, 0.0), route.limits.turn_radius_m, 0.0, math.pi)
         self.transit_items = 2.0 * (legs_estimate(half_turn, limits.chord_tol_m) + 2)
+        # what the transits' turns, the climb and the descent add to their lengths at cruise speed
+        line = Line(half_turn.end, (half_turn.end[0], half_turn.end[1] - 10.0))  # on along the turn's end
+        probe = [RouteSegment(half_turn, v, False, "transit"), RouteSegment(line, v, False, "transit")]
+        turn_s = route_pace(probe, replace(self.pace, altitude_m=0.0))[0].flight_time_s
+        self.transit_extra_s = 2.0 * (turn_s - (half_turn.length_m + 10.0) / v) + self.pace.vertical_s
 
     def full(self) -> _Budget:
         lim = self.limits
@@ -175,7 +187,7 @@ class SortieBuilder:
         """Which breaks after ``s`` a sortie starting at ``s`` could end at, by estimate."""
         b, w = self.breaks, self.work
         after = b.at > s + _EPS
-        ok = after.copy()
+        ok = after & ~self.banned
         if math.isfinite(budget.litres):
             assert self.app is not None
             ok &= self.app.litres(w.sprayed(b.at) - w.sprayed(np.array([s]))) <= budget.litres
@@ -183,7 +195,7 @@ class SortieBuilder:
         out_m = float(np.hypot(*(s_xy - np.asarray(self.refill)))) + self.turn_m + (self.run_in_m if mid else 0.0)
         back_m = np.hypot(b.xy[:, 0] - self.refill[0], b.xy[:, 1] - self.refill[1]) + self.turn_m
         if math.isfinite(budget.seconds):
-            t = w.seconds(b.at) - w.seconds(np.array([s])) + (out_m + back_m) / v + v / self.route.limits.max_accel_m_s2
+            t = w.seconds(b.at) - w.seconds(np.array([s])) + (out_m + back_m) / v + self.transit_extra_s
             ok &= t <= budget.seconds
         if math.isfinite(budget.items):
             ok &= w.legs(b.at) - w.legs(np.array([s])) + _OVERHEAD_ITEMS + self.transit_items <= budget.items
@@ -263,7 +275,7 @@ class SortieBuilder:
         v = self.route.limits.speed_m_s
         pieces = [RouteSegment(sg, v, False, "transit") for sg in out]
         pieces += run_in + body + run_out + [RouteSegment(sg, v, False, "return") for sg in back]
-        pieces = _with_pump_lead(pieces, self.limits.pump_lead_m)
+        pieces = _with_pump_commands(pieces, self.limits.pump_latency_s, self.pace)
         order = tuple(dict.fromkeys(r.pass_index for r in body if r.pass_index is not None))
         sortie_route = replace(self.route, segments=tuple(pieces), pass_order=order, home=self.refill)
         transit = sum(sg.length_m for sg in out + back) + sum(r.segment.length_m for r in run_in + run_out)
@@ -272,7 +284,7 @@ class SortieBuilder:
             route=sortie_route,
             work_m=(s, e),
             sprayed_m=spray_totals(sortie_route),
-            flight_time_s=sortie_route.flight_time_s,
+            flight_time_s=route_pace(list(pieces), self.pace)[0].flight_time_s,
             transit_m=transit,
             items=None if self.count_items is None else self.count_items(sortie_route),
         )
@@ -299,21 +311,35 @@ class SortieBuilder:
 
     def _way_out(self, d: float, p: Pass) -> tuple[list[Segment], list[RouteSegment]]:
         """From the refill point to route distance ``d`` on pass ``p``, arriving along the pass: straight
-        there when clear, else to the pass's start and along the route's own pass (spray off)."""
+        there when clear, else to the pass's start and along the route's own pass (spray off), else
+        to the pass before it and along the route's own turn from there (spray off)."""
         try:
             return _reverse(self._home(self._xy(d), p.reversed())), []
         except PlanningError:
             start = self._pass_span(d)[0]
-            return _reverse(self._home(self._xy(start), p.reversed())), self._dry(start, d)
+            try:
+                return _reverse(self._home(self._xy(start), p.reversed())), self._dry(start, d)
+            except PlanningError:
+                k = self.work.piece_at(start - _EPS)  # the turn into this pass
+                before = self._pass_span(float(self.work.starts[k]) - _EPS)
+                if start <= _EPS or self.work.pieces[self.work.piece_at(before[1] - _EPS)].kind != "pass":
+                    raise
+                prev = self._pass(self.work.pieces[self.work.piece_at(before[1] - _EPS)])
+                return _reverse(self._home(self._xy(before[1]), prev.reversed())), self._dry(before[1], d)
 
     def _way_back(self, d: float, p: Pass) -> tuple[list[Segment], list[RouteSegment]]:
-        """From route distance ``d`` on pass ``p`` to the refill point: straight when clear, else on
-        along the route's own pass (spray off) to its end first."""
-        try:
-            return self._home(self._xy(d), p), []
-        except PlanningError:
-            end = self._pass_span(d)[1]
-            return self._home(self._xy(end), p), self._dry(d, end)
+        """From route distance ``d`` on pass ``p`` to the refill point. Inside a pass, on along it
+        (spray off) for a run-out as long as the run-in first, so that the turn home, which swings
+        the boom forward, starts after the spray has stopped; straight home from there when clear,
+        else from ``d``, else from the pass's end."""
+        end = self._pass_span(d - _EPS)[1]  # the pass ``d`` is on (at its end: none after it)
+        out = min(d + self.run_in_m, end) if d < end - _EPS else d
+        for leave in (out, d):
+            try:
+                return self._home(self._xy(leave), p), self._dry(d, leave)
+            except PlanningError:
+                pass
+        return self._home(self._xy(end), p), self._dry(d, end)
 
     def _pass(self, r: RouteSegment) -> Pass:
         return self.passes[r.pass_index or 0]
@@ -338,9 +364,14 @@ class SortieBuilder:
         s_xy = w.points(np.array([0.0]))[0]
         while s < w.total_m - _EPS:
             budget = self.full()
-            for _ in range(_RETRIES):
+            failed: PlanningError | None = None
+            for _ in range(_RETRIES + _NO_WAY_RETRIES):
                 k = self.choose(s, s_xy, mid, budget)
-                sortie = self.build(len(out) + 1, s, k)
+                try:
+                    sortie = self.build(len(out) + 1, s, k)
+                except PlanningError as exc:  # no clear transit from or to this break: another one
+                    self.banned[k], failed = True, exc
+                    continue
                 over = self.fits(sortie)
                 if over.litres <= 1e-9 and over.seconds <= 1e-9 and over.items <= 0:
                     break
@@ -350,17 +381,43 @@ class SortieBuilder:
                     budget.items - max(0.0, over.items),
                 )
             else:
+                if failed is not None:
+                    raise failed
                 raise PlanningError(
                     f"sortie {len(out) + 1} does not fit its limits after {_RETRIES} tries "
                     f"({sortie.flight_time_s:.0f} s, {sortie.items} items)",
                     key="[vehicle]",
                 )
+            k, sortie = self._grow(s, s_xy, mid, budget, k, sortie)
             out.append(sortie)
             s, mid = float(b.next_at[k]), not bool(b.pass_end[k])
             s_xy = b.next_xy[k]
             if bool(b.pass_end[k]) and b.at[k] >= w.total_m - _EPS:
                 break
         return tuple(out)
+
+    def _grow(
+        self, s: float, s_xy: np.ndarray, mid: bool, budget: _Budget, k: int, sortie: Sortie
+    ) -> tuple[int, Sortie]:
+        """The estimate is a little cautious (transits are guessed): while the built sortie has time
+        to spare, a budget larger by the time left may reach a later break that still fits."""
+        for _ in range(_GROW):
+            spare = -self.fits(sortie).seconds
+            if not math.isfinite(spare) or spare < 1.0:
+                break
+            wider = replace(budget, seconds=budget.seconds + spare)
+            j = self.choose(s, s_xy, mid, wider)
+            if j <= k:
+                break
+            try:
+                longer = self.build(sortie.number, s, j)
+            except PlanningError:
+                break
+            over = self.fits(longer)
+            if over.litres > 1e-9 or over.seconds > 1e-9 or over.items > 0:
+                break
+            k, sortie, budget = j, longer, wider
+        return k, sortie
 
 
 def _reverse(segs: list[Segment]) -> list[Segment]:
@@ -374,12 +431,14 @@ def _reverse(segs: list[Segment]) -> list[Segment]:
     return out
 
 
-def _with_pump_lead(pieces: list[RouteSegment], lead_m: float) -> list[RouteSegment]:
-    """``pump_on`` from the spray: each switch commanded ``lead_m`` before the spray switches."""
+def _with_pump_commands(pieces: list[RouteSegment], latency_s: float, pace: PaceLimits) -> list[RouteSegment]:
+    """``pump_on`` from the spray: each switch commanded early by the pace flown there (``pump_commands``)."""
     starts = np.concatenate(([0.0], np.cumsum([r.segment.length_m for r in pieces])))
-    flags = [r.spraying for r in pieces]
-    switches = [(float(starts[i]), flags[i]) for i in range(len(pieces)) if flags[i] != (flags[i - 1] if i else False)]
-    return stamp_pump(pieces, [(max(0.0, d - lead_m), on) for d, on in switches])
+    flags = np.array([r.spraying for r in pieces] + [False])
+    on = np.flatnonzero(flags[:-1] & ~np.concatenate(([False], flags[:-2])))
+    off = np.flatnonzero(flags[:-1] & ~flags[1:])
+    runs = [(float(starts[a]), float(starts[b + 1])) for a, b in zip(on, off)]
+    return stamp_pump(pieces, pump_commands(pieces, runs, latency_s, pace))
 
 
 def plan_sorties(

@@ -29,6 +29,7 @@ from shapely.geometry.base import BaseGeometry
 
 from .coverage import LocalClip, areas_within, footprints, skip_area
 from .modes import SprayMode
+from .pace import PaceLimits, pump_commands
 from .route import Route, RouteSegment
 from .segments import Arc, Segment, bounds, points_along, split_segment
 
@@ -48,6 +49,7 @@ class SprayControl:
     useful_fraction: float = 0.001  # less new target than this share of the boom: nothing to spray
     skip_budget: float = 0.01  # section mode may leave this share more skip than pass mode, no more
     partial_fraction: float = 0.5  # stretches with less new target than this share are candidates
+    pace: PaceLimits | None = None  # how the vehicle flies (default: ArduCopter's, at the route's limits)
 
     def __post_init__(self) -> None:
         if self.mode not in tuple(SprayMode):
@@ -135,11 +137,8 @@ def apply_spray_control(
         runs = [(0.0, total)] if section is None else section.runs(pieces[b0:b1], total)
         for a, b in runs:
             physical.append((float(starts[b0]) + a, float(starts[b0]) + b))
-    speed = route.limits.speed_m_s
-    lead = speed * control.pump_latency_s
-    commands = sorted(
-        [(max(0.0, a - lead), True) for a, _ in physical] + [(max(0.0, b - lead), False) for _, b in physical]
-    )
+    pace = control.pace or PaceLimits(route.limits.max_lateral_accel_m_s2)
+    commands = pump_commands(pieces, physical, control.pump_latency_s, pace)  # early by the pace flown there
     stamped = stamp_pump(pieces, commands, [d for a, b in physical for d in (a, b)])
     on_from = [a for a, _ in physical]
     out = []

@@ -1,5 +1,5 @@
-"""A spray-switched route's work (first pass start to last pass end) as prefix sums, and the
-places a sortie may end or start in it (pure: no I/O).
+"""A spray-switched route's work (first pass start to last pass end) as prefix sums (its time as
+flown, by ``core.pace``), and the places a sortie may end or start in it (pure: no I/O).
 
 Work distances are metres along the route from the first pass's start. A sortie may end at a pass
 end, or inside a pass on a straight stretch along the pass's own line that leaves a run-in of the
@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .pace import PaceLimits, route_pace
 from .passes import Pass
 from .route import Route, RouteSegment
 from .segments import Arc, Line, Segment, arc_step_rad, points_along, split_segment
@@ -20,18 +21,20 @@ from .segments import Arc, Line, Segment, arc_step_rad, points_along, split_segm
 __all__ = ["Work", "Breaks", "breaks", "on_line", "legs_estimate", "distances_along", "sprayed_before"]
 
 _EPS = 1e-6
-_GRID_M = 1.0  # breakpoints inside passes are looked for every metre
+_GRID_M = 1.0
+_RESUME_TOL_M = 0.01  # breakpoints inside passes are looked for every metre
 
 
 class Work:
     """The route between the first pass's start and the last pass's end, with prefix sums."""
 
-    def __init__(self, route: Route, chord_tol_m: float) -> None:
+    def __init__(self, route: Route, chord_tol_m: float, pace: PaceLimits | None = None) -> None:
         segs = route.segments
         kinds = [r.kind for r in segs]
         i0 = kinds.index("pass")
         i1 = len(kinds) - kinds[::-1].index("pass")
-        self.pieces = [r for r in segs[i0:i1] if r.segment.length_m > 1e-9]
+        kept = [k for k in range(i0, i1) if segs[k].segment.length_m > 1e-9]
+        self.pieces = [segs[k] for k in kept]
         lengths = np.array([r.segment.length_m for r in self.pieces])
         speeds = np.array([r.speed_m_s for r in self.pieces])
         self.starts = np.concatenate(([0.0], np.cumsum(lengths)))
@@ -41,6 +44,14 @@ class Work:
         p = self.pieces
         loss = [0.0] + [route.limits.speed_change_loss_s(a.speed_m_s, b.speed_m_s) for a, b in zip(p, p[1:])]
         self.time = np.concatenate(([0.0], np.cumsum(lengths / speeds + np.array(loss))))
+        if pace is not None:  # as flown: each piece ends when its last waypoint is reached
+            flown, owner = route_pace(list(segs), pace)
+            done = np.full(len(segs), np.nan)
+            last = np.flatnonzero(np.append(owner[1:] != owner[:-1], True))
+            done[owner[last]] = flown.reached_s[last]
+            done = np.fmax.accumulate(np.nan_to_num(done, nan=0.0))
+            t0 = done[i0 - 1] if i0 > 0 else 0.0
+            self.time = np.concatenate(([0.0], done[kept] - t0))
         legs = np.array([legs_estimate(r.segment, chord_tol_m) for r in self.pieces], dtype=float)
         changes = np.array(
             [0.0]
@@ -70,7 +81,8 @@ class Work:
         """The work distance where spraying goes on after the first ``sprayed_m`` metres of spray:
         inside the spraying piece it stopped in, or at the start of the next one (dry stretches
         in between need no redoing); None when nothing is left to spray."""
-        after = np.flatnonzero(self.spraying & (self.spray[1:] > sprayed_m + 1e-9))
+        # under a centimetre left of a piece is not redone: the items' positions (degE7) are that coarse
+        after = np.flatnonzero(self.spraying & (self.spray[1:] > sprayed_m + _RESUME_TOL_M))
         if not len(after):
             return None
         k = int(after[0])

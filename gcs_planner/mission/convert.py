@@ -7,6 +7,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..core.pace import straight_through
 from ..core.route import Route
 from ..core.segments import Arc
 from ..geo import LocalFrame
@@ -72,7 +73,8 @@ def route_to_mission(
 
     - ArduPilot: item 0 is home (MAV_FRAME_GLOBAL, altitude AMSL); PX4 has none;
     - NAV_TAKEOFF to the spray altitude at home, then DO_CHANGE_SPEED to the first leg's speed;
-    - a straight segment is one NAV_WAYPOINT at its end; an arc is the corners of a polygon
+    - a straight segment is one NAV_WAYPOINT at its end (none where the next one goes on along its
+      line at the same speed with the same pump command); an arc is the corners of a polygon
       circumscribing it (see ``densify``) or, with ``arc_mode = "arc"``, one NAV_ARC_WAYPOINT
       (param1 = arc angle in degrees, positive clockwise);
     - DO_CHANGE_SPEED (ground speed, m/s, throttle unchanged) before every leg whose speed
@@ -105,10 +107,9 @@ def route_to_mission(
     add(Cmd.NAV_TAKEOFF, frame=nav, params=(0.0, 0.0, 0.0, yaw), x=hx, y=hy, z=alt)
     speed: float | None = None
     spraying = False
-    for r in route.segments:
+    real = [r for r in route.segments if r.segment.length_m > 1e-9]
+    for k, r in enumerate(real):
         seg = r.segment
-        if seg.length_m <= 1e-9:
-            continue
         if speed is None or not math.isclose(r.speed_m_s, speed, rel_tol=1e-9):
             add_do(Cmd.DO_CHANGE_SPEED, (1.0, float(r.speed_m_s), -1.0, 0.0))
             speed = r.speed_m_s
@@ -120,6 +121,8 @@ def route_to_mission(
             angle = -math.degrees(seg.sweep_rad)  # MAVLink: positive clockwise
             add(Cmd.NAV_ARC_WAYPOINT, frame=nav, params=(angle, 0, 0, 0), x=_deg_e7(e[0]), y=_deg_e7(e[1]), z=alt)
             continue
+        if k + 1 < len(real) and straight_through(r, real[k + 1]):
+            continue  # on along the same line: no waypoint (the vehicle would brake towards it)
         pts = _arc_points(seg, zones, settings) if isinstance(seg, Arc) else [seg.end]
         for lat, lon in frame.to_geo(np.array(pts)):
             add(Cmd.NAV_WAYPOINT, frame=nav, params=(0.0, 0.0, 0.0, yaw), x=_deg_e7(lat), y=_deg_e7(lon), z=alt)

@@ -13,6 +13,7 @@ from ..core.modes import Normalization as NormalizationName
 from ..core.modes import SearchName
 from ..core.objective import ArctanNormalization, Normalization, Objective, RelativeNormalization
 from ..core.obstacles import Zone
+from ..core.pace import PaceLimits
 from ..core.pass_angle import DEFAULT_ANGLE_DEG
 from ..core.planner import Problem, with_auto_angle
 from ..core.search import ExactSearch, GeneticSearch, Search
@@ -215,7 +216,10 @@ class MissionSpec:
 
     def spray_control(self, mode: str | None = None) -> SprayControl:
         return SprayControl(
-            mode or self.planner.spray_control, self.vehicle.pump_latency_s, self.vehicle.min_spray_segment_m
+            mode or self.planner.spray_control,
+            self.vehicle.pump_latency_s,
+            self.vehicle.min_spray_segment_m,
+            pace=self.pace_limits(),
         )
 
     @property
@@ -233,6 +237,18 @@ class MissionSpec:
             items=mission_capacity,
             pump_lead_m=v.speed_m_s * v.pump_latency_s,
             chord_tol_m=self.mission.chord_tolerance_m,
+            pump_latency_s=v.pump_latency_s,
+            pace=self.pace_limits(),
+        )
+
+    def pace_limits(self) -> PaceLimits:
+        """How the vehicle flies its mission (ArduCopter's waypoint navigation, ``core.pace``)."""
+        m = self.mission
+        return PaceLimits(
+            self.vehicle.limits().max_lateral_accel_m_s2,
+            altitude_m=self.vehicle.altitude_m,
+            chord_tol_m=m.chord_tolerance_m,
+            min_spacing_m=m.min_waypoint_spacing_m,
         )
 
     def application(self) -> Application | None:

@@ -25,9 +25,10 @@ def test_plan_out_writes_each_sortie_beside_the_whole_job(job, tmp_path, capsys)
     out = tmp_path / "out"
     assert main(["plan", str(job), "--out", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "sorties          4 (lower bound 4)" in text and "L/ha" in text
+    # 6, not 4: each sortie's minutes as flown (ArduCopter's pace through the turns), within 2
+    assert "sorties          6 (lower bound 4)" in text and "L/ha" in text
     report = json.loads((out / "report.json").read_text())
-    assert report["sortie_count"] == len(report["sorties"]) == 4
+    assert report["sortie_count"] == len(report["sorties"]) == 6
     assert report["litres_total"] == pytest.approx(sum(s["litres"] for s in report["sorties"]))
     assert report["sprayed_ha"] == pytest.approx(report["litres_total"] / 10.0)
     assert sum(p["litres"] for p in report["litres_passes"]) == pytest.approx(report["litres_total"])
@@ -51,7 +52,7 @@ def test_export_sortie_writes_that_sortie(job, tmp_path, capsys):
 def test_validate_checks_every_sortie(job, capsys):
     assert main(["validate", str(job), "--json"]) == 0
     body = json.loads(capsys.readouterr().out)
-    assert body["valid"] and len(body["sorties"]) == 4
+    assert body["valid"] and len(body["sorties"]) == 6
     assert all(s["valid"] and s["mission_items"] > 0 for s in body["sorties"])
 
 
@@ -80,4 +81,4 @@ def test_a_sortie_the_validator_rejects_is_never_written(job, tmp_path, capsys, 
     assert (out / "sortie_01.plan").exists() and not (out / "sortie_02.plan").exists()
     assert not (out / "sortie_02.waypoints").exists()
     report = json.loads((out / "report.json").read_text())
-    assert [s["valid"] for s in report["sorties"]] == [True, False, True, True]
+    assert [s["valid"] for s in report["sorties"]] == [True, False, True, True, True, True]

@@ -101,8 +101,10 @@ def _enters_on_the_line_at_speed(stages, res):
     on_pass = [r for r in before if r.kind == "pass"]
     from_pass_start = min(math.dist(on_pass[0].segment.start, pp.pass_.start) for pp in route_passes(res)) < 1e-6
     assert run_in >= needed - 1e-6 or from_pass_start  # shorter only when the pass itself is shorter before it
-    on = next(i for i, r in enumerate(before) if r.pump)  # the pump's lead: switched on that far ahead
-    assert sum(r.segment.length_m for r in before[on:]) == pytest.approx(v.speed_m_s * v.pump_latency_s, abs=1e-6)
+    # the pump's lead: switched on what the vehicle flies in the pump's latency at its pace there, at
+    # most the cruise speed's worth (none where it is a few centimetres: the command goes to the switch)
+    lead = sum(r.segment.length_m for r in before if r.pump)
+    assert 0.0 <= lead <= v.speed_m_s * v.pump_latency_s + 1e-6
     assert segs[first].speed_m_s == pytest.approx(before[-1].speed_m_s)
 
 
@@ -132,7 +134,9 @@ def test_a_stop_at_a_pass_end_restarts_at_the_next_pass_start():
     segs = planned.route.segments
     i = next(i for i in range(1, len(segs) - 1) if segs[i].kind == "pass" and segs[i + 1].kind != "pass")
     xy = stages.spec.frame().to_local(np.array([(it.lat_deg, it.lon_deg) for it in planned.bundle.mission]))
-    seq = int(np.flatnonzero(np.hypot(*(xy - np.array(segs[i].segment.end)).T) < 0.05)[0])
+    gap = np.hypot(*(xy - np.array(segs[i].segment.end)).T)
+    seq = int(np.argmin(gap))  # the pass end's own waypoint (a pump command may lie a few cm before it)
+    assert gap[seq] < 0.05
     res = stages.resume(seq)
     assert res.resumed.entry_m == res.resumed.at_m  # a pass start: no run-in needed
     first = next(r for r in res.resumed.sortie.route.segments if r.spraying)

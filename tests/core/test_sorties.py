@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from gcs_planner.core.coverage import measure_coverage
-from gcs_planner.core.sorties import Application, SortieLimits, plan_sorties
+from gcs_planner.core.pace import route_pace
+from gcs_planner.core.sorties import Application, SortieBuilder, SortieLimits, plan_sorties
 from gcs_planner.errors import InputError
 from gcs_planner.pipeline import Stages
 from gcs_planner.spec import parse_mission
@@ -59,11 +60,28 @@ def test_every_sortie_fits_tank_endurance_and_items_and_validates(job):
         assert math.dist(r.segments[-1].segment.end, sorties.refill) < 1e-6
 
 
-def test_sortie_count_is_at_most_one_over_the_lower_bound(job):
-    name, _, _, _, sorties, _ = job
-    assert sorties.lower_bound <= len(sorties.sorties) <= sorties.lower_bound + 1, name
+def test_no_two_neighbouring_sorties_fit_as_one(job):
+    """Few sorties: at least the lower bound, and no two in a row could be flown as one.
+
+    (This was "at most one over the lower bound" while sortie times were taken at cruise speed;
+    flown at ArduCopter's pace, the turns and transits of every sortie take a fifth to a third of
+    its endurance, which the bound (work time over endurance) leaves out: twenty_ha is 14 sorties
+    against a bound of 11.)"""
+    name, spec, stages, planned, sorties, _ = job
+    assert sorties.lower_bound <= len(sorties.sorties), name
     if name == "twenty_ha.toml":
         assert sorties.lower_bound == 11  # 202.9 L over a 20 L tank
+    limits = spec.sortie_limits(None)
+    builder = SortieBuilder(planned.route, stages.problem, sorties.refill, limits, spec.application(), None)
+    mergeable = []
+    for a, b in zip(sorties.sorties, sorties.sorties[1:]):
+        end_on = builder.work.piece_at(b.work_m[1] - 1e-6)
+        over = builder.fits(builder.build_span(0, a.work_m[0], b.work_m[1], end_on))
+        if over.litres <= 1e-9 and over.seconds <= 1e-9:
+            mergeable.append(a.number)
+    # the split ends a sortie at a pass end rather than inside a pass when its estimate says that
+    # costs no sortie: at most one sortie is lost that way
+    assert len(mergeable) <= 1, (name, mergeable)
 
 
 def test_no_strip_skipped_or_sprayed_twice_at_a_breakpoint(job):
@@ -84,11 +102,12 @@ def test_no_strip_skipped_or_sprayed_twice_at_a_breakpoint(job):
 
 
 def test_a_sortie_entering_mid_pass_has_the_pump_on_at_the_breakpoint():
-    spec = parse_mission(job_data("pond.toml", *JOBS["pond.toml"]), "pond.toml")
+    spec = parse_mission(job_data("pond.toml", 1.0, 4.0), "pond.toml")  # the tank, not the time, ends sorties
     stages = Stages(spec)
     planned = stages.plan()
     job = stages.sorties(planned.route)
     lead = spec.vehicle.speed_m_s * spec.vehicle.pump_latency_s
+    latency = spec.vehicle.pump_latency_s
     mid = [s for s in job.sorties[1:] if not _starts_at_pass_start(s)]
     assert mid, "pond with a 1 L tank splits inside a pass"
     for s in mid:
@@ -97,9 +116,17 @@ def test_a_sortie_entering_mid_pass_has_the_pump_on_at_the_breakpoint():
         before = segs[:first]
         assert all(not r.spraying for r in before)
         assert before[-1].kind == "pass" and before[-1].segment.end == segs[first].segment.start
-        # the run-in is straight along the pass before the breakpoint, the pump on `lead` before it
+        # the run-in is straight along the pass before the breakpoint, the pump on before it by what
+        # the vehicle flies in the pump's latency at its pace there (below cruise: it is still
+        # accelerating), so that the spray starts at the breakpoint
         pump_on_m = sum(r.segment.length_m for r in before if r.pump)
-        assert pump_on_m == pytest.approx(lead, abs=1e-6)
+        assert 0.1 * lead < pump_on_m < lead
+        flown, owner = route_pace(list(segs), spec.pace_limits())
+        cmd = next(i for i, r in enumerate(segs) if r.pump) - 1  # the piece whose end has the command
+        at = flown.reached_s[np.flatnonzero(owner == cmd)[-1]] + latency
+        # metres along the legs to the breakpoint (no waypoint there: the line is flown through)
+        to_breakpoint = flown.length_m[owner <= cmd].sum() + sum(r.segment.length_m for r in segs[cmd + 1 : first])
+        assert float(flown.distance_at(np.array([at]))[0]) == pytest.approx(to_breakpoint, abs=0.05)
         run_in = [r for r in before if r.kind == "pass"]
         assert sum(r.segment.length_m for r in run_in) >= lead + spec.vehicle.speed_m_s**2 / (2 * 2.0) - 1e-6
         headings = {round(r.segment.start_heading_rad, 9) for r in run_in}

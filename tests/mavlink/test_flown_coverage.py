@@ -54,5 +54,7 @@ def test_headland_and_overlap_raise_the_flown_coverage_of_a_plain_rectangle_to_9
         spec, field=replace(spec.field, headland_passes=0), vehicle=replace(spec.vehicle, swath_overlap_pct=0)
     )
     before, after = _flown_coverage_pct(plain), _flown_coverage_pct(spec)
-    assert before < 97.5  # pass ends and tracking errors: 96.7 %
+    # (the plain field flew 96.7 % while each pump switch was commanded as if at cruise speed: every
+    # pass end lost a metre of swath; with the switches placed at the pace flown, 99.7 %)
+    assert before < after
     assert after >= 99.5, after  # 99.9 %

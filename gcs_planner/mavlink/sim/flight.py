@@ -22,11 +22,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...core.pace import Pace, PaceLimits, pace
 from ...geo import LocalFrame
 from ...mission.items import Cmd, MissionItem
 from .scurve import Leg, Limits, jerk_ramp_s
 
-__all__ = ["FlightModel", "TrackPoint", "NAV_COMMANDS", "pump_switch", "fly_mission", "RTL_MODE"]
+__all__ = ["FlightModel", "TrackPoint", "NAV_COMMANDS", "pump_switch", "fly_mission", "mission_pace", "RTL_MODE"]
 
 NAV_COMMANDS = frozenset(
     {Cmd.NAV_TAKEOFF, Cmd.NAV_WAYPOINT, Cmd.NAV_ARC_WAYPOINT, Cmd.NAV_LAND, Cmd.NAV_RETURN_TO_LAUNCH}
@@ -114,6 +115,7 @@ class FlightModel:
     landed: bool = True
     current: int = 0
     reached: list[int] = field(default_factory=list)
+    reached_s: list[float] = field(default_factory=list)  # when each of ``reached`` was (model time)
     track: list[TrackPoint] = field(default_factory=list)
     items: list[MissionItem] = field(default_factory=list)
     _warned: set[str] = field(default_factory=set)
@@ -135,6 +137,18 @@ class FlightModel:
     def __post_init__(self) -> None:
         self.refill()
 
+    @property
+    def pace_limits(self) -> PaceLimits:
+        """The model's waypoint-navigation limits, for ``core.pace``."""
+        return PaceLimits(
+            self.max_lateral_accel_m_s2,
+            self.wp_accel_m_s2,
+            self.wp_accel_c_m_s2,
+            self.wp_jerk_m_s3,
+            self.wp_radius_m,
+            self.climb_m_s,
+        )
+
     def refill(self) -> None:
         """A full tank and a fresh battery (the ground crew, between sorties)."""
         self.tank_left_l = self.tank_l if self.tank_l is not None else 0.0
@@ -143,6 +157,7 @@ class FlightModel:
     def load(self, items: list[MissionItem], first: int) -> None:
         self.items, self.current = items, first
         self.reached.clear()
+        self.reached_s.clear()
         self._prev = self._this = self._next = None
         self._next_index = None
         self._vel, self._acc = np.zeros(2), np.zeros(2)
@@ -225,10 +240,12 @@ class FlightModel:
     def _complete(self) -> None:
         """The current navigation item is done: run the DO commands after it, move to the next."""
         self.reached.append(self.current)
+        self.reached_s.append(self.t)
         self.current += 1
         while self.current < len(self.items) and self.items[self.current].command not in NAV_COMMANDS:
             self._do(self.items[self.current])
             self.reached.append(self.current)
+            self.reached_s.append(self.t)
             self.current += 1
         if self.current >= len(self.items):
             self.running = False
@@ -251,6 +268,7 @@ class FlightModel:
         if self.current < len(self.items) and self.items[self.current].command not in NAV_COMMANDS:
             self._do(self.items[self.current])  # DO commands before the first navigation item
             self.reached.append(self.current)
+            self.reached_s.append(self.t)
             self.current += 1
             return
         if self.current >= len(self.items):
@@ -403,3 +421,36 @@ def fly_mission(
     end = model.t + limit_s
     while model.running and model.t < end:
         model.step(dt_s)
+
+
+def mission_pace(model: FlightModel, items: list[MissionItem], first: int) -> Pace:
+    """The pace ``model`` flies ``items`` from ``first`` at, by ``core.pace`` (no time stepping):
+    take-off climb, the waypoint legs (speeds as the model plans them, corners blended where it
+    would), the final RTL or LAND leg from rest and the descent. An arc item counts as its chord."""
+    speed, alt = model.speed_m_s, 0.0
+    pts: list[tuple[float, float]] = [(model.x, model.y)]
+    cmd: list[float] = []
+    holds: list[bool] = []
+    final: tuple[float, float] | None = None
+    for it in items[first:]:
+        c = it.command
+        if c == Cmd.DO_CHANGE_SPEED and it.param2 > 0:
+            speed = it.param2
+        elif c == Cmd.NAV_TAKEOFF:
+            alt = it.z
+        elif c in (Cmd.NAV_WAYPOINT, Cmd.NAV_ARC_WAYPOINT):
+            pts.append(model._local(it))
+            cmd.append(speed)
+            holds.append(it.param1 > 0)
+        elif c in (Cmd.NAV_RETURN_TO_LAUNCH, Cmd.NAV_LAND):
+            land_here = c == Cmd.NAV_LAND and it.x == 0 and it.y == 0
+            final = (0.0, 0.0) if c == Cmd.NAV_RETURN_TO_LAUNCH else (pts[-1] if land_here else model._local(it))
+            break
+    chained = ~np.array(holds[:-1], dtype=bool) if len(holds) > 1 else np.zeros(0, dtype=bool)
+    speeds = np.array(cmd)
+    if final is not None:  # from rest, at the speed in force once the last waypoint is reached
+        pts.append(final)
+        speeds = np.append(speeds, speed)
+        chained = np.append(chained, False) if len(cmd) else chained
+    limits = model.pace_limits
+    return pace(np.array(pts), speeds, chained, limits, 2.0 * alt / limits.climb_m_s)

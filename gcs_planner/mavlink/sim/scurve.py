@@ -6,6 +6,7 @@ airframe allows), acceleration is capped by WPNAV_ACCEL and speed by WPNAV_SPEED
 not flown by one curve: the next leg's S-curve starts while this one is still braking and the two
 are *added* (see ``flight``). This module is the one-leg part: a profile along a path length,
 and the leg's geometry (a straight line or a circular arc) that turns a distance into a point.
+The S-curve itself is ``core.pace``'s, which the planner uses to time whole missions.
 """
 
 from __future__ import annotations
@@ -16,76 +17,19 @@ from functools import lru_cache
 
 import numpy as np
 
+from ...core.pace import PaceLimits, Phase, accel_state, jerk_ramp_s, profiles
+
 __all__ = ["Leg", "Limits", "SCurve", "jerk_ramp_s"]
 
 _GRID = 400  # samples of the acceleration phase; the cruise and the braking are exact
 
 
-def jerk_ramp_s(jerk_m_s3: float, input_tc_s: float = 0.15, accel_max_rad_s2: float = 19.2) -> float:
-    """Duration of a jerk ramp (0 to full jerk) from the airframe's snap limit.
-
-    ArduCopter derives snap from the attitude controller: jerk * pi / (2 * input time constant),
-    at most the roll/pitch angular acceleration times g, then halved. Defaults: ATC_INPUT_TC 0.15 s,
-    ATC_ACCEL_R_MAX 110000 cdeg/s^2; with WPNAV_JERK 1 m/s^3 the ramp takes 0.30 s.
-    """
-    snap = min(jerk_m_s3 * math.pi / (2.0 * max(input_tc_s, 0.1)), accel_max_rad_s2 * 9.80665) * 0.5
-    return jerk_m_s3 * math.pi / (2.0 * snap)
-
-
-@dataclass(frozen=True, slots=True)
-class _Accel:
-    """The acceleration phase to ``peak_m_s`` from rest: a jerk pulse up, a constant acceleration, a
-    jerk pulse down. The acceleration is symmetric in time, so the mean speed is half the peak."""
-
-    peak_m_s: float
-    accel_m_s2: float  # the acceleration held between the pulses
-    jerk_m_s3: float  # the pulses' height
-    ramp_s: float  # each raised-cosine flank of a pulse
-    hold_jerk_s: float  # a pulse's flat top
-    hold_accel_s: float
-
-    @classmethod
-    def to_speed(cls, peak_m_s: float, accel_m_s2: float, jerk_m_s3: float, ramp_s: float) -> _Accel:
-        tj = ramp_s
-        if peak_m_s <= 2.0 * jerk_m_s3 * tj * tj:
-            a = peak_m_s / (2.0 * tj)  # two bare flanks already reach the speed: a lower pulse
-        else:  # a(tj + a / J) = v: the flat-topped pulses alone reach the speed
-            a = 0.5 * jerk_m_s3 * (math.sqrt(tj * tj + 4.0 * peak_m_s / jerk_m_s3) - tj)
-        a = min(a, accel_m_s2)
-        jm, top = (a / tj, 0.0) if a <= jerk_m_s3 * tj else (jerk_m_s3, a / jerk_m_s3 - tj)
-        pulse = 2.0 * tj + top
-        return cls(peak_m_s, a, jm, tj, top, max(0.0, peak_m_s / a - pulse))
-
-    @property
-    def pulse_s(self) -> float:
-        return 2.0 * self.ramp_s + self.hold_jerk_s
-
-    @property
-    def duration_s(self) -> float:
-        return 2.0 * self.pulse_s + self.hold_accel_s
-
-    @property
-    def distance_m(self) -> float:
-        return 0.5 * self.peak_m_s * self.duration_s
-
-    def sampled(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Time, acceleration, speed and distance on a fine grid over the phase."""
-        t = np.linspace(0.0, self.duration_s, _GRID)
-        tj, top, p = self.ramp_s, self.hold_jerk_s, self.pulse_s
-
-        def pulse(u: np.ndarray) -> np.ndarray:  # 0..1 shape of one jerk pulse starting at u = 0
-            rise = 0.5 * (1.0 - np.cos(np.pi * np.clip(u, 0.0, tj) / tj))
-            fall = 0.5 * (1.0 + np.cos(np.pi * np.clip(u - tj - top, 0.0, tj) / tj))
-            return np.where(u <= tj, rise, np.where(u <= tj + top, 1.0, fall)) * ((u >= 0.0) & (u <= p))
-
-        jerk = self.jerk_m_s3 * (pulse(t) - pulse(t - p - self.hold_accel_s))
-        dt = np.diff(t)
-        a = np.concatenate([[0.0], np.cumsum(0.5 * (jerk[1:] + jerk[:-1]) * dt)])
-        v = np.concatenate([[0.0], np.cumsum(0.5 * (a[1:] + a[:-1]) * dt)])
-        v *= self.peak_m_s / v[-1]  # remove the integration's rounding: exactly the peak speed
-        s = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * dt)])
-        s *= self.distance_m / s[-1]
-        return t, a, v, s
+def _sampled(ph: Phase) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Time, acceleration, speed and distance of a one-leg phase on a fine grid (``core.pace``'s
+    closed form, tabulated once: the model looks it up 100 times a second)."""
+    t = np.linspace(0.0, float(ph.duration_s[0]), _GRID)
+    s, v, a = accel_state(ph, t)
+    return t, a, v, s
 
 
 @dataclass(frozen=True, slots=True)
@@ -117,30 +61,11 @@ class SCurve:
                 f"{length_m!r}, {speed_m_s!r}, {accel_m_s2!r}, {jerk_m_s3!r}, {ramp_s!r}"
             )
 
-        def phase(v: float) -> _Accel:
-            return _Accel.to_speed(v, accel_m_s2, jerk_m_s3, ramp_s)
-
-        acc = phase(speed_m_s)
-        if 2.0 * acc.distance_m > length_m:  # too short to reach the speed: the fastest that fits
-            lo, hi = 0.0, speed_m_s
-            for _ in range(60):
-                mid = 0.5 * (lo + hi)
-                lo, hi = (mid, hi) if 2.0 * phase(mid).distance_m <= length_m else (lo, mid)
-            acc = phase(max(lo, 1e-6))
-        cruise = max(0.0, (length_m - 2.0 * acc.distance_m) / acc.peak_m_s)
-        t, a, v, s = acc.sampled()
-        return SCurve(
-            length_m,
-            speed_m_s,
-            acc.peak_m_s,
-            acc.duration_s,
-            acc.duration_s + cruise,
-            2 * acc.duration_s + cruise,
-            t,
-            a,
-            v,
-            s,
-        )
+        limits = PaceLimits(1.0, accel_m_s2, jerk_m_s3=jerk_m_s3)
+        prof = profiles(np.array([length_m]), np.array([speed_m_s]), limits, ramp_s)
+        acc_s, end_s = float(prof.phase.duration_s[0]), float(prof.end_s[0])
+        t, a, v, s = _sampled(prof.phase)
+        return SCurve(length_m, speed_m_s, float(prof.phase.peak[0]), acc_s, end_s - acc_s, end_s, t, a, v, s)
 
     def at(self, t_s: float) -> tuple[float, float, float]:
         """(distance m, speed m/s, acceleration m/s^2) along the leg at ``t_s`` after its start."""

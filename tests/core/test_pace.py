@@ -1,0 +1,76 @@
+"""The pace model (``core.pace``) against the simulator's flight model it stands for."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gcs_planner.core.pace import PaceLimits, profiles, route_pace
+from gcs_planner.geo import LocalFrame
+from gcs_planner.mavlink.sim.flight import FlightModel, fly_mission, mission_pace
+from gcs_planner.mavlink.sim.scurve import SCurve, jerk_ramp_s
+from gcs_planner.pipeline import Stages
+from gcs_planner.spec import load_mission, parse_mission
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.parametrize("length_m, speed_m_s", [(0.2, 5.0), (3.0, 5.0), (40.0, 4.0), (100.0, 6.0)])
+def test_the_closed_form_scurve_is_the_simulators(length_m, speed_m_s):
+    ref = SCurve.plan(length_m, speed_m_s, 2.5, 1.0, jerk_ramp_s(1.0))
+    p = profiles(np.array([length_m]), np.array([speed_m_s]), PaceLimits(5.0))
+    assert float(p.end_s[0]) == pytest.approx(ref.end_s, rel=1e-9)
+    t = np.linspace(0.0, ref.end_s, 41)
+    s, v, a = (np.concatenate(x) for x in zip(*(p.state(np.array([x])) for x in t)))
+    want = np.array([ref.at(x) for x in t]).T
+    assert np.abs(s - want[0]).max() < 1e-4 and np.abs(v - want[1]).max() < 1e-4 and np.abs(a - want[2]).max() < 1e-3
+
+
+def _model(spec, bundle) -> FlightModel:
+    limits = spec.vehicle.limits()
+    frame = LocalFrame(bundle.home_lat_deg, bundle.home_lon_deg, bundle.home_alt_m)
+    return FlightModel(frame, limits.speed_m_s, limits.max_lateral_accel_m_s2)
+
+
+def _job(name: str, **vehicle: float):
+    data = tomllib.loads((ROOT / "missions" / name).read_text())
+    data.get("mission", {}).pop("mission_capacity", None)
+    if vehicle:
+        data["vehicle"].update(vehicle)
+        data["spray"] = {"rate_l_ha": 10.0}
+    return parse_mission(data, name)
+
+
+def _missions():
+    """The paper mission flown as a whole, a 20 ha sortie, and a headland round field."""
+    paper = load_mission(ROOT / "missions" / "paper_sec4_flight.toml")
+    st = Stages(paper)
+    yield "paper_sec4_flight", paper, st.plan().bundle, st.plan().route
+    twenty = _job("twenty_ha.toml", tank_l=20.0, flight_time_min=12.0)
+    st = Stages(twenty)
+    m = st.sortie_missions(st.sorties(st.plan().route))[4]
+    yield "twenty_ha sortie 5", twenty, m.bundle, m.sortie.route
+    rect = load_mission(ROOT / "missions" / "coverage" / "rect_60x40.toml")
+    st = Stages(rect)
+    yield "rect_60x40 headland", rect, st.plan().bundle, st.plan().route
+
+
+def test_the_pace_of_a_mission_is_the_flight_models():
+    for name, spec, bundle, route in _missions():
+        fm = _model(spec, bundle)
+        items = list(bundle.mission)
+        p = mission_pace(fm, items, 1)
+        fly_mission(fm, items, 1, dt_s=0.5)
+        # the whole flight, from the items (0.2 % on these) and from the route the items come from
+        assert p.flight_time_s == pytest.approx(fm.t, rel=0.01), name
+        planned = route_pace(list(route.segments), spec.pace_limits())[0].flight_time_s
+        assert planned == pytest.approx(fm.t, rel=0.05), name
+        # and when each waypoint is reached (the pump items run then)
+        nav = [k for k, it in enumerate(items) if k >= 1 and it.command in (16,)]
+        reached = dict(zip(fm.reached, fm.reached_s))
+        sim = np.array([reached[k] for k in nav]) - reached[nav[0]]
+        est = p.reached_s[: len(nav)] - p.reached_s[0]
+        assert np.abs(est - sim).max() < max(2.0, 0.01 * fm.t), name
