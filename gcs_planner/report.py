@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .core.coverage import Coverage
+from .core.pace import PaceLimits, route_pace
 from .core.pass_angle import AngleChoice
 from .core.planner import Plan
 from .core.route import Route
@@ -46,6 +47,7 @@ class PlanReport:
     chord_tol_m: float = 0.05
     pass_angle_deg: float | None = None  # the angle flown
     angle_choice: AngleChoice | None = None  # how "auto" chose it
+    pace: PaceLimits | None = None  # how the vehicle flies: adds the flight time as flown
 
     def to_json(self) -> dict[str, Any]:
         """The JSON-ready report: plain dicts, lists and numbers."""
@@ -57,6 +59,8 @@ class PlanReport:
             chord_tol_m=self.chord_tol_m,
         )
         out.update(coverage_report(self.coverage, self.route, self.spray_control))
+        if self.pace is not None:  # take-off to landing at ArduCopter's pace (core.pace)
+            out["flown_time_s"] = route_pace(list(self.route.segments), self.pace)[0].flight_time_s
         out["warnings"] = [{"key": w.key, "message": w.message} for w in self.warnings]
         if self.pass_angle_deg is not None:
             out["pass_angle_deg"] = self.pass_angle_deg
@@ -272,7 +276,7 @@ def h_min(seconds: float) -> str:
     return f"{minutes // 60}:{minutes % 60:02d}"
 
 
-def litres_report(route: Route, app: Application) -> dict[str, Any]:
+def litres_report(route: Route, app: Application, flown_time_s: float | None = None) -> dict[str, Any]:
     """Litres and hectares sprayed, per pass and in all (keys documented in the README)."""
     per: dict[int, float] = {}
     for r in route.segments:
@@ -284,7 +288,7 @@ def litres_report(route: Route, app: Application) -> dict[str, Any]:
         "flow_l_s": app.flow_l_s(route.limits.speed_m_s),
         "litres_total": app.litres(sprayed),
         "sprayed_ha": sprayed * app.swath_m / 10_000.0,
-        "flight_time_h_min": h_min(route.flight_time_s),
+        "flight_time_h_min": h_min(route.flight_time_s if flown_time_s is None else flown_time_s),
         "litres_passes": [
             {"index": k, "sprayed_m": m, "litres": app.litres(m), "sprayed_ha": m * app.swath_m / 10_000.0}
             for k, m in per.items()

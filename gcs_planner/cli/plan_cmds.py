@@ -97,6 +97,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         warnings=spec.warnings,
         pass_angle_deg=math.degrees(stages.problem.pass_angle_rad),
         angle_choice=stages.problem.angle_choice,
+        pace=spec.pace_limits(),
     ).to_json()
     if spec.field.headland_passes and spec.field.holes:
         report["headland_notes"].append("the holes get no headland rounds of their own (not implemented yet)")
@@ -115,7 +116,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         )
     app = spec.application()
     if app is not None:
-        report.update(litres_report(planned.route, app))
+        report.update(litres_report(planned.route, app, report.get("flown_time_s")))
     sprayer = sprayer_for(spec, planned.route)
     if sprayer is not None:
         report["sprayer"] = sprayer.to_json()

@@ -57,6 +57,10 @@ def plan_summary(report: dict[str, Any], all_obstacles: Sequence[str]) -> str:
         ],
         ["flown in all", f"{report['total_length_m']:.2f} m", f"turns {report['turn_length_m']:.2f} m"],
         ["flight time", f"{report['flight_time_s']:.1f} s", f"{report['speed_changes']} speed changes"],
+    ]
+    if "flown_time_s" in report:
+        head.append(["flown time", f"{report['flown_time_s']:.1f} s", "as ArduCopter flies it: S-curves, corners"])
+    head += [
         ["S (paper)", f"{report['overlap_skip_area_m2']:.2f} m^2", "area between path and pre-planned lines"],
     ]
     if "coverage_pct" in report:

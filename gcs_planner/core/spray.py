@@ -7,8 +7,9 @@ already sprayed by earlier passes). Beyond that, stretches where the boom puts l
 its width on new target are switched off too, best ratio of waste avoided (overlap and outside)
 to skip created first, while the extra skip stays within ``skip_budget`` of pass mode's skip.
 Off-gaps shorter than ``min_spray_segment_m`` are bridged. Either way the pump is off over turns
-and transits, and every switch is commanded ``pump_latency_s`` early (speed x latency before the
-point where spray must start or stop), so the spray itself starts and stops at the planned points.
+and transits, and every switch is commanded ``pump_latency_s`` early (what the vehicle flies in
+that time at its pace there, ``core.pace.pump_commands``), so the spray itself starts and stops
+at the planned points.
 
 The steps are weighed exactly (swath polygons against the target) but only where the boom meets
 an edge: each straight piece's swath less the target still to spray, projected onto the piece,
