@@ -334,34 +334,43 @@ def route_legs(segments: list[RouteSegment], limits: PaceLimits) -> tuple[np.nda
     straight through; an arc: the corners of the circumscribed polygon and its end, as
     ``mission.densify`` without the zone touch points), each leg's commanded speed, and the index
     of the segment each leg ends in."""
-    pts: list[np.ndarray] = [np.array([segments[0].segment.start])] if segments else [np.empty((0, 2))]
-    speeds: list[np.ndarray] = []
-    owner: list[np.ndarray] = []
     tol, spacing = limits.chord_tol_m, limits.min_spacing_m
-    real = [r for r in segments if r.segment.length_m > 1e-9]
-    through = {id(a) for a, b in zip(real, real[1:]) if straight_through(a, b)}
-    for i, r in enumerate(segments):
-        seg = r.segment
-        if seg.length_m <= 1e-9 or id(r) in through:
-            continue
-        if isinstance(seg, Arc) and seg.length_m >= spacing:
-            by_tol = 2.0 * math.acos(seg.radius_m / (seg.radius_m + tol))
-            by_spacing = 2.0 * math.atan(spacing / (2.0 * seg.radius_m)) if spacing > 0 else 0.0
-            sweep = abs(seg.sweep_rad)
-            n = max(1, math.ceil(sweep / max(by_tol, by_spacing) - 1e-9))
-            step = sweep / n
-            ang = seg.start_angle_rad + seg.turn_sign * step * (np.arange(n) + 0.5)
-            rr = seg.radius_m / math.cos(step / 2.0)
-            corners = np.column_stack((seg.center[0] + rr * np.cos(ang), seg.center[1] + rr * np.sin(ang)))
-            p = np.vstack((corners, [seg.end]))
-        else:
-            p = np.array([seg.end])
-        pts.append(p)
-        speeds.append(np.full(len(p), r.speed_m_s))
-        owner.append(np.full(len(p), i))
-    if not speeds:
-        return np.concatenate(pts), np.empty(0), np.empty(0, dtype=int)
-    return np.concatenate(pts), np.concatenate(speeds), np.concatenate(owner)
+    real = [(i, r) for i, r in enumerate(segments) if r.segment.length_m > 1e-9]
+    kept = [(i, r) for k, (i, r) in enumerate(real) if k + 1 == len(real) or not straight_through(r, real[k + 1][1])]
+    if not kept:
+        return np.array([segments[0].segment.start]) if segments else np.empty((0, 2)), np.empty(0), np.empty(0, int)
+    arcs = [(i, r.segment) for i, r in kept if isinstance(r.segment, Arc) and r.segment.length_m >= spacing]
+    # each kept piece's waypoints: an arc's n corners then its end, anything else its end alone
+    count = dict.fromkeys((i for i, _ in kept), 1)
+    corners = np.empty((0, 2))
+    if arcs:
+        radius = np.array([g.radius_m for _, g in arcs])
+        sweep = np.abs(np.array([g.sweep_rad for _, g in arcs]))
+        by_tol = 2.0 * np.arccos(radius / (radius + tol))
+        by_spacing = 2.0 * np.arctan(spacing / (2.0 * radius)) if spacing > 0 else np.zeros(len(arcs))
+        n = np.maximum(1, np.ceil(sweep / np.maximum(by_tol, by_spacing) - 1e-9)).astype(int)
+        step = sweep / n
+        arc_of = np.repeat(np.arange(len(arcs)), n)
+        k = np.arange(len(arc_of)) - np.repeat(np.cumsum(n) - n, n)
+        start = np.array([g.start_angle_rad for _, g in arcs])
+        sign = np.array([g.turn_sign for _, g in arcs])
+        ang = start[arc_of] + sign[arc_of] * step[arc_of] * (k + 0.5)
+        rr = (radius / np.cos(step / 2.0))[arc_of]
+        center = np.array([g.center for _, g in arcs])[arc_of]
+        corners = center + rr[:, None] * np.column_stack((np.cos(ang), np.sin(ang)))
+        for (i, _), m in zip(arcs, n.tolist()):
+            count[i] += m
+    idx = np.array([i for i, _ in kept])
+    per = np.array([count[i] for i in idx])
+    ends = np.array([r.segment.end for _, r in kept])
+    pts = np.empty((int(per.sum()), 2))
+    last = np.cumsum(per) - 1
+    pts[last] = ends
+    corner_rows = np.setdiff1d(np.arange(len(pts)), last, assume_unique=True)
+    pts[corner_rows] = corners
+    speeds = np.repeat(np.array([r.speed_m_s for _, r in kept]), per)
+    start_pt = np.array([segments[0].segment.start])
+    return np.vstack((start_pt, pts)), speeds, np.repeat(idx, per)
 
 
 def planned_speeds(commanded_m_s: np.ndarray, chained: np.ndarray) -> np.ndarray:
@@ -393,14 +402,15 @@ def pump_commands(
     runs: list[tuple[float, float]],
     latency_s: float,
     limits: PaceLimits,
-    rounds: int = 3,
+    rounds: int = 4,
 ) -> list[tuple[float, bool]]:
     """Where to command the pump (sorted (route distance, on)) so that the spray, ``latency_s`` after
     each command, starts and stops at the ends of ``runs`` (route distances), at the pace the
     vehicle flies there: each command is a waypoint whose DO item runs when it is reached.
 
     The command points change the legs (each is a waypoint), so the pace is taken again with them,
-    and each moved by what its spray still misses, ``rounds`` times.
+    and each moved by what its spray still misses, ``rounds`` times; each keeps the placement
+    whose spray missed least.
     """
     from .spray import stamp_pump  # spray control places its commands here
 
@@ -424,6 +434,8 @@ def pump_commands(
         k = np.clip(np.searchsorted(starts, d, side="right") - 1, 0, len(pieces) - 1)
         return arcs[k] if len(pieces) else np.zeros(len(d), dtype=bool)
 
+    at = np.where(want - at < np.where(on_arc(at), limits.min_spacing_m, _SNAP_M), want, at)
+    best, best_miss = at.copy(), np.full(len(at), np.inf)
     for _ in range(rounds):
         commands = [(float(d), on) for d, (_, on) in zip(at, switches)]
         cut = stamp_pump(pieces, commands, extra)
@@ -434,9 +446,14 @@ def pump_commands(
         ends = cut_starts[owner + 1]
         k = np.clip(np.searchsorted(ends, at + 1e-7) - 1, 0, len(ends) - 1)
         sprays_at = np.interp(p.distance_at(p.reached_s[k] + latency_s), legs, route)
+        # each placement changes the legs it lies on, which can make the next one worse (a lead
+        # that makes a short leg slows the vehicle): each switch keeps its best placement tried
+        miss = np.abs(sprays_at - want)
+        better = miss < best_miss
+        best[better], best_miss[better] = at[better], miss[better]
         at = np.clip(at - (sprays_at - want), low, want)
         at = np.where(want - at < np.where(on_arc(at), limits.min_spacing_m, _SNAP_M), want, at)
-    return [(float(d), on) for d, (_, on) in zip(at, switches)]
+    return [(float(d), on) for d, (_, on) in zip(best, switches)]
 
 
 def _times(p: Pace) -> np.ndarray:
