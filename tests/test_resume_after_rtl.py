@@ -6,10 +6,9 @@ Tolerances, per breakpoint, as areas of the 5 m swath:
   the last spraying point and the next, so the stop is known to one step (2.5 m2);
 - ArduCopter reaches the resumed spray's switch-on waypoint a little early or late (the S-curve
   blend): measured 0.3 m of the pass with no pump latency (1.5 m2);
-- with a pump latency the switch-on leads by speed x latency (1.5 m at 0.3 s), but the vehicle
-  crawls along that short lead leg (each leg is its own S-curve), so the spray starts up to the
-  whole lead early: 1.3 m of the pass sprayed twice (6.4 m2) measured, bounded by speed x latency.
-  The sortie seams do not show it: both sides switch at the same slow waypoint there.
+- with a pump latency the switch-on is placed at the pace the vehicle flies there (core.pace), so
+  the spray lands where it stopped: measured 0.001 m2 sprayed twice at 0.3 s (before the pace
+  model, the cruise-speed lead sprayed 1.3 m of the pass twice, 6.4 m2).
 """
 
 from __future__ import annotations
@@ -85,7 +84,7 @@ def fly(
     return fm, xy, Track(np.arange(n) * STEP_S, latlon, alt, np.zeros(n), on)
 
 
-@pytest.mark.parametrize(("latency_s", "twice_m2"), [(0.0, SEAM_M2), (0.3, 5.0 * 0.3 * 5.0)])
+@pytest.mark.parametrize(("latency_s", "twice_m2"), [(0.0, SEAM_M2), (0.3, SEAM_M2)])
 def test_a_tank_run_dry_mid_pass_resumes_from_the_track_with_no_gap_and_no_double_dose(latency_s, twice_m2):
     stages = field(latency_s)
     planned = stages.plan()
@@ -280,8 +279,17 @@ def test_an_item_at_the_start_of_a_spraying_leg_warns_of_the_leg_sprayed_again(t
     def at(x, y):
         return next(k for k in range(len(items)) if items[k].has_position and np.hypot(*(xy[k] - (x, y))) < 0.05)
 
-    # the second pass: its start (7.5, 40), the pump-off waypoint 1.5 m before its end, its end
-    start, off, end = at(7.5, 40.0), at(7.5, 1.5), at(7.5, 0.0)
+    def pump_off_on_pass(x):  # the waypoint inside the pass where the pump is commanded off
+        inside = [
+            k
+            for k in range(len(items))
+            if items[k].has_position and abs(xy[k][0] - x) < 0.05 and 0.05 < xy[k][1] < 39.95
+        ]
+        return min(inside, key=lambda k: xy[k][1])
+
+    # the second pass: its start (7.5, 40), the pump-off waypoint the pump's lead before its end
+    # (placed at the pace the vehicle flies there), its end
+    start, off, end = at(7.5, 40.0), pump_off_on_pass(7.5), at(7.5, 0.0)
     assert main(["resume", str(mission), "--from-item", str(start), "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     leg = float(np.hypot(*(xy[off] - xy[start])))

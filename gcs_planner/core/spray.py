@@ -7,8 +7,9 @@ already sprayed by earlier passes). Beyond that, stretches where the boom puts l
 its width on new target are switched off too, best ratio of waste avoided (overlap and outside)
 to skip created first, while the extra skip stays within ``skip_budget`` of pass mode's skip.
 Off-gaps shorter than ``min_spray_segment_m`` are bridged. Either way the pump is off over turns
-and transits, and every switch is commanded ``pump_latency_s`` early (speed x latency before the
-point where spray must start or stop), so the spray itself starts and stops at the planned points.
+and transits, and every switch is commanded ``pump_latency_s`` early (what the vehicle flies in
+that time at its pace there, ``core.pace.pump_commands``), so the spray itself starts and stops
+at the planned points.
 
 The steps are weighed exactly but only where the boom meets an edge: each straight piece's swath
 less the target still to spray, projected onto the piece, gives the stretches where anything but
@@ -31,6 +32,7 @@ from shapely.geometry.base import BaseGeometry
 
 from .coverage import LocalClip, areas_within, footprints, skip_area
 from .modes import SprayMode
+from .pace import PaceLimits, pump_commands
 from .route import Route, RouteSegment
 from .segments import Arc, Segment, bounds, points_along, split_segment
 from .step_areas import piece_parts, swath_step_areas
@@ -51,6 +53,7 @@ class SprayControl:
     useful_fraction: float = 0.001  # less new target than this share of the boom: nothing to spray
     skip_budget: float = 0.01  # section mode may leave this share more skip than pass mode, no more
     partial_fraction: float = 0.5  # stretches with less new target than this share are candidates
+    pace: PaceLimits | None = None  # how the vehicle flies (default: ArduCopter's, at the route's limits)
 
     def __post_init__(self) -> None:
         if self.mode not in tuple(SprayMode):
@@ -138,11 +141,8 @@ def apply_spray_control(
         runs = [(0.0, total)] if section is None else section.runs(pieces[b0:b1], total)
         for a, b in runs:
             physical.append((float(starts[b0]) + a, float(starts[b0]) + b))
-    speed = route.limits.speed_m_s
-    lead = speed * control.pump_latency_s
-    commands = sorted(
-        [(max(0.0, a - lead), True) for a, _ in physical] + [(max(0.0, b - lead), False) for _, b in physical]
-    )
+    pace = control.pace or PaceLimits(route.limits.max_lateral_accel_m_s2)
+    commands = pump_commands(pieces, physical, control.pump_latency_s, pace)  # early by the pace flown there
     stamped = stamp_pump(pieces, commands, [d for a, b in physical for d in (a, b)])
     on_from = [a for a, _ in physical]
     out = []
