@@ -119,6 +119,7 @@ def test_fly_flies_every_sortie_of_a_split_job_in_turn(tmp_path):
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
     assert s["verified"] and s["flown"] == ["sortie_01", "sortie_02"]
+    assert s["complete"] and not s["ended_early"]  # the tank lasts each sortie (litres at the flown pace)
     # both sorties together spray the passes once: as much as the single mission (L = 154.4 m)
     assert 140 < s["sprayed_length_m"] < 170
     assert all(c["clearance_m"] >= 0.5 for c in s["zone_clearance"])

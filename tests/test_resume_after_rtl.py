@@ -132,7 +132,7 @@ def test_fly_with_a_small_tank_then_resume_from_its_track(tmp_path, capsys):
     mission.write_text(FIELD.replace("[vehicle]\n", "[vehicle]\npump_latency_s = 0.0\n"))
     track = tmp_path / "track.csv"
     argv = ["fly", str(mission), "--tank-l", str(TANK_L), "--track", str(track), "--speedup", "1000", "--json"]
-    assert main(argv) == 0
+    assert main(argv) == 1  # the flight ended early
     flown = json.loads(capsys.readouterr().out)
     assert not flown["complete"] and flown["ended_early"][0]["reason"] == "tank empty: RTL"
     out = tmp_path / "out"

@@ -19,7 +19,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..errors import EXIT_OK, GcsPlannerError, InputError, LinkError, ValidationFailed
+from ..errors import EXIT_FAIL, EXIT_OK, GcsPlannerError, InputError, LinkError, ValidationFailed
 from ..mission.profiles import PROFILES
 
 if TYPE_CHECKING:
@@ -455,7 +455,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         _print_flight(args, spec, planned, bundle, sim is not None, summary, track)
-    return EXIT_OK
+    return EXIT_OK if not ended_early else EXIT_FAIL  # a failsafe RTL left work undone
 
 
 def _flown_litres(sim: Any, summary: dict[str, Any], spec: Any, planned: Any) -> dict[str, Any]:
