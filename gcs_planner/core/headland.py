@@ -12,7 +12,7 @@ import shapely
 from shapely.geometry import LinearRing, LineString, Polygon
 from shapely.geometry.polygon import orient
 
-from .segments import Arc, Line, Segment, path_length, sample_path, split_segment
+from .segments import Arc, Line, Segment, path_length, reversed_segments, sample_path, split_segment
 
 __all__ = [
     "HeadlandOrder",
@@ -229,15 +229,8 @@ Piece = tuple[Segment, bool]  # a piece of a round, and whether it is sprayed (o
 
 def reversed_path(pieces: Sequence[Piece]) -> list[Piece]:
     """The same path flown the other way."""
-    return [
-        (
-            Line(sg.end, sg.start)
-            if isinstance(sg, Line)
-            else Arc(sg.center, sg.radius_m, sg.start_angle_rad + sg.sweep_rad, -sg.sweep_rad),
-            sprayed,
-        )
-        for sg, sprayed in reversed(pieces)
-    ]
+    segs = reversed_segments([sg for sg, _ in pieces])
+    return list(zip(segs, [sprayed for _, sprayed in reversed(pieces)], strict=True))
 
 
 def loop_from(loop: Sequence[Piece], at_m: float) -> list[Piece]:

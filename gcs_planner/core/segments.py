@@ -21,6 +21,7 @@ __all__ = [
     "bounds",
     "split_segment",
     "points_along",
+    "reversed_segments",
 ]
 
 
@@ -300,3 +301,13 @@ def points_along(segments: Sequence[Segment], d_m: np.ndarray) -> np.ndarray:
             out[m, 0] = seg.start[0] + t * (seg.end[0] - seg.start[0])
             out[m, 1] = seg.start[1] + t * (seg.end[1] - seg.start[1])
     return out
+
+
+def reversed_segments(segs: Sequence[Segment]) -> list[Segment]:
+    """The same path flown the other way: pieces in reverse order, each one reversed."""
+    return [
+        Line(sg.end, sg.start)
+        if isinstance(sg, Line)
+        else Arc(sg.center, sg.radius_m, sg.start_angle_rad + sg.sweep_rad, -sg.sweep_rad)
+        for sg in reversed(segs)
+    ]

@@ -27,7 +27,7 @@ from .planner import Problem
 from .route import NoWayHome as _NoWayHome
 from .route import Route, RouteSegment
 from .route import way_home as _way_home
-from .segments import Arc, Line, Segment
+from .segments import Arc, Line, Segment, reversed_segments
 from .spray import stamp_pump
 from .work import Work, breaks, legs_estimate, on_line
 
@@ -314,18 +314,18 @@ class SortieBuilder:
         there when clear, else to the pass's start and along the route's own pass (spray off), else
         to the pass before it and along the route's own turn from there (spray off)."""
         try:
-            return _reverse(self._home(self._xy(d), p.reversed())), []
+            return reversed_segments(self._home(self._xy(d), p.reversed())), []
         except PlanningError:
             start = self._pass_span(d)[0]
             try:
-                return _reverse(self._home(self._xy(start), p.reversed())), self._dry(start, d)
+                return reversed_segments(self._home(self._xy(start), p.reversed())), self._dry(start, d)
             except PlanningError:
                 k = self.work.piece_at(start - _EPS)  # the turn into this pass
                 before = self._pass_span(float(self.work.starts[k]) - _EPS)
                 if start <= _EPS or self.work.pieces[self.work.piece_at(before[1] - _EPS)].kind != "pass":
                     raise
                 prev = self._pass(self.work.pieces[self.work.piece_at(before[1] - _EPS)])
-                return _reverse(self._home(self._xy(before[1]), prev.reversed())), self._dry(before[1], d)
+                return reversed_segments(self._home(self._xy(before[1]), prev.reversed())), self._dry(before[1], d)
 
     def _way_back(self, d: float, p: Pass) -> tuple[list[Segment], list[RouteSegment]]:
         """From route distance ``d`` on pass ``p`` to the refill point. Inside a pass, on along it
@@ -418,17 +418,6 @@ class SortieBuilder:
                 break
             k, sortie, budget = j, longer, wider
         return k, sortie
-
-
-def _reverse(segs: list[Segment]) -> list[Segment]:
-    """The same path flown the other way."""
-    out: list[Segment] = []
-    for sg in reversed(segs):
-        if isinstance(sg, Line):
-            out.append(Line(sg.end, sg.start))
-        else:
-            out.append(Arc(sg.center, sg.radius_m, sg.start_angle_rad + sg.sweep_rad, -sg.sweep_rad))
-    return out
 
 
 def _with_pump_commands(pieces: list[RouteSegment], latency_s: float, pace: PaceLimits) -> list[RouteSegment]:
