@@ -118,10 +118,11 @@ def plan_route(
     names = STRATEGIES if turning == "auto" else (turning,)
     fitted, reasons = [], []
     cache: ClusterCache = {}  # the detours of each directed pass, planned once for every strategy
-    headland, notes = _headland(problem, limits.turn_radius_m)
+    shared = _Shared(problem, limits.turn_radius_m)  # the swaths, the router and its answers, once
+    headland, notes = _headland(problem, limits.turn_radius_m, shared.router)
     for name in names:
         try:
-            route = _route(problem, limits, name, method, search, home, cache, headland)
+            route = _route(problem, limits, name, method, search, home, cache, headland, shared)
             fitted.append(replace(route, notes=notes + route.notes))
         except _DoesNotFit as exc:
             reasons.append(str(exc) if len(names) == 1 else f"{name}: {exc}")
@@ -142,12 +143,11 @@ def plan_route(
     return min(fitted, key=lambda r: r.flight_time_s)
 
 
-def _headland(problem: Problem, rz: float) -> tuple[tuple[Round, ...], tuple[str, ...]]:
+def _headland(problem: Problem, rz: float, router: _Router) -> tuple[tuple[Round, ...], tuple[str, ...]]:
     """The problem's headland rounds as closed loops that stay in the flight area, going round the
     zones on them (spray off), and notes on the rounds left out (holes get no rounds of their own)."""
     if problem.headland_passes == 0:
         return (), ()
-    router = _Router(problem, rz)
     rounds, notes = headland_rounds(problem.field, problem.headland_passes, problem.pass_spacing_m, rz, router.clear)
     kept = []
     for r in rounds:
@@ -220,11 +220,13 @@ def _route(
     home: tuple[float, float] | None,
     cache: ClusterCache | None = None,
     headland: tuple[Round, ...] = (),
+    shared: _Shared | None = None,
 ) -> Route:
-    swaths = pass_lines(problem)
+    shared = shared or _Shared(problem, limits.turn_radius_m)
+    swaths = shared.swaths
     if not swaths:
         raise PlanningError("the field yields no pass: is it narrower than the swath?")
-    router = _Router(problem, limits.turn_radius_m)
+    router = shared.router
     passes, slow_after = ordered_passes(
         swaths,
         strategy,
@@ -264,16 +266,14 @@ def _route(
         may_slow = i in slow_after
         speed, radius = turn_speed_radius(limits, gap, may_slow)
         a_pose, b_pose = _pose(a, pp.segments[-1].end), _pose(b, nxt.segments[0].start)
-        path = turn_segments(a_pose, b_pose, radius)
-        if not router.clear(path):  # e.g. across the notch of an L or U: round it inside the flight area
-            path, speed = router.connect(a_pose, b_pose, f"turn after pass {a.index}"), v
-        out += [RouteSegment(s, speed, False, "turn") for s in path]
+        path, direct = shared.turn(a_pose, b_pose, radius, f"turn after pass {a.index}")
+        out += [RouteSegment(s, speed if direct else v, False, "turn") for s in path]
     last = p.passes[-1]
     end_pose = _pose(last.pass_, last.segments[-1].end)
     if loops and not problem.headland_first:
         pieces, end_pose, skipped = _headland_pieces(router, loops[::-1], end_pose, round_index, v)
         out += pieces
-    back = router.home_from(end_pose, home_xy)
+    back = shared.home_from(end_pose, home_xy)
     out += [RouteSegment(s, v, False, "return") for s in back]
     out = _brake_before_slow_pieces(out, limits)
     pass_order = tuple(pp.pass_.index for pp in p.passes)
@@ -511,6 +511,44 @@ class _Router:
             return self._via(start, home, "way back home")
         except _DoesNotFit:
             raise _DoesNotFit("no clear way back home (set [mission] home elsewhere)") from None
+
+
+_Pose = tuple[float, float, float]
+
+
+class _Shared:
+    """What every turning strategy's route of one problem shares: the swath lines, the router, and
+    the router's answers (a turn between two poses, the way home from a pose), each found once."""
+
+    def __init__(self, problem: Problem, rz: float) -> None:
+        self.swaths = pass_lines(problem)
+        self.router = _Router(problem, rz)
+        self._turns: dict[tuple[_Pose, _Pose, float], tuple[list[Segment], bool]] = {}
+        self._home: dict[tuple[_Pose, tuple[float, float]], list[Segment] | _DoesNotFit] = {}
+
+    def turn(self, a: _Pose, b: _Pose, radius_m: float, what: str) -> tuple[list[Segment], bool]:
+        """The turn from pose ``a`` to ``b`` at ``radius_m``, and whether it is the direct Dubins
+        path (else the router's connection at r_z, flown at full speed)."""
+        key = (a, b, radius_m)
+        if key not in self._turns:
+            path = turn_segments(a, b, radius_m)
+            direct = self.router.clear(path)
+            if not direct:  # e.g. across the notch of an L or U: round it inside the flight area
+                path = self.router.connect(a, b, what)
+            self._turns[key] = (path, direct)
+        return self._turns[key]
+
+    def home_from(self, start: _Pose, home: tuple[float, float]) -> list[Segment]:
+        key = (start, home)
+        if key not in self._home:
+            try:
+                self._home[key] = self.router.home_from(start, home)
+            except _DoesNotFit as exc:
+                self._home[key] = exc
+        found = self._home[key]
+        if isinstance(found, _DoesNotFit):
+            raise found
+        return found
 
 
 def way_home(
