@@ -147,8 +147,10 @@ def follow(
     raise LinkTimeout(f"the mission did not end within {timeout_s:g} s")
 
 
-def stage_line(stream: IO[str] = sys.stderr) -> Any:
-    """A ``say(text)`` that prints one line per planning stage on a terminal, nothing otherwise."""
+def stage_line(stream: IO[str] | None = None) -> Any:
+    """A ``say(text)`` that prints one line per planning stage on a terminal (stderr by default,
+    looked up at the call: a test's captured stream may have been closed since), nothing otherwise."""
+    stream = sys.stderr if stream is None else stream
     on = stream.isatty()
 
     def say(text: str) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -99,6 +100,7 @@ def route_to_mission(
     def add_do(command: int, params: tuple[float, float, float, float]) -> None:
         add(command, frame=Frame.MISSION, params=params)
 
+    geo = _leg_positions(route, zones, settings, frame)
     if profile.home_at_seq0:
         add(Cmd.NAV_WAYPOINT, frame=Frame.GLOBAL, x=hx, y=hy, z=frame.alt_m)
     first = len(out)
@@ -116,12 +118,11 @@ def route_to_mission(
             add_do(*settings.spray.command(r.pump))
             spraying = r.pump
         if isinstance(seg, Arc) and settings.arc_mode == "arc":
-            e = frame.to_geo(np.array([seg.end]))[0]
+            e = next(geo)[0]
             angle = -math.degrees(seg.sweep_rad)  # MAVLink: positive clockwise
             add(Cmd.NAV_ARC_WAYPOINT, frame=nav, params=(angle, 0, 0, 0), x=_deg_e7(e[0]), y=_deg_e7(e[1]), z=alt)
             continue
-        pts = _arc_points(seg, zones, settings) if isinstance(seg, Arc) else [seg.end]
-        for lat, lon in frame.to_geo(np.array(pts)):
+        for lat, lon in next(geo):
             add(Cmd.NAV_WAYPOINT, frame=nav, params=(0.0, 0.0, 0.0, yaw), x=_deg_e7(lat), y=_deg_e7(lon), z=alt)
     if spraying:
         add_do(*settings.spray.command(False))
@@ -131,6 +132,23 @@ def route_to_mission(
         add(Cmd.NAV_RETURN_TO_LAUNCH, frame=Frame.MISSION)
     out[first] = replace(out[first], current=1)  # as QGC and MAVSDK mark the first item
     return out
+
+
+def _leg_positions(
+    route: Route, zones: tuple[np.ndarray, np.ndarray], settings: MissionSettings, frame: LocalFrame
+) -> Iterator[np.ndarray]:
+    """Each flown leg's waypoints as (lat, lon) degrees, in order: one pyproj call for them all."""
+    pts: list[list[tuple[float, float]]] = []
+    for r in route.segments:
+        seg = r.segment
+        if seg.length_m <= 1e-9:
+            continue
+        densified = isinstance(seg, Arc) and settings.arc_mode != "arc"
+        pts.append(_arc_points(seg, zones, settings) if isinstance(seg, Arc) and densified else [seg.end])
+    if not pts:
+        return iter(())
+    ll = frame.to_geo(np.array([p for leg in pts for p in leg], dtype=float))
+    return iter(np.split(ll, np.cumsum([len(leg) for leg in pts])[:-1]))
 
 
 def _arc_points(arc: Arc, zones: tuple[np.ndarray, np.ndarray], settings: MissionSettings) -> list[tuple[float, float]]:

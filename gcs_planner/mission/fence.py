@@ -97,14 +97,18 @@ def _inclusion(area: Polygon, max_vertices: int, tol_m: float) -> tuple[Polygon,
     """
     step = max(tol_m / 5.0, area.exterior.length / 20_000)  # at most ~20,000 samples per candidate
 
-    def candidate(t: float) -> tuple[int, float, Polygon] | None:
+    def candidate(t: float, within: float = math.inf) -> tuple[int, float, Polygon] | None:
         cand = _outward(area, t)
         if cand is None or len(cand.exterior.coords) - 1 > max_vertices:
             return None
+        # its corners are among the samples: one beyond ``within`` rules it out without the rest
+        corners = shapely.points(shapely.get_coordinates(cand.exterior))
+        if float(shapely.distance(corners, area.exterior).max()) + step / 2.0 > within:
+            return len(cand.exterior.coords) - 1, math.inf, cand
         return len(cand.exterior.coords) - 1, _beyond(cand, area, step), cand
 
     for f in (1.6, 1.25, 1.0, 0.75, 0.5, 0.3, 0.15):
-        c = candidate(tol_m * f)
+        c = candidate(tol_m * f, tol_m)
         if c is not None and c[1] <= tol_m:
             return c[2], c[1]
     t = 1.6 * tol_m
