@@ -31,6 +31,7 @@ __all__ = [
     "target_area",
     "measure_coverage",
     "skip_area",
+    "swath_union",
 ]
 
 _GROUP = 16  # polygons intersected with one local cut of a large geometry
@@ -98,6 +99,40 @@ def footprints(segments: Sequence[Segment], spray_radius_m: float) -> np.ndarray
         if isinstance(seg, Arc) and seg.radius_m < spray_radius_m:
             out[i] = footprint(seg, spray_radius_m)
     return out
+
+
+_UNIONS: dict[tuple[float, bytes], BaseGeometry] = {}
+_UNIONS_KEPT = 4096
+
+
+def swath_union(segs: Sequence[Segment], spray_radius_m: float, polys: np.ndarray | None = None) -> BaseGeometry:
+    """The union of the ``footprints`` of ``segs`` (``polys``, when the caller has them).
+
+    Remembered by value: section control, its pass-control skip budget and coverage each want
+    the swath of the same fully sprayed pass, and a union of many arcs' sectors is the slowest
+    overlay of all. Equal segments give identical footprints, so a remembered union is the one
+    that would be built; the oldest are dropped beyond ``_UNIONS_KEPT``.
+    """
+    key = (spray_radius_m, _bits(segs))
+    found = _UNIONS.get(key)
+    if found is None:
+        found = shapely.union_all(footprints(segs, spray_radius_m) if polys is None else polys)
+        if len(_UNIONS) >= _UNIONS_KEPT:
+            del _UNIONS[next(iter(_UNIONS))]
+        _UNIONS[key] = found
+    return found
+
+
+def _bits(segs: Sequence[Segment]) -> bytes:
+    """The segments' numbers to the bit (-0.0 is not 0.0 here: a heading from atan2 tells them
+    apart), each tagged with its kind."""
+    values: list[float] = []
+    for seg in segs:
+        if isinstance(seg, Line):
+            values += (0.0, *seg.start, *seg.end)
+        else:
+            values += (1.0, *seg.center, seg.radius_m, seg.start_angle_rad, seg.sweep_rad)
+    return np.array(values, dtype=float).tobytes()
 
 
 def _annular_sectors(arcs: Sequence[Arc], r: float) -> np.ndarray:
@@ -237,7 +272,14 @@ class _NewCover:
         for i, (k, _) in enumerate(kept):
             self.by_pass.setdefault(k, []).append(i)
         self.order = list(self.by_pass)
-        self.mines = np.array([shapely.union_all(self.polys[self.by_pass[k]]) for k in self.order], dtype=object)
+        segs = [seg for _, seg in kept]
+        self.mines = np.array(
+            [
+                swath_union([segs[i] for i in self.by_pass[k]], spray_radius_m, self.polys[self.by_pass[k]])
+                for k in self.order
+            ],
+            dtype=object,
+        )
         self.tree = shapely.STRtree(self.mines) if len(self.mines) else None
         self.target = LocalClip(target)
 

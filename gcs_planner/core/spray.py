@@ -29,7 +29,7 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from .coverage import LocalClip, areas_within, footprints, skip_area
+from .coverage import LocalClip, areas_within, footprints, skip_area, swath_union
 from .modes import SprayMode
 from .route import Route, RouteSegment
 from .segments import Arc, Segment, bounds, points_along, split_segment
@@ -264,7 +264,7 @@ class _Section:
         runs = self._useful_runs(block, total)
         on_pieces = _pieces_between(block, runs)
         if on_pieces:
-            done = shapely.union_all(footprints(on_pieces, self.r_p))
+            done = swath_union(on_pieces, self.r_p)
             self.done.append(done)
             self.done_bounds.append(done.bounds)
         return runs
