@@ -183,9 +183,23 @@ class LocalClip:
         self._tree = shapely.STRtree(self._holes) if holes else None
         self._shell_bounds = np.array([s.bounds for s in self._shells]).reshape(-1, 4)
         self._plain = geom if not holes and len(parts) == 1 else None
+        self._cut: dict[tuple[float, float, float, float], BaseGeometry] = {}
+
+    @classmethod
+    def pair(cls, a: BaseGeometry, b: BaseGeometry) -> tuple[LocalClip, LocalClip]:
+        """Clips of ``a`` and ``b``: one shared when they are the same geometry (a field with
+        nothing cut out of it is its own target), so that each box is cut once."""
+        ca = cls(a)
+        return ca, ca if b is a else cls(b)
 
     def box(self, xmin: float, ymin: float, xmax: float, ymax: float) -> BaseGeometry:
-        """The part of the geometry inside the box."""
+        """The part of the geometry inside the box (each box cut once)."""
+        key = (xmin, ymin, xmax, ymax)
+        if key not in self._cut:
+            self._cut[key] = self._box(*key)
+        return self._cut[key]
+
+    def _box(self, xmin: float, ymin: float, xmax: float, ymax: float) -> BaseGeometry:
         box = shapely.box(xmin, ymin, xmax, ymax)
         if self._plain is not None:
             return shapely.intersection(self._plain, box)
@@ -324,7 +338,8 @@ def measure_coverage(
     """
     cover = _NewCover(target, pieces, spray_radius_m)
     polys, by_pass, mines, tree = cover.polys, cover.by_pass, cover.mines, cover.tree
-    local_target, local_field = cover.target, LocalClip(field)
+    local_target = cover.target
+    local_field = local_target if field is target else LocalClip(field)
     layers = covered = outside_total = 0.0
     per_pass = []
     for k, mine, t_here, mine_t, prior, again in cover.each():

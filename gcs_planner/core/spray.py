@@ -246,7 +246,7 @@ class _Section:
         control: SprayControl,
         pass_skip: Callable[[], float],
     ) -> None:
-        self.field, self.target = LocalClip(field), LocalClip(target)
+        self.field, self.target = LocalClip.pair(field, target)
         self.r_p, self.control = r_p, control
         self._pass_skip = pass_skip
         self._budget: float | None = None  # skip we may add, m^2
