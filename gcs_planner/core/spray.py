@@ -132,7 +132,8 @@ def apply_spray_control(
             spraying = [(r.pass_index or 0, r.segment) for r in pieces if r.kind == "pass"]
             return skip_area(target, spraying, spray_radius_m)
 
-        section = _Section(field, target, spray_radius_m, control, pass_skip)
+        passes = [r.segment for r in pieces if r.kind == "pass"]
+        section = _Section(field, target, spray_radius_m, control, pass_skip, passes)
     for b0, b1 in blocks:
         total = float(starts[b1] - starts[b0])
         runs = [(0.0, total)] if section is None else section.runs(pieces[b0:b1], total)
@@ -192,10 +193,13 @@ def _pieces_between(block: list[RouteSegment], runs: list[tuple[float, float]]) 
     return out
 
 
-def _edge_steps(segs: list[Segment], n: int, step: float, remaining: BaseGeometry, r_p: float) -> np.ndarray:
+def _edge_steps(
+    segs: list[Segment], n: int, step: float, remaining: BaseGeometry, r_p: float, thin: np.ndarray | None = None
+) -> np.ndarray:
     """Indices of the steps whose (thin) swath may reach beyond ``remaining``: all others lie
-    wholly on it. Found exactly: each line's thin swath less ``remaining``, each part projected
-    onto the line; arcs and the joints between pieces are taken whole."""
+    wholly on it. Found exactly: each line's thin swath (``thin``, one per piece, if built) less
+    ``remaining``, each part projected onto the line; arcs and the joints between pieces are
+    taken whole."""
     lengths = np.array([s.length_m for s in segs])
     offsets = np.concatenate(([0.0], np.cumsum(lengths)[:-1]))
     lo: list[np.ndarray] = []
@@ -207,7 +211,8 @@ def _edge_steps(segs: list[Segment], n: int, step: float, remaining: BaseGeometr
             hi.append(np.array([end]))
     lines = [k for k, seg in enumerate(segs) if not isinstance(seg, Arc) and lengths[k] > 0.0]
     if lines:
-        beyond = shapely.difference(footprints([segs[k] for k in lines], r_p - _THIN_M), remaining)
+        swaths = footprints([segs[k] for k in lines], r_p - _THIN_M) if thin is None else thin[lines]
+        beyond = shapely.difference(swaths, remaining)
         parts, owner = shapely.get_parts(beyond, return_index=True)
         # slivers where a swath edge runs along the field's: nothing the steps' areas would notice
         real = shapely.area(parts) > _SLIVER_M2
@@ -245,9 +250,14 @@ class _Section:
         r_p: float,
         control: SprayControl,
         pass_skip: Callable[[], float],
+        segments: Sequence[Segment] = (),
     ) -> None:
         self.field, self.target = LocalClip.pair(field, target)
         self.r_p, self.control = r_p, control
+        # every pass piece's padded and thin swath, built in bulk up front (the same polygons)
+        self._at = {id(seg): i for i, seg in enumerate(segments)}
+        self._padded = footprints(segments, r_p + 1.0)
+        self._thin = footprints(segments, r_p - _THIN_M)
         self._pass_skip = pass_skip
         self._budget: float | None = None  # skip we may add, m^2
         self.done: list[BaseGeometry] = []  # the swaths sprayed so far, pass by pass
@@ -258,6 +268,13 @@ class _Section:
         if self._budget is None:
             self._budget = self.control.skip_budget * self._pass_skip()
         return self._budget
+
+    def _swaths(self, segs: list[Segment], built: np.ndarray, radius_m: float) -> np.ndarray:
+        """The swaths of ``segs`` (pieces of the route) from ``built``; any other built now."""
+        at = np.array([self._at.get(id(seg), -1) for seg in segs], dtype=int)
+        if (at < 0).any():
+            return footprints(segs, radius_m)
+        return np.asarray(built[at])
 
     def runs(self, block: list[RouteSegment], total: float) -> list[tuple[float, float]]:
         """On-runs (block distances) of one pass; its sprayed swath is remembered for the next."""
@@ -277,12 +294,12 @@ class _Section:
         step = total / n
         # work on the pass's own neighbourhood: intersections with the whole field's geometry are slow
         x0, y0, x1, y1 = bounds(segs)
-        pad = r_p + 1.0
+        pad = r_p + 1.0  # the padding of ``_padded``
         box = (x0 - pad, y0 - pad, x1 + pad, y1 + pad)
         target, field = self.target.box(*box), self.field.box(*box)
         # only neighbouring passes can have sprayed under this one's boom
         # (the pieces' padded swaths each: one of them meets a swath exactly when their union does)
-        reach = footprints(segs, pad)
+        reach = self._swaths(segs, self._padded, pad)
         earlier = [
             g
             for g, (a, b, c, d) in zip(self.done, self.done_bounds)
@@ -293,7 +310,7 @@ class _Section:
         useful = np.full(n, cell)
         waste = np.zeros(n)
         flags = np.ones(n, dtype=bool)
-        idx = _edge_steps(segs, n, step, remaining, r_p)
+        idx = _edge_steps(segs, n, step, remaining, r_p, self._swaths(segs, self._thin, r_p - _THIN_M))
         if len(idx):
             at = np.linspace(0.0, total, 4 * n + 1)
             new, on_target, in_field, full = self._weigh(segs, at, idx, (remaining, target, field))
