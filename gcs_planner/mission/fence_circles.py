@@ -84,6 +84,8 @@ def merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int)
     cover = np.maximum(np.maximum(r[i], r[j]), (d + r[i] + r[j]) / 2.0)
     order = np.lexsort((j, i, cover))
     cover, i, j, dist = cover[order], i[order], j[order], d[order]
+    n_pairs = len(i)
+    il, jl, cl = i.tolist(), j.tolist(), cover.tolist()  # the scan below reads them one by one
     ok = np.zeros(0, dtype=bool)  # clearance of the sorted pairs checked so far
     head = 0
     heap: list[tuple[float, int, int]] = []
@@ -111,14 +113,14 @@ def merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int)
         return out
 
     while len(alive) > budget:
-        while head < len(i) and (int(i[head]) not in alive or int(j[head]) not in alive):
+        while head < n_pairs and (il[head] not in alive or jl[head] not in alive):
             head += 1
-        if head < len(i) and head >= len(ok):
-            ok = np.concatenate([ok, clear_batch(len(ok), min(len(i), head + 4096))])
-        if head < len(i) and not ok[head]:
+        if head < n_pairs and head >= len(ok):
+            ok = np.concatenate([ok, clear_batch(len(ok), min(n_pairs, head + 4096))])
+        if head < n_pairs and not ok[head]:
             head += 1
             continue
-        from_sorted = (float(cover[head]), int(i[head]), int(j[head])) if head < len(i) else None
+        from_sorted = (cl[head], il[head], jl[head]) if head < n_pairs else None
         while heap and (heap[0][1] not in alive or heap[0][2] not in alive):
             heapq.heappop(heap)
         if from_sorted is None and not heap:
