@@ -199,6 +199,20 @@ class LocalClip:
             self._cut[key] = self._box(*key)
         return self._cut[key]
 
+    def boxes(self, bounds: np.ndarray) -> np.ndarray:
+        """``box`` of each row of ``bounds`` (xmin, ymin, xmax, ymax), the plain geometry's cut to
+        all new boxes in one shapely call."""
+        keys = [(a, b, c, d) for a, b, c, d in bounds.tolist()]
+        new = [i for i, key in enumerate(keys) if key not in self._cut]
+        if new and self._plain is not None:
+            cut = shapely.intersection(self._plain, shapely.box(*bounds[new].T))
+            for i, g in zip(new, cut):
+                self._cut[keys[i]] = g
+        out = np.empty(len(keys), dtype=object)
+        for i, key in enumerate(keys):
+            out[i] = self.box(*key)
+        return out
+
     def _box(self, xmin: float, ymin: float, xmax: float, ymax: float) -> BaseGeometry:
         box = shapely.box(xmin, ymin, xmax, ymax)
         if self._plain is not None:
@@ -299,18 +313,34 @@ class _NewCover:
 
     def each(self) -> Iterator[tuple[int, BaseGeometry, BaseGeometry, BaseGeometry, BaseGeometry | None, float]]:
         """Per pass: (pass index, its swath, the target in its box, its swath on the target, the
-        union of the earlier swaths it meets or None, the area of the latter two in common)."""
+        union of the earlier swaths it meets or None, the area of the latter two in common).
+
+        Each overlay runs for every pass in one shapely call (the passes do not depend on each
+        other here), and gives what it gives pass by pass.
+        """
+        mines, n = self.mines, len(self.order)
+        t_here = self.target.boxes(shapely.bounds(mines))
+        mine_t = shapely.intersection(mines, t_here)
+        # the earlier swaths whose boxes meet each one's, then the exact test on those alone
+        earlier: list[list[int]] = [[] for _ in range(n)]
+        if self.tree is not None:
+            src, hit = self.tree.query(mines)
+            keep = hit < src
+            src, hit = src[keep], hit[keep]
+            by = np.lexsort((hit, src))
+            src, hit = src[by], hit[by]
+            meets = shapely.intersects(mines[hit], mines[src])
+            for a, b in zip(src[meets].tolist(), hit[meets].tolist()):
+                earlier[a].append(b)
+        prior = [shapely.union_all(mines[e]) if e else None for e in earlier]
+        met = [j for j in range(n) if earlier[j]]
+        again = np.zeros(n)
+        if met:
+            again[met] = shapely.area(
+                shapely.intersection(mine_t[met], np.array([prior[j] for j in met], dtype=object))
+            )
         for j, k in enumerate(self.order):
-            mine = self.mines[j]
-            t_here = self.target.box(*mine.bounds)
-            mine_t = shapely.intersection(mine, t_here)
-            # the earlier swaths whose boxes meet this one's, then the exact test on those alone
-            near = np.sort(self.tree.query(mine)) if self.tree is not None else np.zeros(0, dtype=int)
-            near = near[near < j]
-            earlier = near[shapely.intersects(self.mines[near], mine)].tolist() if len(near) else []
-            prior = shapely.union_all(self.mines[earlier]) if earlier else None
-            again = shapely.intersection(mine_t, prior).area if prior is not None else 0.0
-            yield k, mine, t_here, mine_t, prior, again
+            yield k, mines[j], t_here[j], mine_t[j], prior[j], float(again[j])
 
 
 def skip_area(target: BaseGeometry, pieces: Sequence[tuple[int, Segment]], spray_radius_m: float) -> float:
@@ -341,21 +371,31 @@ def measure_coverage(
     local_target = cover.target
     local_field = local_target if field is target else LocalClip(field)
     layers = covered = outside_total = 0.0
+    steps = list(cover.each())
+    # the overlays of every pass at once (each gives what it gives pass by pass); sums in flight order
+    swaths = np.array([mine for _, mine, *_ in steps], dtype=object)
+    out_here = shapely.difference(swaths, local_field.boxes(shapely.bounds(swaths)))
+    out_area = shapely.area(out_here)
+    met = [j for j, step in enumerate(steps) if step[4] is not None]
+    out_again = np.zeros(len(steps))
+    if met:
+        priors = np.array([steps[j][4] for j in met], dtype=object)
+        out_again[met] = shapely.area(shapely.intersection(out_here[met], priors))
+    on_target = shapely.area(np.array([step[3] for step in steps], dtype=object))
     per_pass = []
-    for k, mine, t_here, mine_t, prior, again in cover.each():
-        box = mine.bounds
+    for j, (k, _, t_here, _, _, again) in enumerate(steps):
         area_layers = float(areas_within(polys[by_pass[k]], t_here).sum())
-        out_here = shapely.difference(mine, local_field.box(*box))
-        per_pass.append([k, mine_t.area, area_layers - mine_t.area + again, out_here.area])
+        mine_t_area, out = float(on_target[j]), float(out_area[j])
+        per_pass.append((k, mine_t_area, area_layers - mine_t_area + again, out))
         layers += area_layers
-        covered += mine_t.area - again
-        outside_total += out_here.area - (shapely.intersection(out_here, prior).area if prior is not None else 0.0)
+        covered += mine_t_area - again
+        outside_total += out - float(out_again[j])
     total = float(target.area)
-    passes = []
     own = {k: mines[j] for j, k in enumerate(cover.order)}
-    for k, sprayed, ov, out in per_pass:
-        strip_skip = _strip_skip(strips[k], own[k], local_target, mines, tree) if strips and k in strips else 0.0
-        passes.append(PassCoverage(k, sprayed, ov, out, strip_skip))
+    skips = _strip_skips(
+        {k: strips[k] for k, *_ in per_pass if k in strips} if strips else {}, own, local_target, mines, tree
+    )
+    passes = [PassCoverage(k, sprayed, ov, out, skips.get(k, 0.0)) for k, sprayed, ov, out in per_pass]
 
     def pictures() -> tuple[BaseGeometry, BaseGeometry]:
         union = shapely.union_all(mines) if len(mines) else Polygon()
@@ -372,19 +412,32 @@ def measure_coverage(
     )
 
 
-def _strip_skip(
-    strip: BaseGeometry, mine: BaseGeometry, target: LocalClip, swaths: np.ndarray, tree: shapely.STRtree | None
-) -> float:
-    """Area of ``strip`` on the target that none of ``swaths`` covers.
+def _strip_skips(
+    strips: dict[int, BaseGeometry],
+    own: dict[int, BaseGeometry],
+    target: LocalClip,
+    swaths: np.ndarray,
+    tree: shapely.STRtree | None,
+) -> dict[int, float]:
+    """Per pass: the area of its strip (``strips``) on the target that none of ``swaths`` covers.
 
-    The pass's own swath ``mine`` first: what it leaves of the strip is small (detours, ends),
-    often nothing, and only that is tested against the other swaths.
+    The pass's own swath first (``own``; every pass at once): what it leaves of the strip is
+    small (detours, ends), often nothing, and only that is tested against the other swaths.
     """
-    rest = shapely.difference(shapely.intersection(strip, target.box(*strip.bounds)), mine)
-    if rest.is_empty or tree is None:
-        return float(rest.area)
-    near = tree.query(rest, predicate="intersects")
-    return float(rest.difference(shapely.union_all(swaths[near])).area if len(near) else rest.area)
+    if not strips:
+        return {}
+    keys = list(strips)
+    arr = np.array([strips[k] for k in keys], dtype=object)
+    cut = shapely.intersection(arr, target.boxes(shapely.bounds(arr)))
+    rests = shapely.difference(cut, np.array([own[k] for k in keys], dtype=object))
+    out: dict[int, float] = {}
+    for k, rest in zip(keys, rests):
+        if rest.is_empty or tree is None:
+            out[k] = float(rest.area)
+            continue
+        near = tree.query(rest, predicate="intersects")
+        out[k] = float(rest.difference(shapely.union_all(swaths[near])).area if len(near) else rest.area)
+    return out
 
 
 def _multi_covered(polys: list[BaseGeometry]) -> BaseGeometry:
