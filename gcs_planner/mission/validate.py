@@ -64,8 +64,9 @@ def validate_bundle(bundle: MissionBundle, checks: Checks) -> list[Finding]:
     for items in (bundle.mission, bundle.fence, bundle.rally):
         out += _commands_and_frames(items, p)
         out += _positions(items, checks)
-    out += _legs(bundle, checks)
-    out += _speeds_and_turns(bundle, checks)
+    flown = _flight_points(bundle, checks.frame)  # one projection for both checks
+    out += _legs(bundle, checks, flown)
+    out += _speeds_and_turns(bundle, checks, flown)
     out += _spray_balance(bundle.mission, checks)
     out += _jumps(bundle.mission)
     return out
@@ -189,10 +190,12 @@ def _leg_lines(pts: list[tuple[MissionItem, tuple[float, float], float]]) -> np.
     return legs
 
 
-def _legs(b: MissionBundle, checks: Checks) -> list[Finding]:
+def _legs(
+    b: MissionBundle, checks: Checks, flown: list[tuple[MissionItem, tuple[float, float], float]] | None = None
+) -> list[Finding]:
     """Legs against the zones, hole polygons and inclusion fence: all legs in bulk, an STRtree
     of the legs picking the few each zone or polygon can reach."""
-    pts = _flight_points(b, checks.frame)
+    pts = _flight_points(b, checks.frame) if flown is None else flown
     if len(pts) < 2:
         return []
     legs = _leg_lines(pts)
@@ -261,7 +264,9 @@ def _implied_radii(pts: list[tuple[float, float]]) -> list[float]:
     return radii
 
 
-def _speeds_and_turns(b: MissionBundle, checks: Checks) -> list[Finding]:
+def _speeds_and_turns(
+    b: MissionBundle, checks: Checks, flown: list[tuple[MissionItem, tuple[float, float], float]] | None = None
+) -> list[Finding]:
     out: list[Finding] = []
     lim = checks.limits
     speed_at: dict[int, float] = {}
@@ -280,7 +285,8 @@ def _speeds_and_turns(b: MissionBundle, checks: Checks) -> list[Finding]:
         speed_at[it.seq] = speed
     if lim is None:
         return out
-    pts = [p for p in _flight_points(b, checks.frame)[1:] if p[0].command == Cmd.NAV_WAYPOINT]
+    flown = _flight_points(b, checks.frame) if flown is None else flown
+    pts = [p for p in flown[1:] if p[0].command == Cmd.NAV_WAYPOINT]
     # points a few cm apart are one corner: degE7 rounding would bend their tiny legs
     kept = [pts[0]] if pts else []
     for p in pts[1:]:
