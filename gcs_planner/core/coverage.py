@@ -31,10 +31,10 @@ __all__ = [
     "target_area",
     "measure_coverage",
     "skip_area",
-    "swath_union",
 ]
 
 _GROUP = 16  # polygons intersected with one local cut of a large geometry
+_CHUNK = 16  # passes whose coverage overlays run in one shapely call
 _ARC_STEP_RAD = 0.005  # arc boundaries of swaths: within r (1 - cos 0.0025), a few micrometres
 
 
@@ -101,40 +101,6 @@ def footprints(segments: Sequence[Segment], spray_radius_m: float) -> np.ndarray
     return out
 
 
-_UNIONS: dict[tuple[float, bytes], BaseGeometry] = {}
-_UNIONS_KEPT = 4096
-
-
-def swath_union(segs: Sequence[Segment], spray_radius_m: float, polys: np.ndarray | None = None) -> BaseGeometry:
-    """The union of the ``footprints`` of ``segs`` (``polys``, when the caller has them).
-
-    Remembered by value: section control, its pass-control skip budget and coverage each want
-    the swath of the same fully sprayed pass, and a union of many arcs' sectors is the slowest
-    overlay of all. Equal segments give identical footprints, so a remembered union is the one
-    that would be built; the oldest are dropped beyond ``_UNIONS_KEPT``.
-    """
-    key = (spray_radius_m, _bits(segs))
-    found = _UNIONS.get(key)
-    if found is None:
-        found = shapely.union_all(footprints(segs, spray_radius_m) if polys is None else polys)
-        if len(_UNIONS) >= _UNIONS_KEPT:
-            del _UNIONS[next(iter(_UNIONS))]
-        _UNIONS[key] = found
-    return found
-
-
-def _bits(segs: Sequence[Segment]) -> bytes:
-    """The segments' numbers to the bit (-0.0 is not 0.0 here: a heading from atan2 tells them
-    apart), each tagged with its kind."""
-    values: list[float] = []
-    for seg in segs:
-        if isinstance(seg, Line):
-            values += (0.0, *seg.start, *seg.end)
-        else:
-            values += (1.0, *seg.center, seg.radius_m, seg.start_angle_rad, seg.sweep_rad)
-    return np.array(values, dtype=float).tobytes()
-
-
 def _annular_sectors(arcs: Sequence[Arc], r: float) -> np.ndarray:
     """``footprint`` of arcs at least ``r`` in radius, built in bulk: the same vertices, to the bit
     (an arc of radius r: the sector, its inner ring the centre alone)."""
@@ -183,7 +149,7 @@ class LocalClip:
         self._tree = shapely.STRtree(self._holes) if holes else None
         self._shell_bounds = np.array([s.bounds for s in self._shells]).reshape(-1, 4)
         self._plain = geom if not holes and len(parts) == 1 else None
-        self._cut: dict[tuple[float, float, float, float], BaseGeometry] = {}
+        self._last: tuple[tuple[float, float, float, float], BaseGeometry] | None = None
 
     @classmethod
     def pair(cls, a: BaseGeometry, b: BaseGeometry) -> tuple[LocalClip, LocalClip]:
@@ -193,24 +159,20 @@ class LocalClip:
         return ca, ca if b is a else cls(b)
 
     def box(self, xmin: float, ymin: float, xmax: float, ymax: float) -> BaseGeometry:
-        """The part of the geometry inside the box (each box cut once)."""
+        """The part of the geometry inside the box (the same box asked again: the same cut)."""
         key = (xmin, ymin, xmax, ymax)
-        if key not in self._cut:
-            self._cut[key] = self._box(*key)
-        return self._cut[key]
+        if self._last is None or self._last[0] != key:
+            self._last = (key, self._box(*key))
+        return self._last[1]
 
     def boxes(self, bounds: np.ndarray) -> np.ndarray:
         """``box`` of each row of ``bounds`` (xmin, ymin, xmax, ymax), the plain geometry's cut to
-        all new boxes in one shapely call."""
-        keys = [(a, b, c, d) for a, b, c, d in bounds.tolist()]
-        new = [i for i, key in enumerate(keys) if key not in self._cut]
-        if new and self._plain is not None:
-            cut = shapely.intersection(self._plain, shapely.box(*bounds[new].T))
-            for i, g in zip(new, cut):
-                self._cut[keys[i]] = g
-        out = np.empty(len(keys), dtype=object)
-        for i, key in enumerate(keys):
-            out[i] = self.box(*key)
+        all boxes in one shapely call."""
+        if self._plain is not None:
+            return np.asarray(shapely.intersection(self._plain, shapely.box(*np.asarray(bounds).reshape(-1, 4).T)))
+        out = np.empty(len(bounds), dtype=object)
+        for i, (a, b, c, d) in enumerate(bounds.tolist()):
+            out[i] = self._box(a, b, c, d)
         return out
 
     def _box(self, xmin: float, ymin: float, xmax: float, ymax: float) -> BaseGeometry:
@@ -286,6 +248,11 @@ def areas_within(polys: np.ndarray, geom: BaseGeometry, inner: np.ndarray | None
     return out
 
 
+# (pass index, its swath, the target in its box, its swath on the target, the earlier swaths it
+# meets or None, the area of the latter two in common)
+_Step = tuple[int, BaseGeometry, BaseGeometry, BaseGeometry, BaseGeometry | None, float]
+
+
 class _NewCover:
     """The spraying pieces pass by pass in flight order, and what each pass newly covers.
 
@@ -300,47 +267,46 @@ class _NewCover:
         for i, (k, _) in enumerate(kept):
             self.by_pass.setdefault(k, []).append(i)
         self.order = list(self.by_pass)
-        segs = [seg for _, seg in kept]
-        self.mines = np.array(
-            [
-                swath_union([segs[i] for i in self.by_pass[k]], spray_radius_m, self.polys[self.by_pass[k]])
-                for k in self.order
-            ],
-            dtype=object,
-        )
+        self.mines = np.array([shapely.union_all(self.polys[self.by_pass[k]]) for k in self.order], dtype=object)
         self.tree = shapely.STRtree(self.mines) if len(self.mines) else None
         self.target = LocalClip(target)
 
-    def each(self) -> Iterator[tuple[int, BaseGeometry, BaseGeometry, BaseGeometry, BaseGeometry | None, float]]:
+    def each(self) -> Iterator[_Step]:
         """Per pass: (pass index, its swath, the target in its box, its swath on the target, the
-        union of the earlier swaths it meets or None, the area of the latter two in common).
+        union of the earlier swaths it meets or None, the area of the latter two in common)."""
+        for chunk in self.chunks():
+            yield from chunk
 
-        Each overlay runs for every pass in one shapely call (the passes do not depend on each
-        other here), and gives what it gives pass by pass.
-        """
-        mines, n = self.mines, len(self.order)
-        t_here = self.target.boxes(shapely.bounds(mines))
-        mine_t = shapely.intersection(mines, t_here)
-        # the earlier swaths whose boxes meet each one's, then the exact test on those alone
-        earlier: list[list[int]] = [[] for _ in range(n)]
-        if self.tree is not None:
-            src, hit = self.tree.query(mines)
-            keep = hit < src
-            src, hit = src[keep], hit[keep]
-            by = np.lexsort((hit, src))
-            src, hit = src[by], hit[by]
-            meets = shapely.intersects(mines[hit], mines[src])
-            for a, b in zip(src[meets].tolist(), hit[meets].tolist()):
-                earlier[a].append(b)
-        prior = [shapely.union_all(mines[e]) if e else None for e in earlier]
-        met = [j for j in range(n) if earlier[j]]
-        again = np.zeros(n)
-        if met:
-            again[met] = shapely.area(
-                shapely.intersection(mine_t[met], np.array([prior[j] for j in met], dtype=object))
-            )
-        for j, k in enumerate(self.order):
-            yield k, mines[j], t_here[j], mine_t[j], prior[j], float(again[j])
+    def chunks(self) -> Iterator[list[_Step]]:
+        """``each``, ``_CHUNK`` passes at a time: each overlay runs for all of them in one shapely
+        call (the passes do not depend on each other here) and gives what it gives pass by pass;
+        the chunks keep only a few passes' pieces of geometry alive at once."""
+        mines = self.mines
+        for lo in range(0, len(self.order), _CHUNK):
+            hi = min(lo + _CHUNK, len(self.order))
+            here = mines[lo:hi]
+            t_here = self.target.boxes(shapely.bounds(here))
+            mine_t = shapely.intersection(here, t_here)
+            # the earlier swaths whose boxes meet each one's, then the exact test on those alone
+            earlier: list[list[int]] = [[] for _ in range(hi - lo)]
+            if self.tree is not None:
+                src, hit = self.tree.query(here)
+                keep = hit < src + lo
+                src, hit = src[keep], hit[keep]
+                by = np.lexsort((hit, src))
+                src, hit = src[by], hit[by]
+                meets = shapely.intersects(mines[hit], here[src])
+                for a, b in zip(src[meets].tolist(), hit[meets].tolist()):
+                    earlier[a].append(b)
+            prior = [shapely.union_all(mines[e]) if e else None for e in earlier]
+            met = [j for j, e in enumerate(earlier) if e]
+            again = np.zeros(hi - lo)
+            if met:
+                priors = np.array([prior[j] for j in met], dtype=object)
+                again[met] = shapely.area(shapely.intersection(mine_t[met], priors))
+            yield [
+                (self.order[lo + j], here[j], t_here[j], mine_t[j], prior[j], float(again[j])) for j in range(hi - lo)
+            ]
 
 
 def skip_area(target: BaseGeometry, pieces: Sequence[tuple[int, Segment]], spray_radius_m: float) -> float:
@@ -371,25 +337,30 @@ def measure_coverage(
     local_target = cover.target
     local_field = local_target if field is target else LocalClip(field)
     layers = covered = outside_total = 0.0
-    steps = list(cover.each())
-    # the overlays of every pass at once (each gives what it gives pass by pass); sums in flight order
-    swaths = np.array([mine for _, mine, *_ in steps], dtype=object)
-    out_here = shapely.difference(swaths, local_field.boxes(shapely.bounds(swaths)))
-    out_area = shapely.area(out_here)
-    met = [j for j, step in enumerate(steps) if step[4] is not None]
-    out_again = np.zeros(len(steps))
-    if met:
-        priors = np.array([steps[j][4] for j in met], dtype=object)
-        out_again[met] = shapely.area(shapely.intersection(out_here[met], priors))
-    on_target = shapely.area(np.array([step[3] for step in steps], dtype=object))
     per_pass = []
-    for j, (k, _, t_here, _, _, again) in enumerate(steps):
-        area_layers = float(areas_within(polys[by_pass[k]], t_here).sum())
-        mine_t_area, out = float(on_target[j]), float(out_area[j])
-        per_pass.append((k, mine_t_area, area_layers - mine_t_area + again, out))
-        layers += area_layers
-        covered += mine_t_area - again
-        outside_total += out - float(out_again[j])
+    for steps in cover.chunks():
+        # the overlays of a chunk of passes at once (each gives what it gives pass by pass); sums in flight order
+        swaths = np.array([mine for _, mine, *_ in steps], dtype=object)
+        f_here = (
+            np.array([step[2] for step in steps], dtype=object)
+            if local_field is local_target
+            else local_field.boxes(shapely.bounds(swaths))
+        )
+        out_here = shapely.difference(swaths, f_here)
+        out_area = shapely.area(out_here)
+        met = [j for j, step in enumerate(steps) if step[4] is not None]
+        out_again = np.zeros(len(steps))
+        if met:
+            priors = np.array([steps[j][4] for j in met], dtype=object)
+            out_again[met] = shapely.area(shapely.intersection(out_here[met], priors))
+        on_target = shapely.area(np.array([step[3] for step in steps], dtype=object))
+        for j, (k, _, t_here, _, _, again) in enumerate(steps):
+            area_layers = float(areas_within(polys[by_pass[k]], t_here).sum())
+            mine_t_area, out = float(on_target[j]), float(out_area[j])
+            per_pass.append((k, mine_t_area, area_layers - mine_t_area + again, out))
+            layers += area_layers
+            covered += mine_t_area - again
+            outside_total += out - float(out_again[j])
     total = float(target.area)
     own = {k: mines[j] for j, k in enumerate(cover.order)}
     skips = _strip_skips(
@@ -421,22 +392,24 @@ def _strip_skips(
 ) -> dict[int, float]:
     """Per pass: the area of its strip (``strips``) on the target that none of ``swaths`` covers.
 
-    The pass's own swath first (``own``; every pass at once): what it leaves of the strip is
+    The pass's own swath first (``own``; ``_CHUNK`` passes at once): what it leaves of the strip is
     small (detours, ends), often nothing, and only that is tested against the other swaths.
     """
     if not strips:
         return {}
-    keys = list(strips)
-    arr = np.array([strips[k] for k in keys], dtype=object)
-    cut = shapely.intersection(arr, target.boxes(shapely.bounds(arr)))
-    rests = shapely.difference(cut, np.array([own[k] for k in keys], dtype=object))
+    every = list(strips)
     out: dict[int, float] = {}
-    for k, rest in zip(keys, rests):
-        if rest.is_empty or tree is None:
-            out[k] = float(rest.area)
-            continue
-        near = tree.query(rest, predicate="intersects")
-        out[k] = float(rest.difference(shapely.union_all(swaths[near])).area if len(near) else rest.area)
+    for lo in range(0, len(every), _CHUNK):
+        keys = every[lo : lo + _CHUNK]
+        arr = np.array([strips[k] for k in keys], dtype=object)
+        cut = shapely.intersection(arr, target.boxes(shapely.bounds(arr)))
+        rests = shapely.difference(cut, np.array([own[k] for k in keys], dtype=object))
+        for k, rest in zip(keys, rests):
+            if rest.is_empty or tree is None:
+                out[k] = float(rest.area)
+                continue
+            near = tree.query(rest, predicate="intersects")
+            out[k] = float(rest.difference(shapely.union_all(swaths[near])).area if len(near) else rest.area)
     return out
 
 

@@ -29,10 +29,10 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from .coverage import LocalClip, areas_within, footprints, skip_area, swath_union
+from .coverage import LocalClip, areas_within, footprints, skip_area
 from .modes import SprayMode
 from .route import Route, RouteSegment
-from .segments import Arc, Segment, bounds, points_along, split_segment
+from .segments import Arc, Line, Segment, bounds, points_along, split_segment
 from .step_areas import piece_parts, swath_step_areas
 
 __all__ = ["SprayControl", "apply_spray_control", "stamp_pump"]
@@ -254,10 +254,12 @@ class _Section:
     ) -> None:
         self.field, self.target = LocalClip.pair(field, target)
         self.r_p, self.control = r_p, control
-        # every pass piece's padded and thin swath, built in bulk up front (the same polygons)
-        self._at = {id(seg): i for i, seg in enumerate(segments)}
-        self._padded = footprints(segments, r_p + 1.0)
-        self._thin = footprints(segments, r_p - _THIN_M)
+        # every straight pass piece's padded and thin swath, built in bulk up front (the same
+        # polygons; the arcs' sectors, thousands of vertices each, are built pass by pass)
+        lines = [seg for seg in segments if isinstance(seg, Line)]
+        self._at = {id(seg): i for i, seg in enumerate(lines)}
+        self._padded = footprints(lines, r_p + 1.0)
+        self._thin = footprints(lines, r_p - _THIN_M)
         self._pass_skip = pass_skip
         self._budget: float | None = None  # skip we may add, m^2
         self.done: list[BaseGeometry] = []  # the swaths sprayed so far, pass by pass
@@ -270,18 +272,22 @@ class _Section:
         return self._budget
 
     def _swaths(self, segs: list[Segment], built: np.ndarray, radius_m: float) -> np.ndarray:
-        """The swaths of ``segs`` (pieces of the route) from ``built``; any other built now."""
+        """The swaths of ``segs`` (pieces of the route) from ``built``; the others built now."""
         at = np.array([self._at.get(id(seg), -1) for seg in segs], dtype=int)
-        if (at < 0).any():
-            return footprints(segs, radius_m)
-        return np.asarray(built[at])
+        out = np.empty(len(segs), dtype=object)
+        have = at >= 0
+        out[have] = built[at[have]]
+        new = np.flatnonzero(~have)
+        if len(new):
+            out[new] = footprints([segs[i] for i in new], radius_m)
+        return out
 
     def runs(self, block: list[RouteSegment], total: float) -> list[tuple[float, float]]:
         """On-runs (block distances) of one pass; its sprayed swath is remembered for the next."""
         runs = self._useful_runs(block, total)
         on_pieces = _pieces_between(block, runs)
         if on_pieces:
-            done = swath_union(on_pieces, self.r_p)
+            done = shapely.union_all(footprints(on_pieces, self.r_p))
             self.done.append(done)
             self.done_bounds.append(done.bounds)
         return runs
