@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -236,7 +237,7 @@ def _route(
         router.clear,
         spacing_m=problem.pass_spacing_m,
     )
-    p = plan(problem, method, search, passes, cache)
+    p = shared.plan(passes, lambda: plan(problem, method, search, passes, cache))
     _, normal = pass_axes(problem.pass_angle_rad)
     v = limits.speed_m_s
     out: list[RouteSegment] = []
@@ -525,6 +526,16 @@ class _Shared:
         self.router = _Router(problem, rz)
         self._turns: dict[tuple[_Pose, _Pose, float], tuple[list[Segment], bool]] = {}
         self._home: dict[tuple[_Pose, tuple[float, float]], list[Segment] | _DoesNotFit] = {}
+        self._plans: dict[str, Plan] = {}
+
+    def plan(self, passes: list[Pass], make: Callable[[], Plan]) -> Plan:
+        """The plan of ``passes`` in this order (``make`` plans it): strategies that fly the passes
+        in the same order and directions (slow-down and bulb, often) share one plan. Keyed by the
+        passes' repr, which tells -0.0 from 0.0."""
+        key = repr(passes)
+        if key not in self._plans:
+            self._plans[key] = make()
+        return self._plans[key]
 
     def turn(self, a: _Pose, b: _Pose, radius_m: float, what: str) -> tuple[list[Segment], bool]:
         """The turn from pose ``a`` to ``b`` at ``radius_m``, and whether it is the direct Dubins
