@@ -271,14 +271,15 @@ class _Section:
             self._budget = self.control.skip_budget * self._pass_skip()
         return self._budget
 
-    def _swaths(self, segs: list[Segment], built: np.ndarray, radius_m: float) -> np.ndarray:
-        """The swaths of ``segs`` (pieces of the route) from ``built``; the others built now."""
+    def _swaths(self, segs: list[Segment], built: np.ndarray, radius_m: float, arcs: bool = True) -> np.ndarray:
+        """The swaths of ``segs`` (pieces of the route) from ``built``; the others built now (the
+        arcs' only with ``arcs``, else None)."""
         at = np.array([self._at.get(id(seg), -1) for seg in segs], dtype=int)
         out = np.empty(len(segs), dtype=object)
         have = at >= 0
         out[have] = built[at[have]]
-        new = np.flatnonzero(~have)
-        if len(new):
+        new = [int(i) for i in np.flatnonzero(~have) if arcs or isinstance(segs[i], Line)]
+        if new:
             out[new] = footprints([segs[i] for i in new], radius_m)
         return out
 
@@ -316,7 +317,7 @@ class _Section:
         useful = np.full(n, cell)
         waste = np.zeros(n)
         flags = np.ones(n, dtype=bool)
-        idx = _edge_steps(segs, n, step, remaining, r_p, self._swaths(segs, self._thin, r_p - _THIN_M))
+        idx = _edge_steps(segs, n, step, remaining, r_p, self._swaths(segs, self._thin, r_p - _THIN_M, arcs=False))
         if len(idx):
             at = np.linspace(0.0, total, 4 * n + 1)
             new, on_target, in_field, full = self._weigh(segs, at, idx, (remaining, target, field))
