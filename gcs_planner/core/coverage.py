@@ -34,6 +34,7 @@ __all__ = [
 ]
 
 _GROUP = 16  # polygons intersected with one local cut of a large geometry
+_CHUNK = 16  # passes whose coverage overlays run in one shapely call
 _ARC_STEP_RAD = 0.005  # arc boundaries of swaths: within r (1 - cos 0.0025), a few micrometres
 
 
@@ -148,9 +149,33 @@ class LocalClip:
         self._tree = shapely.STRtree(self._holes) if holes else None
         self._shell_bounds = np.array([s.bounds for s in self._shells]).reshape(-1, 4)
         self._plain = geom if not holes and len(parts) == 1 else None
+        self._last: tuple[tuple[float, float, float, float], BaseGeometry] | None = None
+
+    @classmethod
+    def pair(cls, a: BaseGeometry, b: BaseGeometry) -> tuple[LocalClip, LocalClip]:
+        """Clips of ``a`` and ``b``: one shared when they are the same geometry (a field with
+        nothing cut out of it is its own target), so that each box is cut once."""
+        ca = cls(a)
+        return ca, ca if b is a else cls(b)
 
     def box(self, xmin: float, ymin: float, xmax: float, ymax: float) -> BaseGeometry:
-        """The part of the geometry inside the box."""
+        """The part of the geometry inside the box (the same box asked again: the same cut)."""
+        key = (xmin, ymin, xmax, ymax)
+        if self._last is None or self._last[0] != key:
+            self._last = (key, self._box(*key))
+        return self._last[1]
+
+    def boxes(self, bounds: np.ndarray) -> np.ndarray:
+        """``box`` of each row of ``bounds`` (xmin, ymin, xmax, ymax), the plain geometry's cut to
+        all boxes in one shapely call."""
+        if self._plain is not None:
+            return np.asarray(shapely.intersection(self._plain, shapely.box(*np.asarray(bounds).reshape(-1, 4).T)))
+        out = np.empty(len(bounds), dtype=object)
+        for i, (a, b, c, d) in enumerate(bounds.tolist()):
+            out[i] = self._box(a, b, c, d)
+        return out
+
+    def _box(self, xmin: float, ymin: float, xmax: float, ymax: float) -> BaseGeometry:
         box = shapely.box(xmin, ymin, xmax, ymax)
         if self._plain is not None:
             return shapely.intersection(self._plain, box)
@@ -223,6 +248,11 @@ def areas_within(polys: np.ndarray, geom: BaseGeometry, inner: np.ndarray | None
     return out
 
 
+# (pass index, its swath, the target in its box, its swath on the target, the earlier swaths it
+# meets or None, the area of the latter two in common)
+_Step = tuple[int, BaseGeometry, BaseGeometry, BaseGeometry, BaseGeometry | None, float]
+
+
 class _NewCover:
     """The spraying pieces pass by pass in flight order, and what each pass newly covers.
 
@@ -241,20 +271,42 @@ class _NewCover:
         self.tree = shapely.STRtree(self.mines) if len(self.mines) else None
         self.target = LocalClip(target)
 
-    def each(self) -> Iterator[tuple[int, BaseGeometry, BaseGeometry, BaseGeometry, BaseGeometry | None, float]]:
+    def each(self) -> Iterator[_Step]:
         """Per pass: (pass index, its swath, the target in its box, its swath on the target, the
         union of the earlier swaths it meets or None, the area of the latter two in common)."""
-        for j, k in enumerate(self.order):
-            mine = self.mines[j]
-            t_here = self.target.box(*mine.bounds)
-            mine_t = shapely.intersection(mine, t_here)
-            # the earlier swaths whose boxes meet this one's, then the exact test on those alone
-            near = np.sort(self.tree.query(mine)) if self.tree is not None else np.zeros(0, dtype=int)
-            near = near[near < j]
-            earlier = near[shapely.intersects(self.mines[near], mine)].tolist() if len(near) else []
-            prior = shapely.union_all(self.mines[earlier]) if earlier else None
-            again = shapely.intersection(mine_t, prior).area if prior is not None else 0.0
-            yield k, mine, t_here, mine_t, prior, again
+        for chunk in self.chunks():
+            yield from chunk
+
+    def chunks(self) -> Iterator[list[_Step]]:
+        """``each``, ``_CHUNK`` passes at a time: each overlay runs for all of them in one shapely
+        call (the passes do not depend on each other here) and gives what it gives pass by pass;
+        the chunks keep only a few passes' pieces of geometry alive at once."""
+        mines = self.mines
+        for lo in range(0, len(self.order), _CHUNK):
+            hi = min(lo + _CHUNK, len(self.order))
+            here = mines[lo:hi]
+            t_here = self.target.boxes(shapely.bounds(here))
+            mine_t = shapely.intersection(here, t_here)
+            # the earlier swaths whose boxes meet each one's, then the exact test on those alone
+            earlier: list[list[int]] = [[] for _ in range(hi - lo)]
+            if self.tree is not None:
+                src, hit = self.tree.query(here)
+                keep = hit < src + lo
+                src, hit = src[keep], hit[keep]
+                by = np.lexsort((hit, src))
+                src, hit = src[by], hit[by]
+                meets = shapely.intersects(mines[hit], here[src])
+                for a, b in zip(src[meets].tolist(), hit[meets].tolist()):
+                    earlier[a].append(b)
+            prior = [shapely.union_all(mines[e]) if e else None for e in earlier]
+            met = [j for j, e in enumerate(earlier) if e]
+            again = np.zeros(hi - lo)
+            if met:
+                priors = np.array([prior[j] for j in met], dtype=object)
+                again[met] = shapely.area(shapely.intersection(mine_t[met], priors))
+            yield [
+                (self.order[lo + j], here[j], t_here[j], mine_t[j], prior[j], float(again[j])) for j in range(hi - lo)
+            ]
 
 
 def skip_area(target: BaseGeometry, pieces: Sequence[tuple[int, Segment]], spray_radius_m: float) -> float:
@@ -282,23 +334,39 @@ def measure_coverage(
     """
     cover = _NewCover(target, pieces, spray_radius_m)
     polys, by_pass, mines, tree = cover.polys, cover.by_pass, cover.mines, cover.tree
-    local_target, local_field = cover.target, LocalClip(field)
+    local_target = cover.target
+    local_field = local_target if field is target else LocalClip(field)
     layers = covered = outside_total = 0.0
     per_pass = []
-    for k, mine, t_here, mine_t, prior, again in cover.each():
-        box = mine.bounds
-        area_layers = float(areas_within(polys[by_pass[k]], t_here).sum())
-        out_here = shapely.difference(mine, local_field.box(*box))
-        per_pass.append([k, mine_t.area, area_layers - mine_t.area + again, out_here.area])
-        layers += area_layers
-        covered += mine_t.area - again
-        outside_total += out_here.area - (shapely.intersection(out_here, prior).area if prior is not None else 0.0)
+    for steps in cover.chunks():
+        # the overlays of a chunk of passes at once (each gives what it gives pass by pass); sums in flight order
+        swaths = np.array([mine for _, mine, *_ in steps], dtype=object)
+        f_here = (
+            np.array([step[2] for step in steps], dtype=object)
+            if local_field is local_target
+            else local_field.boxes(shapely.bounds(swaths))
+        )
+        out_here = shapely.difference(swaths, f_here)
+        out_area = shapely.area(out_here)
+        met = [j for j, step in enumerate(steps) if step[4] is not None]
+        out_again = np.zeros(len(steps))
+        if met:
+            priors = np.array([steps[j][4] for j in met], dtype=object)
+            out_again[met] = shapely.area(shapely.intersection(out_here[met], priors))
+        on_target = shapely.area(np.array([step[3] for step in steps], dtype=object))
+        for j, (k, _, t_here, _, _, again) in enumerate(steps):
+            area_layers = float(areas_within(polys[by_pass[k]], t_here).sum())
+            mine_t_area, out = float(on_target[j]), float(out_area[j])
+            per_pass.append((k, mine_t_area, area_layers - mine_t_area + again, out))
+            layers += area_layers
+            covered += mine_t_area - again
+            outside_total += out - float(out_again[j])
     total = float(target.area)
-    passes = []
     own = {k: mines[j] for j, k in enumerate(cover.order)}
-    for k, sprayed, ov, out in per_pass:
-        strip_skip = _strip_skip(strips[k], own[k], local_target, mines, tree) if strips and k in strips else 0.0
-        passes.append(PassCoverage(k, sprayed, ov, out, strip_skip))
+    skips = _strip_skips(
+        {k: strips[k] for k, *_ in per_pass if k in strips} if strips else {}, own, local_target, mines, tree
+    )
+    passes = [PassCoverage(k, sprayed, ov, out, skips.get(k, 0.0)) for k, sprayed, ov, out in per_pass]
 
     def pictures() -> tuple[BaseGeometry, BaseGeometry]:
         union = shapely.union_all(mines) if len(mines) else Polygon()
@@ -315,19 +383,34 @@ def measure_coverage(
     )
 
 
-def _strip_skip(
-    strip: BaseGeometry, mine: BaseGeometry, target: LocalClip, swaths: np.ndarray, tree: shapely.STRtree | None
-) -> float:
-    """Area of ``strip`` on the target that none of ``swaths`` covers.
+def _strip_skips(
+    strips: dict[int, BaseGeometry],
+    own: dict[int, BaseGeometry],
+    target: LocalClip,
+    swaths: np.ndarray,
+    tree: shapely.STRtree | None,
+) -> dict[int, float]:
+    """Per pass: the area of its strip (``strips``) on the target that none of ``swaths`` covers.
 
-    The pass's own swath ``mine`` first: what it leaves of the strip is small (detours, ends),
-    often nothing, and only that is tested against the other swaths.
+    The pass's own swath first (``own``; ``_CHUNK`` passes at once): what it leaves of the strip is
+    small (detours, ends), often nothing, and only that is tested against the other swaths.
     """
-    rest = shapely.difference(shapely.intersection(strip, target.box(*strip.bounds)), mine)
-    if rest.is_empty or tree is None:
-        return float(rest.area)
-    near = tree.query(rest, predicate="intersects")
-    return float(rest.difference(shapely.union_all(swaths[near])).area if len(near) else rest.area)
+    if not strips:
+        return {}
+    every = list(strips)
+    out: dict[int, float] = {}
+    for lo in range(0, len(every), _CHUNK):
+        keys = every[lo : lo + _CHUNK]
+        arr = np.array([strips[k] for k in keys], dtype=object)
+        cut = shapely.intersection(arr, target.boxes(shapely.bounds(arr)))
+        rests = shapely.difference(cut, np.array([own[k] for k in keys], dtype=object))
+        for k, rest in zip(keys, rests):
+            if rest.is_empty or tree is None:
+                out[k] = float(rest.area)
+                continue
+            near = tree.query(rest, predicate="intersects")
+            out[k] = float(rest.difference(shapely.union_all(swaths[near])).area if len(near) else rest.area)
+    return out
 
 
 def _multi_covered(polys: list[BaseGeometry]) -> BaseGeometry:
