@@ -69,7 +69,7 @@ def paper_home() -> str:
 
 @pytest.fixture
 def sim():
-    s = SimProcess("--speedup", "50", "--home", paper_home(), "--speed", "4", "--lateral-accel", "8")
+    s = SimProcess("--speedup", "200", "--home", paper_home(), "--speed", "4", "--lateral-accel", "8")
     yield s
     s.close()
 
@@ -104,7 +104,7 @@ def test_fly_refuses_a_mission_planned_elsewhere():
 
 
 def test_fly_with_the_built_in_simulator_reports_the_flight():
-    r = gcs("fly", PAPER, "--port", "sim", "--json", "--speedup", "50")
+    r = gcs("fly", PAPER, "--port", "sim", "--json", "--speedup", "200")
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
     assert s["verified"] and 200 < s["flown_length_m"] < 240  # the route is 216.5 m
@@ -115,7 +115,7 @@ def test_fly_flies_every_sortie_of_a_split_job_in_turn(tmp_path):
     job = tmp_path / "job.toml"
     text = (ROOT / "missions" / "paper_sec4_flight.toml").read_text()
     job.write_text(text.replace("[vehicle]\n", "[vehicle]\ntank_l = 0.3\n", 1) + "\n[spray]\nrate_l_ha = 10\n")
-    r = gcs("fly", str(job), "--port", "sim", "--json", "--speedup", "50")
+    r = gcs("fly", str(job), "--port", "sim", "--json", "--speedup", "200")
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
     assert s["verified"] and s["flown"] == ["sortie_01", "sortie_02"]
@@ -142,7 +142,7 @@ def test_exit_codes_bad_input_and_no_vehicle(tmp_path):
 
 
 def test_capacity_exceeded_exits_1_and_keeps_the_previous_mission(tmp_path):
-    small = SimProcess("--capacity", "150", "--speedup", "50")
+    small = SimProcess("--capacity", "150", "--speedup", "200")
     try:
         assert gcs("upload", PAPER, "--port", small.url).returncode == 0
         big = gcs("upload", str(ROOT / "missions" / "l_shaped.toml"), "--port", small.url)
