@@ -46,7 +46,10 @@ def planned_flights(spec: MissionSpec) -> tuple[list[tuple[str, MissionBundle, f
         raise InputError(spec.source, "[mission] origin", "missing (needed to build the mission items)")
     job = stages.sorties(planned.route)
     if job is None:
-        return [("mission", planned.bundle, planned.route.flight_time_s)], False, planned
+        from ..core.pace import route_pace
+
+        flown_s = route_pace(list(planned.route.segments), spec.pace_limits())[0].flight_time_s
+        return [("mission", planned.bundle, flown_s)], False, planned
     flights = [(m.name, m.bundle, m.sortie.flight_time_s) for m in stages.sortie_missions(job) if m.bundle is not None]
     return flights, True, planned
 
