@@ -31,6 +31,7 @@ class ProgressOutput:
         self.stream, self.mode, self.every_s = stream, mode, every_s
         self._last_t: float | None = None
         self._last_item: int | None = None
+        self._last_line = ""
         self._bar = ""
 
     @classmethod
@@ -51,8 +52,11 @@ class ProgressOutput:
         changed = p.item != self._last_item
         due = self._last_t is None or now_s - self._last_t >= self.every_s
         if force or (due and (changed or self._last_t is None or now_s - self._last_t >= 10.0 * self.every_s)):
-            self._write(json.dumps(p.to_json()) if self.mode == "json" else p.line())
-            self._last_t, self._last_item = now_s, p.item
+            line = json.dumps(p.to_json()) if self.mode == "json" else p.line()
+            if force and line == self._last_line:
+                return  # the last state, already written
+            self._write(line)
+            self._last_t, self._last_item, self._last_line = now_s, p.item, line
 
     def text(self, text: str) -> None:
         """A message from the vehicle (STATUSTEXT), on its own line."""

@@ -291,3 +291,19 @@ def test_monitor_sortie_needs_its_mission_file_and_a_sortie_that_exists(split_jo
     assert "--sortie" in capsys.readouterr().err
     assert main(["monitor", str(split_job), "--port", "udpout:127.0.0.1:9", "--sortie", "3"]) == 2
     assert "expected 1 to 2, got 3" in capsys.readouterr().err
+
+
+def test_the_last_state_is_not_written_twice_when_piped():
+    import io
+    from types import SimpleNamespace
+
+    from gcs_planner.cli.progress_output import ProgressOutput
+
+    stream = io.StringIO()
+    out = ProgressOutput(stream, "lines")
+    done = SimpleNamespace(item=9, line=lambda: "item 9/9  done")
+    out.show(done, 0.0)
+    out.end(done, 0.5)  # the flight ends: its last state is already on screen
+    assert stream.getvalue().splitlines() == ["item 9/9  done"]
+    out.end(SimpleNamespace(item=9, line=lambda: "item 9/9  done, landed"), 1.0)  # a new state is still written
+    assert stream.getvalue().splitlines()[-1] == "item 9/9  done, landed"
