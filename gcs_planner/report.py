@@ -8,7 +8,7 @@ from typing import Any
 
 from .core.areas import AreaSummary
 from .core.coverage import Coverage
-from .core.pace import PaceLimits, route_pace
+from .core.pace import PaceLimits, flown_time_s
 from .core.pass_angle import AngleChoice
 from .core.planner import Plan
 from .core.route import Route
@@ -64,7 +64,7 @@ class PlanReport:
         if self.areas is not None:
             out.update(self.areas.to_json())
         if self.pace is not None:  # take-off to landing at ArduCopter's pace (core.pace)
-            out["flown_time_s"] = route_pace(list(self.route.segments), self.pace)[0].flight_time_s
+            out["flown_time_s"] = flown_time_s(self.route.segments, self.pace)
         out["warnings"] = [{"key": w.key, "message": w.message} for w in self.warnings]
         if self.pass_angle_deg is not None:
             out["pass_angle_deg"] = self.pass_angle_deg

@@ -479,22 +479,18 @@ def _flown_litres(sim: Any, summary: dict[str, Any], spec: Any, planned: Any) ->
     }
 
 
-def _flown_s(spec: Any, route: Any) -> float:
-    """Take-off to landing at the pace the vehicle flies the mission (core.pace)."""
-    from ..core.pace import route_pace
-
-    return route_pace(list(route.segments), spec.pace_limits())[0].flight_time_s
-
-
 def _print_flight(
     args: argparse.Namespace, spec: Any, planned: Any, bundle: Any, simulated: bool, summary: dict[str, Any], track: str
 ) -> None:
+    from ..core.pace import flown_time_s
+
     sorties_flown = summary["flown"]
     where = "the built-in simulated autopilot" if simulated else args.port
     route = planned.route
     print(f"{args.mission}: {bundle.profile.name} mission flown on {where}")
+    flown_s = flown_time_s(route.segments, spec.pace_limits())
     print(
-        f"planned          {route.total_length_m:.1f} m, about {_flown_s(spec, route):.1f} s as flown "
+        f"planned          {route.total_length_m:.1f} m, about {flown_s:.1f} s as flown "
         f"({route.flight_time_s:.1f} s at the commanded speeds), coverage {planned.coverage.coverage_pct:.1f} %"
     )
     print(f"uploaded and verified: {', '.join(f'{k} {v}' for k, v in summary['items'].items())} items")

@@ -46,9 +46,9 @@ def planned_flights(spec: MissionSpec) -> tuple[list[tuple[str, MissionBundle, f
         raise InputError(spec.source, "[mission] origin", "missing (needed to build the mission items)")
     job = stages.sorties(planned.route)
     if job is None:
-        from ..core.pace import route_pace
+        from ..core.pace import flown_time_s
 
-        flown_s = route_pace(list(planned.route.segments), spec.pace_limits())[0].flight_time_s
+        flown_s = flown_time_s(planned.route.segments, spec.pace_limits())
         return [("mission", planned.bundle, flown_s)], False, planned
     flights = [(m.name, m.bundle, m.sortie.flight_time_s) for m in stages.sortie_missions(job) if m.bundle is not None]
     return flights, True, planned

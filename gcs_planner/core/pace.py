@@ -13,6 +13,7 @@ blend, no time stepping. The simulator uses the same S-curve (``accel_state``).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +33,7 @@ __all__ = [
     "route_legs",
     "straight_through",
     "route_pace",
+    "flown_time_s",
     "pump_commands",
 ]
 
@@ -388,6 +390,11 @@ def route_pace(segments: list[RouteSegment], limits: PaceLimits) -> tuple[Pace, 
     pts, cmd, owner = route_legs(segments, limits)
     chained = np.ones(max(len(cmd) - 1, 0), dtype=bool)
     return pace(pts, cmd, chained, limits, limits.vertical_s), owner
+
+
+def flown_time_s(segments: Sequence[RouteSegment], limits: PaceLimits) -> float:
+    """Take-off to landing of a route's pieces at the pace the vehicle flies them."""
+    return route_pace(list(segments), limits)[0].flight_time_s
 
 
 def _route_at_legs(pace_: Pace, owner: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -21,7 +21,7 @@ import numpy as np
 from shapely.geometry import Point
 
 from ..errors import PlanningError
-from .pace import PaceLimits, pump_commands, route_pace
+from .pace import PaceLimits, flown_time_s, pump_commands
 from .passes import Pass
 from .planner import Problem
 from .route import NoWayHome as _NoWayHome
@@ -172,7 +172,7 @@ class SortieBuilder:
         # what the transits' turns, the climb and the descent add to their lengths at cruise speed
         line = Line(half_turn.end, (half_turn.end[0], half_turn.end[1] - 10.0))  # on along the turn's end
         probe = [RouteSegment(half_turn, v, False, "transit"), RouteSegment(line, v, False, "transit")]
-        turn_s = route_pace(probe, replace(self.pace, altitude_m=0.0))[0].flight_time_s
+        turn_s = flown_time_s(probe, replace(self.pace, altitude_m=0.0))
         self.transit_extra_s = 2.0 * (turn_s - (half_turn.length_m + 10.0) / v) + self.pace.vertical_s
 
     def full(self) -> _Budget:
@@ -284,7 +284,7 @@ class SortieBuilder:
             route=sortie_route,
             work_m=(s, e),
             sprayed_m=spray_totals(sortie_route),
-            flight_time_s=route_pace(list(pieces), self.pace)[0].flight_time_s,
+            flight_time_s=flown_time_s(pieces, self.pace),
             transit_m=transit,
             items=None if self.count_items is None else self.count_items(sortie_route),
         )
