@@ -333,7 +333,7 @@ def measure_coverage(
     ``_NewCover``).
     """
     cover = _NewCover(target, pieces, spray_radius_m)
-    polys, by_pass, mines, tree = cover.polys, cover.by_pass, cover.mines, cover.tree
+    polys, by_pass, mines = cover.polys, cover.by_pass, cover.mines
     local_target = cover.target
     local_field = local_target if field is target else LocalClip(field)
     layers = covered = outside_total = 0.0
@@ -363,9 +363,8 @@ def measure_coverage(
             outside_total += out - float(out_again[j])
     total = float(target.area)
     own = {k: mines[j] for j, k in enumerate(cover.order)}
-    skips = _strip_skips(
-        {k: strips[k] for k, *_ in per_pass if k in strips} if strips else {}, own, local_target, mines, tree
-    )
+    wanted = {k: strips[k] for k, *_ in per_pass if k in strips} if strips else {}
+    skips = _strip_skips(wanted, own, local_target, polys)
     passes = [PassCoverage(k, sprayed, ov, out, skips.get(k, 0.0)) for k, sprayed, ov, out in per_pass]
 
     def pictures() -> tuple[BaseGeometry, BaseGeometry]:
@@ -384,19 +383,19 @@ def measure_coverage(
 
 
 def _strip_skips(
-    strips: dict[int, BaseGeometry],
-    own: dict[int, BaseGeometry],
-    target: LocalClip,
-    swaths: np.ndarray,
-    tree: shapely.STRtree | None,
+    strips: dict[int, BaseGeometry], own: dict[int, BaseGeometry], target: LocalClip, pieces: np.ndarray
 ) -> dict[int, float]:
-    """Per pass: the area of its strip (``strips``) on the target that none of ``swaths`` covers.
+    """Per pass: the area of its strip (``strips``) on the target that none of the swath ``pieces``
+    covers.
 
     The pass's own swath first (``own``; ``_CHUNK`` passes at once): what it leaves of the strip is
-    small (detours, ends), often nothing, and only that is tested against the other swaths.
+    small (detours, ends), often nothing, and only each part of that is tested against the pieces
+    that meet it (an STRtree of the pieces, not of whole passes' swaths: the union is of a few
+    small polygons).
     """
     if not strips:
         return {}
+    tree = shapely.STRtree(pieces) if len(pieces) else None
     every = list(strips)
     out: dict[int, float] = {}
     for lo in range(0, len(every), _CHUNK):
@@ -408,8 +407,12 @@ def _strip_skips(
             if rest.is_empty or tree is None:
                 out[k] = float(rest.area)
                 continue
-            near = tree.query(rest, predicate="intersects")
-            out[k] = float(rest.difference(shapely.union_all(swaths[near])).area if len(near) else rest.area)
+            parts = shapely.get_parts(rest)
+            part, near = tree.query(parts, predicate="intersects")
+            left = np.asarray(shapely.area(parts), dtype=float)
+            for j in np.unique(part).tolist():
+                left[j] = parts[j].difference(shapely.union_all(pieces[near[part == j]])).area
+            out[k] = float(left.sum())
     return out
 
 

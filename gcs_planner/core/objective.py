@@ -76,4 +76,5 @@ class Objective:
 
     def __call__(self, length_m: Num, area_m2: Num, scale: Scale) -> Num:
         d, s = self.normalization(length_m, area_m2, scale)
-        return self.w_length * d + self.w_overlap_skip * s
+        out: Num = self.w_length * d + self.w_overlap_skip * s  # numpy's stubs type the product Any
+        return out

@@ -102,7 +102,7 @@ class Phase:
 
     @property
     def pulse_s(self) -> np.ndarray:
-        return 2.0 * self.ramp_s + self.top_s
+        return np.asarray(2.0 * self.ramp_s + self.top_s)
 
     @property
     def duration_s(self) -> np.ndarray:

@@ -44,6 +44,15 @@ class RouteSegment:
     def pump(self) -> bool:
         return self.spraying if self.pump_on is None else self.pump_on
 
+    def on(self, segment: Segment) -> RouteSegment:
+        """This piece's settings over ``segment`` (a part of it); ``dataclasses.replace`` is slow
+        for the tens of thousands of cuts a farm-sized field's spray control makes."""
+        return RouteSegment(segment, self.speed_m_s, self.spraying, self.kind, self.pump_on, self.pass_index)
+
+    def sprayed(self, spraying: bool, pump_on: bool | None) -> RouteSegment:
+        """This piece with its spray and pump state set."""
+        return RouteSegment(self.segment, self.speed_m_s, spraying, self.kind, pump_on, self.pass_index)
+
 
 @dataclass(frozen=True, slots=True)
 class Route:

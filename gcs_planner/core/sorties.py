@@ -303,7 +303,7 @@ class SortieBuilder:
 
     def _dry(self, a: float, b: float) -> list[RouteSegment]:
         """The route's own pieces from ``a`` to ``b``, flown with the spray off."""
-        return [replace(r, spraying=False) for r in self.work.cut(a, b)] if b > a + _EPS else []
+        return [r.sprayed(False, r.pump_on) for r in self.work.cut(a, b)] if b > a + _EPS else []
 
     def _xy(self, d: float) -> tuple[float, float]:
         x, y = self.work.points(np.array([d]))[0]

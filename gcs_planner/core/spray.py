@@ -74,10 +74,10 @@ def _split_at(pieces: list[RouteSegment], cuts: list[float]) -> list[RouteSegmen
             k += 1
         while k < len(cuts) and cuts[k] < end - 1e-9:
             a, b = split_segment(seg, cuts[k] - at)
-            out.append(replace(r, segment=a))
+            out.append(r.on(a))
             seg, at = b, cuts[k]
             k += 1
-        out.append(replace(r, segment=seg))
+        out.append(r.on(seg))
         start = end
     return out
 
@@ -116,7 +116,7 @@ def apply_spray_control(
     ``pass_skip_m2``: the skip of pass control on this route when the caller has it already
     (section control's skip budget is a share of it); computed only if a stretch needs it.
     """
-    pieces = [replace(r, spraying=False) if r.kind != "pass" else r for r in route.segments]
+    pieces = [r.sprayed(False, r.pump_on) if r.kind != "pass" else r for r in route.segments]
     # the passes as blocks of consecutive pieces
     blocks: list[tuple[int, int]] = []
     for i, r in enumerate(pieces):
@@ -150,7 +150,7 @@ def apply_spray_control(
     pos = 0.0
     for r in stamped:
         mid = pos + r.segment.length_m / 2
-        out.append(replace(r, spraying=r.kind == "pass" and _within(physical, on_from, mid)))
+        out.append(r.sprayed(r.kind == "pass" and _within(physical, on_from, mid), r.pump_on))
         pos += r.segment.length_m
     return replace(route, segments=tuple(out))
 
@@ -169,7 +169,7 @@ def stamp_pump(
         while ci < len(commands) and commands[ci][0] <= mid:
             state = commands[ci][1]
             ci += 1
-        out.append(replace(r, pump_on=state))
+        out.append(r.sprayed(r.spraying, state))
         pos += r.segment.length_m
     return out
 

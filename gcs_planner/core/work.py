@@ -9,7 +9,7 @@ same stretch before it (so the next sortie can enter there on the line, at speed
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -112,7 +112,7 @@ class Work:
                 seg = split_segment(seg, b - s0)[0]
             if a > s0 + _EPS:
                 seg = split_segment(seg, a - s0)[1]
-            out.append(replace(r, segment=seg))
+            out.append(r.on(seg))
         return out
 
 
