@@ -3,7 +3,8 @@
 Run: python bench/pipeline.py [--cases paper,20ha,km,km1000,5km2,cli] [--repeat N] [--json FILE] [--base DIR]
 
 Each case runs in its own process (so that its peak memory is its own) and times, once the
-mission file is parsed: the route, spray control, coverage, the mission build (items, fence,
+mission file is parsed and every module imported (pyproj too, which ``plan`` imports on first
+use: 0.06-0.08 s that the ``cli`` rows and the CLI's ``planning_time_s`` include): the route, spray control, coverage, the mission build (items, fence,
 rally) and validation, and the whole (route to validation). Beside them the route of the same
 field without obstacles, timed in the same process: ``ratio`` is whole / that route. Peak memory
 is the process's peak resident set (ru_maxrss: interpreter, numpy, shapely and GEOS included).
@@ -38,6 +39,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pyproj  # noqa: F401  (the mission build's lazy import: loaded before the clock, as gcs_planner is)
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
