@@ -4,8 +4,9 @@ Run: python bench/pipeline.py [--cases paper,20ha,km,km1000,5km2,cli] [--repeat 
 
 Each case runs in its own process (so that its peak memory is its own) and times, once the
 mission file is parsed and every module imported (pyproj too, which ``plan`` imports on first
-use: 0.06-0.08 s that the ``cli`` rows and the CLI's ``planning_time_s`` include): the route, spray control, coverage, the mission build (items, fence,
-rally) and validation, and the whole (route to validation). Beside them the route of the same
+use: 0.06-0.08 s that the ``cli`` rows and the CLI's ``planning_time_s`` include): the route,
+spray control, coverage, the mission build (items, fence, rally) and validation, and the whole
+(route to validation). Beside them the route of the same
 field without obstacles, timed in the same process: ``ratio`` is whole / that route. Peak memory
 is the process's peak resident set (ru_maxrss: interpreter, numpy, shapely and GEOS included).
 Times are wall clock (perf_counter); ``cpu`` is the whole's process CPU time (process_time), the

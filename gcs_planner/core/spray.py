@@ -63,7 +63,7 @@ class SprayControl:
 
 
 def _split_at(pieces: list[RouteSegment], cuts: list[float]) -> list[RouteSegment]:
-    """``pieces`` cut at the route distances ``cuts`` (sorted)."""
+    """``pieces`` cut at the route distances ``cuts`` (sorted); a piece with no cut inside stays itself."""
     out: list[RouteSegment] = []
     start = 0.0
     k = 0
@@ -72,12 +72,15 @@ def _split_at(pieces: list[RouteSegment], cuts: list[float]) -> list[RouteSegmen
         end = start + seg.length_m
         while k < len(cuts) and cuts[k] <= at + 1e-9:
             k += 1
-        while k < len(cuts) and cuts[k] < end - 1e-9:
-            a, b = split_segment(seg, cuts[k] - at)
-            out.append(r.on(a))
-            seg, at = b, cuts[k]
-            k += 1
-        out.append(r.on(seg))
+        if k < len(cuts) and cuts[k] < end - 1e-9:
+            while k < len(cuts) and cuts[k] < end - 1e-9:
+                a, b = split_segment(seg, cuts[k] - at)
+                out.append(r.on(a))
+                seg, at = b, cuts[k]
+                k += 1
+            out.append(r.on(seg))
+        else:
+            out.append(r)
         start = end
     return out
 
@@ -162,16 +165,14 @@ def stamp_pump(
     fall, each piece carrying the pump state in force over it (``pump_on``)."""
     total = sum(r.segment.length_m for r in pieces)
     cuts = sorted({round(d, 9) for d, _ in commands} | {round(d, 9) for d in extra_cuts})
-    out = []
-    pos, state, ci = 0.0, False, 0
-    for r in _split_at(pieces, [c for c in cuts if 0.0 < c < total]):
-        mid = pos + r.segment.length_m / 2
-        while ci < len(commands) and commands[ci][0] <= mid:
-            state = commands[ci][1]
-            ci += 1
-        out.append(r.sprayed(r.spraying, state))
-        pos += r.segment.length_m
-    return out
+    cut = _split_at(pieces, [c for c in cuts if 0.0 < c < total])
+    lengths = np.array([r.segment.length_m for r in cut])
+    mids = np.concatenate(([0.0], np.cumsum(lengths)[:-1])) + lengths / 2  # each piece's middle
+    # the commands in force at each middle: those taken in order up to the first one beyond it
+    reach = np.maximum.accumulate(np.array([d for d, _ in commands])) if commands else np.empty(0)
+    taken = np.searchsorted(reach, mids, side="right")
+    on = np.array([False] + [o for _, o in commands])[taken]
+    return [r if r.pump_on is state else r.sprayed(r.spraying, state) for r, state in zip(cut, on.tolist())]
 
 
 def _within(runs: list[tuple[float, float]], run_starts: list[float], d: float) -> bool:
@@ -307,11 +308,15 @@ class _Section:
         # only neighbouring passes can have sprayed under this one's boom
         # (the pieces' padded swaths each: one of them meets a swath exactly when their union does)
         reach = self._swaths(segs, self._padded, pad)
-        earlier = [
+        near = [
             g
             for g, (a, b, c, d) in zip(self.done, self.done_bounds)
-            if a <= box[2] and c >= box[0] and b <= box[3] and d >= box[1] and shapely.intersects(reach, g).any()
+            if a <= box[2] and c >= box[0] and b <= box[3] and d >= box[1]
         ]
+        earlier = []
+        if near:  # the exact test for all of them in one call
+            meets = shapely.intersects(np.array(near, dtype=object)[:, None], reach[None, :]).any(axis=1)
+            earlier = [g for g, hit in zip(near, meets.tolist()) if hit]
         remaining = target.difference(shapely.union_all(earlier)) if earlier else target
         cell = 2 * r_p * step
         useful = np.full(n, cell)
