@@ -389,9 +389,9 @@ def _strip_skips(
     covers.
 
     The pass's own swath first (``own``; ``_CHUNK`` passes at once): what it leaves of the strip is
-    small (detours, ends), often nothing, and only each part of that is tested against the pieces
-    that meet it (an STRtree of the pieces, not of whole passes' swaths: the union is of a few
-    small polygons).
+    small (detours, ends), often nothing, and only each part of that is cut by the pieces that
+    meet it (an STRtree of the pieces, not of whole passes' swaths): the k-th piece meeting each
+    part taken off all the parts of a chunk in one shapely call.
     """
     if not strips:
         return {}
@@ -403,16 +403,19 @@ def _strip_skips(
         arr = np.array([strips[k] for k in keys], dtype=object)
         cut = shapely.intersection(arr, target.boxes(shapely.bounds(arr)))
         rests = shapely.difference(cut, np.array([own[k] for k in keys], dtype=object))
-        for k, rest in zip(keys, rests):
-            if rest.is_empty or tree is None:
-                out[k] = float(rest.area)
-                continue
-            parts = shapely.get_parts(rest)
+        parts, owner = shapely.get_parts(rests, return_index=True)
+        if tree is not None and len(parts):
             part, near = tree.query(parts, predicate="intersects")
-            left = np.asarray(shapely.area(parts), dtype=float)
-            for j in np.unique(part).tolist():
-                left[j] = parts[j].difference(shapely.union_all(pieces[near[part == j]])).area
-            out[k] = float(left.sum())
+            by = np.argsort(part, kind="stable")
+            part, near = part[by], near[by]
+            rank = np.arange(len(part)) - np.searchsorted(part, part)  # the k-th piece meeting its part
+            for k in range(int(rank.max()) + 1 if len(rank) else 0):
+                sel = rank == k
+                parts[part[sel]] = shapely.difference(parts[part[sel]], pieces[near[sel]])
+        left = (
+            np.bincount(owner, weights=shapely.area(parts), minlength=len(keys)) if len(parts) else np.zeros(len(keys))
+        )
+        out.update(zip(keys, left.tolist()))
     return out
 
 
