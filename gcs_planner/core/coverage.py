@@ -31,6 +31,7 @@ __all__ = [
     "target_area",
     "measure_coverage",
     "skip_area",
+    "union_of",
 ]
 
 _GROUP = 16  # polygons intersected with one local cut of a large geometry
@@ -182,13 +183,18 @@ class LocalClip:
         b = self._shell_bounds
         near = (b[:, 0] <= xmax) & (b[:, 2] >= xmin) & (b[:, 1] <= ymax) & (b[:, 3] >= ymin)
         pieces = [shapely.intersection(self._shells[i], box) for i in np.flatnonzero(near)]
-        kept: BaseGeometry = pieces[0] if len(pieces) == 1 else shapely.union_all(pieces)
+        kept = union_of(pieces)
         if self._tree is not None and not kept.is_empty:
             hit = self._tree.query(box)
             if len(hit):
                 # the holes of valid polygons never overlap: one multipolygon, no union needed
                 kept = shapely.difference(kept, shapely.multipolygons(self._holes[hit]))
         return kept
+
+
+def union_of(polys: Sequence[BaseGeometry] | np.ndarray) -> BaseGeometry:
+    """The union of ``polys``; one polygon is its own (GEOS would rebuild it)."""
+    return polys[0] if len(polys) == 1 else shapely.union_all(polys)
 
 
 def footprint(seg: Segment, spray_radius_m: float) -> Polygon:
@@ -267,7 +273,7 @@ class _NewCover:
         for i, (k, _) in enumerate(kept):
             self.by_pass.setdefault(k, []).append(i)
         self.order = list(self.by_pass)
-        self.mines = np.array([shapely.union_all(self.polys[self.by_pass[k]]) for k in self.order], dtype=object)
+        self.mines = np.array([union_of(self.polys[self.by_pass[k]]) for k in self.order], dtype=object)
         self.tree = shapely.STRtree(self.mines) if len(self.mines) else None
         self.target = LocalClip(target)
 
@@ -298,7 +304,7 @@ class _NewCover:
                 meets = shapely.intersects(mines[hit], here[src])
                 for a, b in zip(src[meets].tolist(), hit[meets].tolist()):
                     earlier[a].append(b)
-            prior = [shapely.union_all(mines[e]) if e else None for e in earlier]
+            prior = [union_of(mines[e]) if e else None for e in earlier]
             met = [j for j, e in enumerate(earlier) if e]
             again = np.zeros(hi - lo)
             if met:

@@ -30,7 +30,7 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from .coverage import LocalClip, areas_within, footprints, skip_area
+from .coverage import LocalClip, areas_within, footprints, skip_area, union_of
 from .modes import SprayMode
 from .pace import PaceLimits, pump_commands
 from .route import Route, RouteSegment
@@ -289,7 +289,7 @@ class _Section:
         runs = self._useful_runs(block, total)
         on_pieces = _pieces_between(block, runs)
         if on_pieces:
-            done = shapely.union_all(footprints(on_pieces, self.r_p))
+            done = union_of(footprints(on_pieces, self.r_p))
             self.done.append(done)
             self.done_bounds.append(done.bounds)
         return runs
@@ -317,7 +317,7 @@ class _Section:
         if near:  # the exact test for all of them in one call
             meets = shapely.intersects(np.array(near, dtype=object)[:, None], reach[None, :]).any(axis=1)
             earlier = [g for g, hit in zip(near, meets.tolist()) if hit]
-        remaining = target.difference(shapely.union_all(earlier)) if earlier else target
+        remaining = target.difference(union_of(earlier)) if earlier else target
         cell = 2 * r_p * step
         useful = np.full(n, cell)
         waste = np.zeros(n)
