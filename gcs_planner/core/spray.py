@@ -28,6 +28,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
+from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from .coverage import LocalClip, areas_within, footprints, skip_area, union_of
@@ -241,6 +242,28 @@ def _edge_steps(
     return np.flatnonzero(np.cumsum(mark)[:n] > 0)
 
 
+def _arc_hulls(arcs: Sequence[Arc], half_width_m: float) -> list[Polygon]:
+    """A polygon of a few vertices holding each arc's swath (``half_width_m`` each side): the
+    sector from the centre to the outer arc's circumscribed polygon, or, for an arc tighter than
+    the half width or sweeping over half a turn, the circumscribed polygon of the whole outer
+    circle. For the test of which earlier swaths a pass meets, where a few more is harmless."""
+    out = []
+    for arc in arcs:
+        (cx, cy), outer = arc.center, arc.radius_m + half_width_m
+        if arc.radius_m < half_width_m or abs(arc.sweep_rad) > math.pi:
+            ang = np.linspace(0.0, 2.0 * math.pi, 17)[:-1]
+            rr = np.full(len(ang), outer / math.cos(math.pi / 16.0))
+        else:
+            n = max(1, math.ceil(abs(arc.sweep_rad) / 0.5))
+            step = arc.sweep_rad / n
+            corners = arc.start_angle_rad + step * (np.arange(n) + 0.5)
+            ang = np.concatenate(([arc.start_angle_rad], corners, [arc.start_angle_rad + arc.sweep_rad]))
+            rr = np.concatenate(([outer], np.full(n, outer / math.cos(step / 2.0)), [outer]))
+        ring = np.column_stack((cx + rr * np.cos(ang), cy + rr * np.sin(ang)))
+        out.append(Polygon(ring if len(ring) == 16 else np.vstack(([(cx, cy)], ring))))
+    return out
+
+
 class _Section:
     """Section control pass by pass in flight order: what each pass has left to spray."""
 
@@ -307,7 +330,10 @@ class _Section:
         target, field = self.target.box(*box), self.field.box(*box)
         # only neighbouring passes can have sprayed under this one's boom
         # (the pieces' padded swaths each: one of them meets a swath exactly when their union does)
-        reach = self._swaths(segs, self._padded, pad)
+        reach = self._swaths(segs, self._padded, pad, arcs=False)
+        arcs = [i for i, seg in enumerate(segs) if isinstance(seg, Arc)]
+        if arcs:  # the arcs' swaths held in polygons of a few vertices: a few more may meet
+            reach[arcs] = _arc_hulls([segs[i] for i in arcs], pad)  # type: ignore[misc]
         near = [
             g
             for g, (a, b, c, d) in zip(self.done, self.done_bounds)
