@@ -70,7 +70,7 @@ def _with_pass_angle(spec: MissionSpec, value: str | None) -> MissionSpec:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from .progress_output import stage_line
+    from .stage_lines import stage_line
 
     say = stage_line()  # one line per stage on a terminal's stderr, nothing when piped
     spec = _with_pass_angle(load_mission(args.mission), args.pass_angle)
@@ -206,7 +206,7 @@ def _picture(path: str, planned: Planned, report: dict[str, object]) -> None:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from .progress_output import stage_line
+    from .stage_lines import stage_line
 
     say = stage_line()
     spec = load_mission(args.mission)

@@ -1,12 +1,11 @@
 """Progress shown: a bar rewritten in place on a terminal, plain lines when piped (at most one a
-second), JSON lines; the loop that reads a link into a ``progress.Tracker``; planning stage lines."""
+second), JSON lines; the loop that reads a link into a ``progress.Tracker`` (planning stage lines: ``stage_lines``)."""
 
 from __future__ import annotations
 
 import json
-import sys
 from dataclasses import dataclass
-from typing import IO, TYPE_CHECKING, Any
+from typing import IO, TYPE_CHECKING
 
 from ..errors import LinkTimeout
 from ..mavlink.messages import Heartbeat, StatusText
@@ -16,7 +15,7 @@ if TYPE_CHECKING:
     from ..mavlink.link import Link
     from ..mavlink.session import Vehicle
 
-__all__ = ["ProgressOutput", "Outcome", "follow", "stage_line"]
+__all__ = ["ProgressOutput", "Outcome", "follow"]
 
 
 # -- output -------------------------------------------------------------------------------------
@@ -149,17 +148,3 @@ def follow(
             was_armed = was_armed or p.armed
     out.end(None, link.now())
     raise LinkTimeout(f"the mission did not end within {timeout_s:g} s")
-
-
-def stage_line(stream: IO[str] | None = None) -> Any:
-    """A ``say(text)`` that prints one line per planning stage on a terminal (stderr by default,
-    looked up at the call: a test's captured stream may have been closed since), nothing otherwise."""
-    stream = sys.stderr if stream is None else stream
-    on = stream.isatty()
-
-    def say(text: str) -> None:
-        if on:
-            stream.write(f"gcs-plan: {text}\n")
-            stream.flush()
-
-    return say

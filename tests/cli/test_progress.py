@@ -276,7 +276,7 @@ class _Terminal(io.StringIO):
 
 
 def test_planning_stages_are_told_on_a_terminal_only():
-    from gcs_planner.cli.progress_output import stage_line
+    from gcs_planner.cli.stage_lines import stage_line
 
     tty, piped = _Terminal(), io.StringIO()
     stage_line(tty)("splitting into sorties")
