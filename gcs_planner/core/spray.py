@@ -261,7 +261,8 @@ def _arc_hulls(arcs: Sequence[Arc], half_width_m: float) -> list[Polygon]:
             rr = np.concatenate(([outer], np.full(n, outer / math.cos(step / 2.0)), [outer]))
         ring = np.column_stack((cx + rr * np.cos(ang), cy + rr * np.sin(ang)))
         out.append(Polygon(ring if len(ring) == 16 else np.vstack(([(cx, cy)], ring))))
-    return out
+    # a millimetre round: the swath's radial ends lie on the sector's sides, which rounding must not cut
+    return list(shapely.buffer(np.array(out, dtype=object), _THIN_M, join_style="mitre", mitre_limit=10.0))
 
 
 class _Section:

@@ -245,3 +245,75 @@ def test_skip_area_is_the_coverage_skip_exactly(name):
     full = measure_coverage(stages.problem.field, stages.target, pieces, r_p)
     assert full.skip_area_m2 > 0.0
     assert skip_area(stages.target, pieces, r_p) == full.skip_area_m2
+
+
+def _tree_square(seed: int) -> dict:
+    """A seeded 110 m square with 15 trees at least 12 m apart, passes at a random angle."""
+    rng = np.random.default_rng(seed)
+    centres: list[np.ndarray] = []
+    while len(centres) < 15:
+        c = rng.uniform(15.0, 95.0, 2)
+        if not centres or np.min(np.hypot(*(np.asarray(centres) - c).T)) >= 12.0:
+            centres.append(c)
+    return {
+        "schema": 1,
+        "field": {"polygon": [[0, 0], [110, 0], [110, 110], [0, 110]], "pass_angle_deg": float(rng.uniform(0, 180))},
+        "vehicle": {"spray_radius": 2.0, "speed": 3.0, "min_turn_radius": 2.0, "safety_distance": 0.5},
+        "planner": {"spray_control": "section"},
+        "obstacles": [
+            {"name": f"t{i}", "center": [float(c[0]), float(c[1])], "radius": float(rng.uniform(0.5, 3.0))}
+            for i, c in enumerate(centres)
+        ],
+    }
+
+
+@pytest.mark.parametrize("case", ["twenty_ha", "farmyard", 1, 2])
+def test_each_pass_skip_is_its_strip_less_every_swath(case):
+    """Per pass: its nominal strip on the target less the union of every spraying swath, by one
+    plain overlay, equals the figure the pieces-and-parts search gives."""
+    import warnings
+
+    from gcs_planner.pipeline import coverage_of
+    from gcs_planner.spec import parse_mission
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the tight turns at speed: what the vehicle does is not tested here
+        spec = (
+            load_mission(MISSIONS / f"{case}.toml")
+            if isinstance(case, str)
+            else parse_mission(_tree_square(case), f"square{case}", MISSIONS)
+        )
+    stages = Stages(spec)
+    route, cov = stages.sprayed(stages.route(), "section")
+    r_p = stages.problem.spray_radius_m
+    every = shapely.union_all(footprints([r.segment for r in route.segments if r.spraying], r_p))
+    skips = {p.pass_index: p.skip_m2 for p in coverage_of(spec, route, stages.target, stages.problem).passes}
+    assert skips == {p.pass_index: p.skip_m2 for p in cov.passes}
+    strips = footprints([Line(pp.pass_.start, pp.pass_.end) for pp in route.plan.passes], r_p)
+    plain = {
+        pp.pass_.index: float(strip.intersection(stages.target).difference(every).area)
+        for pp, strip in zip(route.plan.passes, strips)
+    }
+    assert any(v > 1e-3 for v in plain.values())
+    for k, v in skips.items():
+        assert v == pytest.approx(plain[k], abs=1e-6), k
+
+
+def test_arc_hulls_hold_every_arc_swath():
+    """Which earlier swaths a pass meets is tested against polygons round its arcs' swaths: each
+    must hold the swath, on seeded arcs of every radius and sweep, both ways round."""
+    rng = np.random.default_rng(7)
+    arcs = [
+        Arc(
+            (float(rng.uniform(-50, 50)), float(rng.uniform(-50, 50))),
+            float(rng.choice([0.5, 2.0, 3.0, rng.uniform(0.2, 20.0)])),
+            float(rng.uniform(-math.pi, math.pi)),
+            float(rng.choice([-1.0, 1.0]) * rng.uniform(0.01, 2.0 * math.pi)),
+        )
+        for _ in range(300)
+    ]
+    for pad in (0.5, 3.0):
+        hulls = spray._arc_hulls(arcs, pad)
+        assert all(hull.is_valid for hull in hulls)
+        held = shapely.covers(np.array(hulls, dtype=object), footprints(arcs, pad))
+        assert held.all(), [arcs[i] for i in np.flatnonzero(~held)][:3]
