@@ -250,7 +250,8 @@ def _arc_hulls(arcs: Sequence[Arc], half_width_m: float) -> list[Polygon]:
     out = []
     for arc in arcs:
         (cx, cy), outer = arc.center, arc.radius_m + half_width_m
-        if arc.radius_m < half_width_m or abs(arc.sweep_rad) > math.pi:
+        whole_circle = arc.radius_m < half_width_m or abs(arc.sweep_rad) > math.pi
+        if whole_circle:
             ang = np.linspace(0.0, 2.0 * math.pi, 17)[:-1]
             rr = np.full(len(ang), outer / math.cos(math.pi / 16.0))
         else:
@@ -260,7 +261,7 @@ def _arc_hulls(arcs: Sequence[Arc], half_width_m: float) -> list[Polygon]:
             ang = np.concatenate(([arc.start_angle_rad], corners, [arc.start_angle_rad + arc.sweep_rad]))
             rr = np.concatenate(([outer], np.full(n, outer / math.cos(step / 2.0)), [outer]))
         ring = np.column_stack((cx + rr * np.cos(ang), cy + rr * np.sin(ang)))
-        out.append(Polygon(ring if len(ring) == 16 else np.vstack(([(cx, cy)], ring))))
+        out.append(Polygon(ring if whole_circle else np.vstack(([(cx, cy)], ring))))
     # a millimetre round: the swath's radial ends lie on the sector's sides, which rounding must not cut
     return list(shapely.buffer(np.array(out, dtype=object), _THIN_M, join_style="mitre", mitre_limit=10.0))
 
