@@ -73,15 +73,12 @@ def _split_at(pieces: list[RouteSegment], cuts: list[float]) -> list[RouteSegmen
         end = start + seg.length_m
         while k < len(cuts) and cuts[k] <= at + 1e-9:
             k += 1
-        if k < len(cuts) and cuts[k] < end - 1e-9:
-            while k < len(cuts) and cuts[k] < end - 1e-9:
-                a, b = split_segment(seg, cuts[k] - at)
-                out.append(r.on(a))
-                seg, at = b, cuts[k]
-                k += 1
-            out.append(r.on(seg))
-        else:
-            out.append(r)
+        while k < len(cuts) and cuts[k] < end - 1e-9:
+            a, b = split_segment(seg, cuts[k] - at)
+            out.append(r.on(a))
+            seg, at = b, cuts[k]
+            k += 1
+        out.append(r if seg is r.segment else r.on(seg))
         start = end
     return out
 
