@@ -28,7 +28,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
-from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from .coverage import LocalClip, areas_within, footprints, skip_area, union_of
@@ -43,6 +42,7 @@ __all__ = ["SprayControl", "apply_spray_control", "stamp_pump"]
 _THIN_M = 1e-3  # neighbouring swaths share their edges exactly: containment is tested a millimetre narrower
 _EPS_M = 1e-6
 _SLIVER_M2 = 1e-9
+_CIRCLE_RAD = np.linspace(0.0, 2.0 * math.pi, 17)[:-1]  # a whole circle's hull corners
 
 
 @dataclass(frozen=True, slots=True)
@@ -239,28 +239,43 @@ def _edge_steps(
     return np.flatnonzero(np.cumsum(mark)[:n] > 0)
 
 
-def _arc_hulls(arcs: Sequence[Arc], half_width_m: float) -> list[Polygon]:
+def _arc_hulls(arcs: Sequence[Arc], half_width_m: float) -> np.ndarray:
     """A polygon of a few vertices holding each arc's swath (``half_width_m`` each side): the
     sector from the centre to the outer arc's circumscribed polygon, or, for an arc tighter than
     the half width or sweeping over half a turn, the circumscribed polygon of the whole outer
-    circle. For the test of which earlier swaths a pass meets, where a few more is harmless."""
-    out = []
-    for arc in arcs:
-        (cx, cy), outer = arc.center, arc.radius_m + half_width_m
-        whole_circle = arc.radius_m < half_width_m or abs(arc.sweep_rad) > math.pi
-        if whole_circle:
-            ang = np.linspace(0.0, 2.0 * math.pi, 17)[:-1]
-            rr = np.full(len(ang), outer / math.cos(math.pi / 16.0))
-        else:
-            n = max(1, math.ceil(abs(arc.sweep_rad) / 0.5))
-            step = arc.sweep_rad / n
-            corners = arc.start_angle_rad + step * (np.arange(n) + 0.5)
-            ang = np.concatenate(([arc.start_angle_rad], corners, [arc.start_angle_rad + arc.sweep_rad]))
-            rr = np.concatenate(([outer], np.full(n, outer / math.cos(step / 2.0)), [outer]))
-        ring = np.column_stack((cx + rr * np.cos(ang), cy + rr * np.sin(ang)))
-        out.append(Polygon(ring if whole_circle else np.vstack(([(cx, cy)], ring))))
+    circle. For the test of which earlier swaths a pass meets, where a few more is harmless.
+    Built for all arcs at once."""
+    if not len(arcs):
+        return np.empty(0, dtype=object)
+    radius = np.array([a.radius_m for a in arcs])
+    sweep = np.array([a.sweep_rad for a in arcs])
+    start = np.array([a.start_angle_rad for a in arcs])
+    centre = np.array([a.center for a in arcs], dtype=float)
+    outer = radius + half_width_m
+    whole = (radius < half_width_m) | (np.abs(sweep) > math.pi)
+    n = np.maximum(1, np.ceil(np.abs(sweep) / 0.5)).astype(int)
+    step = sweep / n
+    # each ring: a whole circle's 16 corners; a sector's centre, its start, n corners and its end
+    size = np.where(whole, 16, n + 3)
+    arc_of = np.repeat(np.arange(len(arcs)), size)
+    k = np.arange(len(arc_of)) - np.repeat(np.cumsum(size) - size, size)
+    ang = np.empty(len(arc_of))
+    rr = np.empty(len(arc_of))
+    w = whole[arc_of]
+    ang[w] = _CIRCLE_RAD[k[w]]
+    rr[w] = (outer / math.cos(math.pi / 16.0))[arc_of[w]]
+    a_k, a_n, a_i = k[~w], n[arc_of[~w]], arc_of[~w]
+    corner = (a_k >= 2) & (a_k <= a_n + 1)
+    ang[~w] = np.where(
+        corner, start[a_i] + step[a_i] * (a_k - 2 + 0.5), np.where(a_k == 1, start[a_i], start[a_i] + sweep[a_i])
+    )
+    rr[~w] = np.where(corner, outer[a_i] / np.cos(step[a_i] / 2.0), outer[a_i])
+    xy = centre[arc_of] + rr[:, None] * np.column_stack((np.cos(ang), np.sin(ang)))
+    tip = ~w & (k == 0)
+    xy[tip] = centre[arc_of[tip]]
+    hulls = shapely.polygons(shapely.linearrings(xy, indices=arc_of))
     # a millimetre round: the swath's radial ends lie on the sector's sides, which rounding must not cut
-    return list(shapely.buffer(np.array(out, dtype=object), _THIN_M, join_style="mitre", mitre_limit=10.0))
+    return np.asarray(shapely.buffer(hulls, _THIN_M, join_style="mitre", mitre_limit=10.0))
 
 
 class _Section:
@@ -282,6 +297,9 @@ class _Section:
         lines = [seg for seg in segments if isinstance(seg, Line)]
         self._at = {id(seg): i for i, seg in enumerate(lines)}
         self._padded = footprints(lines, r_p + 1.0)
+        arcs = [seg for seg in segments if isinstance(seg, Arc)]
+        self._hull_at = {id(seg): i for i, seg in enumerate(arcs)}
+        self._hulls = _arc_hulls(arcs, r_p + 1.0)  # (the same padding)
         self._thin = footprints(lines, r_p - _THIN_M)
         self._pass_skip = pass_skip
         self._budget: float | None = None  # skip we may add, m^2
@@ -332,7 +350,7 @@ class _Section:
         reach = self._swaths(segs, self._padded, pad, arcs=False)
         arcs = [i for i, seg in enumerate(segs) if isinstance(seg, Arc)]
         if arcs:  # the arcs' swaths held in polygons of a few vertices: a few more may meet
-            reach[arcs] = _arc_hulls([segs[i] for i in arcs], pad)  # type: ignore[misc]
+            reach[arcs] = self._hulls[[self._hull_at[id(segs[i])] for i in arcs]]
         near = [
             g
             for g, (a, b, c, d) in zip(self.done, self.done_bounds)

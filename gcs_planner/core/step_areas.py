@@ -18,26 +18,35 @@ from shapely.geometry.base import BaseGeometry
 
 from .segments import Arc, Segment
 
-__all__ = ["ring_edges", "strip_areas", "annulus_areas", "piece_parts", "swath_step_areas"]
+__all__ = ["ring_edges", "ring_edges_of", "strip_areas", "annulus_areas", "piece_parts", "swath_step_areas"]
 
 _FLAT = 1e-6  # t-ramps flatter than this along an edge: the clamp taken at the middle
 _HALF_TURN = 3.0  # arcs sweeping less (rad) have a convex wedge: edges outside it are left out
 _BOX_PAD_M = 0.01  # an arc's geometry is cut to a box this much wider than its outer circle
 _KEY = 16.0  # > 3 pi: stretches keyed arc * _KEY + angle sort by arc, then angle
+_SAME_DIR = 1e-12  # line pieces this parallel (unit vectors) and
+_SAME_LINE_M = 1e-9  # this close to one line share one slab sweep
 _ANGLE_EPS = 1e-9  # an edge's angular range widened by this (rad): wedges it touches are kept
 
 
 def ring_edges(geom: BaseGeometry) -> np.ndarray:
     """(E, 4) edges (x0, y0, x1, y1) of the polygons in ``geom``, shells counter-clockwise,
     holes clockwise; lines and points in ``geom`` have no area and are left out."""
-    parts = shapely.get_parts(geom)
-    parts = parts[shapely.get_type_id(parts) == 3]
+    return ring_edges_of(np.array([geom], dtype=object))[0]
+
+
+def ring_edges_of(geoms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``ring_edges`` of each of ``geoms`` in one pass: the edges, in the order of ``geoms``, and
+    the index of the geometry each comes from."""
+    parts, owner = shapely.get_parts(geoms, return_index=True)
+    area = shapely.get_type_id(parts) == 3
+    parts, owner = parts[area], owner[area]
     if not len(parts):
-        return np.zeros((0, 4))
-    rings = shapely.get_rings(shapely.orient_polygons(parts))
+        return np.zeros((0, 4)), np.zeros(0, dtype=int)
+    rings, ring_owner = shapely.get_rings(shapely.orient_polygons(parts), return_index=True)
     xy, ring = shapely.get_coordinates(rings, return_index=True)
     same = ring[1:] == ring[:-1]
-    return np.column_stack((xy[:-1][same], xy[1:][same]))
+    return np.column_stack((xy[:-1][same], xy[1:][same])), owner[ring_owner[ring[:-1][same]]]
 
 
 def _clamped_ramp_integral(ta: np.ndarray, tb: np.ndarray, r: float) -> np.ndarray:
@@ -272,30 +281,61 @@ def swath_step_areas(
     # every detour's arcs in every geometry at once: group g * len(detours) + d
     # an exact overlay with every detour's box at once (GEOS's clip_by_rect fails on some rings)
     cut = shapely.box(*np.array(boxes).reshape(-1, 4).T) if boxes else np.zeros(0, dtype=object)
-    near = [ring_edges(piece) for geom in geoms for piece in shapely.intersection(geom, cut)]
+    pieces = np.concatenate([shapely.intersection(geom, cut) for geom in geoms]) if boxes else cut
+    near, edge_group = ring_edges_of(pieces)
     arc_parts = [p for detour in detours for p in detour]
     arc_detour = np.concatenate([np.full(len(detour), d) for d, detour in enumerate(detours)] or [np.zeros(0, int)])
     per_arc = np.array([len(p[1]) for p in arc_parts], dtype=int)
     if lines:
-        each = [ring_edges(geom) for geom in geoms]
-        edges, group = np.concatenate(each), np.repeat(np.arange(len(geoms)), [len(e) for e in each])
-        for k, j, a, b in lines:
-            start, end = np.asarray(segs[k].start, dtype=float), np.asarray(segs[k].end, dtype=float)
-            u = (end - start) / segs[k].length_m
-            out[:, j] += strip_areas(edges, start, u, r_p, a, b, group, len(geoms))
+        edges, group = ring_edges_of(np.array(geoms, dtype=object))
+        for origin, u, run in _collinear(segs, lines):
+            j = np.concatenate([p[1] for p, _ in run])
+            a = np.concatenate([p[2] + off for p, off in run])
+            b = np.concatenate([p[3] + off for p, off in run])
+            np.add.at(
+                out.T, j, strip_areas(edges, origin, u, r_p, a, b, group, len(geoms)).T
+            )  # a step may span two pieces
     if arc_parts:
         n_g = len(geoms)
         arcs = [segs[k] for _ in range(n_g) for k, *_ in arc_parts]
         arc_group = np.concatenate([g * len(detours) + arc_detour for g in range(n_g)])
-        edge_group = np.repeat(np.arange(len(near)), [len(e) for e in near])
         which = np.repeat(np.arange(len(arcs)), np.tile(per_arc, n_g))
         j = np.concatenate([p[1] for p in arc_parts])
         flat = np.concatenate([g * len(lo) + j for g in range(n_g)])
         a = np.tile(np.concatenate([p[2] for p in arc_parts]), n_g)
         b = np.tile(np.concatenate([p[3] for p in arc_parts]), n_g)
-        areas = annulus_areas(np.concatenate(near), edge_group, arcs, arc_group, r_p, which, a, b)  # type: ignore[arg-type]
+        areas = annulus_areas(near, edge_group, arcs, arc_group, r_p, which, a, b)  # type: ignore[arg-type]
         np.add.at(out.reshape(-1), flat, areas)
     return out
+
+
+def _collinear(
+    segs: Sequence[Segment], lines: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]]
+) -> list[tuple[np.ndarray, np.ndarray, list[tuple[tuple[int, np.ndarray, np.ndarray, np.ndarray], float]]]]:
+    """The line parts in runs along one line (a pass's pieces between its detours): per run the
+    first piece's start and unit vector, and each part with its piece's offset along that line,
+    so that one slab sweep over the edges serves the whole run."""
+    runs: list[tuple[np.ndarray, np.ndarray, list[tuple[tuple[int, np.ndarray, np.ndarray, np.ndarray], float]]]] = []
+    end = 0.0
+    for p in lines:
+        seg = segs[p[0]]
+        start = np.asarray(seg.start, dtype=float)
+        u = (np.asarray(seg.end, dtype=float) - start) / seg.length_m
+        if runs:
+            origin, u0, run = runs[-1]
+            rel = start - origin
+            off = float(rel @ u0)
+            if (
+                np.abs(u - u0).max() < _SAME_DIR
+                and abs(rel[0] * u0[1] - rel[1] * u0[0]) < _SAME_LINE_M
+                and off >= end - _SAME_LINE_M
+            ):
+                run.append((p, off))
+                end = off + seg.length_m
+                continue
+        runs.append((start, u, [(p, 0.0)]))
+        end = seg.length_m
+    return runs
 
 
 def _arc_box(seg: Segment, r_p: float) -> tuple[float, float, float, float]:

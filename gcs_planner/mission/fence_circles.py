@@ -86,7 +86,8 @@ def merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int)
     cover, i, j, dist = cover[order], i[order], j[order], d[order]
     n_pairs = len(i)
     il, jl, cl = i.tolist(), j.tolist(), cover.tolist()  # the scan below reads them one by one
-    ok = np.zeros(0, dtype=bool)  # clearance of the sorted pairs checked so far
+    # the first clear pair at or after each sorted pair checked so far (the check runs in batches)
+    next_clear: list[int] = []
     head = 0
     heap: list[tuple[float, int, int]] = []
     rank = len(circles)
@@ -112,14 +113,22 @@ def merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int)
         out[maybe] = shapely.distance(route, shapely.points(centre[maybe])) >= big[maybe]  # on the edge: clear
         return out
 
+    def first_clear(k: int) -> int:
+        """The first sorted pair from ``k`` on that is clear of the route and still alive (or n_pairs)."""
+        while k < n_pairs:
+            if k >= len(next_clear):
+                lo, hi = len(next_clear), min(n_pairs, k + 4096)
+                at = np.where(clear_batch(lo, hi), np.arange(lo, hi), hi)
+                next_clear.extend(np.minimum.accumulate(at[::-1])[::-1].tolist())
+            k = next_clear[k]  # runs of pairs that are not clear skipped at once
+            if k < len(next_clear):
+                if il[k] in alive and jl[k] in alive:
+                    return k
+                k += 1
+        return n_pairs
+
     while len(alive) > budget:
-        while head < n_pairs and (il[head] not in alive or jl[head] not in alive):
-            head += 1
-        if head < n_pairs and head >= len(ok):
-            ok = np.concatenate([ok, clear_batch(len(ok), min(n_pairs, head + 4096))])
-        if head < n_pairs and not ok[head]:
-            head += 1
-            continue
+        head = first_clear(head)
         from_sorted = (cl[head], il[head], jl[head]) if head < n_pairs else None
         while heap and (heap[0][1] not in alive or heap[0][2] not in alive):
             heapq.heappop(heap)
