@@ -18,6 +18,7 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
+from .bands import swath_unions
 from .obstacles import Zone, zone_shape
 from .segments import Arc, Line, Segment
 
@@ -273,7 +274,11 @@ class _NewCover:
         for i, (k, _) in enumerate(kept):
             self.by_pass.setdefault(k, []).append(i)
         self.order = list(self.by_pass)
-        self.mines = np.array([union_of(self.polys[self.by_pass[k]]) for k in self.order], dtype=object)
+        self.mines = swath_unions(
+            [[kept[i][1] for i in self.by_pass[k]] for k in self.order],
+            [self.polys[self.by_pass[k]] for k in self.order],
+            spray_radius_m,
+        )
         self.tree = shapely.STRtree(self.mines) if len(self.mines) else None
         self.target = LocalClip(target)
 

@@ -30,6 +30,7 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+from .bands import swath_unions
 from .coverage import LocalClip, areas_within, footprints, skip_area, union_of
 from .modes import SprayMode
 from .pace import PaceLimits, pump_commands
@@ -329,7 +330,7 @@ class _Section:
         runs = self._useful_runs(block, total)
         on_pieces = _pieces_between(block, runs)
         if on_pieces:
-            done = union_of(footprints(on_pieces, self.r_p))
+            done = swath_unions([on_pieces], [footprints(on_pieces, self.r_p)], self.r_p)[0]
             self.done.append(done)
             self.done_bounds.append(done.bounds)
         return runs

@@ -1,0 +1,83 @@
+"""A path's swath as one band polygon, against GEOS's union of its pieces' footprints."""
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+import gcs_planner.core.bands as bands
+from gcs_planner.core.bands import swath_unions
+from gcs_planner.core.coverage import footprints
+from gcs_planner.core.segments import Arc, Line
+
+R_P = 2.0
+
+
+def _path(rng: np.random.Generator, n: int, radii: tuple[float, ...], turn: float) -> list:
+    """``n`` tangent-continuous pieces from a random pose: lines, and left and right arcs of the
+    given radii (r_p itself, wider, and tighter ones fold), sweeps up to ``turn`` turns."""
+    x, y, h = *rng.uniform(-50.0, 50.0, 2), rng.uniform(-math.pi, math.pi)
+    out = []
+    for _ in range(n):
+        if rng.random() < 0.4:
+            length = rng.uniform(0.5, 30.0)
+            seg = Line((x, y), (x + length * math.cos(h), y + length * math.sin(h)))
+        else:
+            radius = float(rng.choice(radii))
+            side = 1.0 if rng.random() < 0.5 else -1.0
+            sweep = side * rng.uniform(0.05, turn) * 2.0 * math.pi
+            centre = (x - side * radius * math.sin(h), y + side * radius * math.cos(h))
+            seg = Arc(centre, radius, h - side * math.pi / 2.0, sweep)
+        out.append(seg)
+        (x, y), h = seg.end, seg.end_heading_rad
+    return out
+
+
+def _same(got, want) -> None:
+    assert got.is_valid
+    gap = shapely.symmetric_difference(got, want).area
+    assert gap <= 1e-9 * want.area + 1e-9, (gap, want.area)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_band_is_the_union_of_the_footprints(seed, monkeypatch):
+    """Seeded random paths, some coming back over themselves (their band overlaps: the union is
+    taken instead), some with arcs tighter than the boom (no band): always the union's area and
+    shape; and most bands are used as built, so the test weighs the band itself."""
+    rng = np.random.default_rng(seed)
+    kinds = [((R_P, 3.3, 8.0, 25.0), 0.2), ((R_P, 3.3, 8.0, 25.0), 0.2), ((R_P, 6.0), 0.95), ((1.0, R_P, 6.0), 0.3)]
+    paths = [_path(rng, int(rng.integers(1, 9)), *kinds[k % 4]) for k in range(40)]
+    polys = [footprints(p, R_P) for p in paths]
+    unions = []
+    real_union = shapely.union_all
+
+    def counted(geoms, *args, **kwargs):
+        unions.append(len(geoms))
+        return real_union(geoms, *args, **kwargs)
+
+    monkeypatch.setattr(bands.shapely, "union_all", counted)
+    got = swath_unions(paths, polys, R_P)
+    monkeypatch.undo()
+    for g, p in zip(got, polys):
+        _same(g, shapely.union_all(p))
+    assert 0 < len(unions) < 25  # some paths overlap themselves or fold: those fall back
+
+
+def test_a_pass_split_in_blocks_keeps_its_blocks_apart():
+    """Pieces that do not continue one another (the pump off between them) are separate runs:
+    apart, a multipolygon of their bands; meeting, their union."""
+    a = [Line((0.0, 0.0), (10.0, 0.0)), Arc((10.0, 5.0), 5.0, -math.pi / 2.0, 1.0)]
+    far = [Line((40.0, 0.0), (60.0, 0.0))]
+    near = [Line((12.0, 1.0), (30.0, 1.0))]
+    for group in (a + far, a + near):
+        got = swath_unions([group], [footprints(group, R_P)], R_P)[0]
+        _same(got, shapely.union_all(footprints(group, R_P)))
+    assert swath_unions([a + far], [footprints(a + far, R_P)], R_P)[0].geom_type == "MultiPolygon"
+
+
+def test_pieces_at_an_angle_are_not_one_band():
+    """A corner (no tangent joint) is no band: the union is taken, its notch kept."""
+    group = [Line((0.0, 0.0), (10.0, 0.0)), Line((10.0, 0.0), (10.0, 10.0))]
+    got = swath_unions([group], [footprints(group, R_P)], R_P)[0]
+    _same(got, shapely.union_all(footprints(group, R_P)))
