@@ -31,7 +31,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from .bands import swath_unions
-from .coverage import LocalClip, areas_within, footprints, skip_area, union_of
+from .coverage import LocalClip, areas_within, footprints, skip_area
 from .modes import SprayMode
 from .pace import PaceLimits, pump_commands
 from .route import Route, RouteSegment
@@ -361,7 +361,9 @@ class _Section:
         if near:  # the exact test for all of them in one call
             meets = shapely.intersects(np.array(near, dtype=object)[:, None], reach[None, :]).any(axis=1)
             earlier = [g for g, hit in zip(near, meets.tolist()) if hit]
-        remaining = target.difference(union_of(earlier)) if earlier else target
+        remaining = target
+        for swath in earlier:  # one at a time: cheaper than their union first (a pass's neighbours overlap)
+            remaining = remaining.difference(swath)
         cell = 2 * r_p * step
         useful = np.full(n, cell)
         waste = np.zeros(n)
