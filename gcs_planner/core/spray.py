@@ -381,7 +381,7 @@ class _Section:
         candidates = []
         for i, j in zip(*_true_runs(weak)):
             cost, gain = float(useful[i:j].sum()), float(waste[i:j].sum())
-            if gain > 0:
+            if gain > _SLIVER_M2:  # rounding noise saves nothing: no skip for it
                 candidates.append((gain / max(cost, 1e-12), cost, int(i), int(j)))
         for _, cost, i, j in sorted(candidates, reverse=True):
             if cost <= self.budget:

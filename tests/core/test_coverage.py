@@ -317,3 +317,28 @@ def test_arc_hulls_hold_every_arc_swath():
         assert all(hull.is_valid for hull in hulls)
         held = shapely.covers(np.array(hulls, dtype=object), footprints(arcs, pad))
         assert held.all(), [arcs[i] for i in np.flatnonzero(~held)][:3]
+
+
+@pytest.mark.parametrize("name", ["ditch", "farmyard", "paper_sec4"])
+def test_section_control_does_not_switch_off_for_rounding_noise(name, monkeypatch):
+    """A stretch whose switch-off avoids no waste is never switched off, however the rounding of
+    its areas falls: seeded noise of 1e-12 m² on every weighed step leaves every on-run where it
+    was. (ditch once switched off 1.2 m of a pass, 2.04 m² of skip, for a gain of 1e-16 m².)"""
+    stages = Stages(load_mission(MISSIONS / f"{name}.toml"))
+    route, p = stages.route(), stages.problem
+    control = stages.spec.spray_control()
+    plain = spray.apply_spray_control(route, p.field, stages.target, p.spray_radius_m, control)
+    rng = np.random.default_rng(5)
+    weigh = spray._Section._weigh
+
+    def noisy(self, *args):
+        return tuple(a + rng.uniform(-1e-12, 1e-12, len(a)) for a in weigh(self, *args))
+
+    monkeypatch.setattr(spray._Section, "_weigh", noisy)
+    shaken = spray.apply_spray_control(route, p.field, stages.target, p.spray_radius_m, control)
+
+    def on_runs(r):
+        return [(round(x.segment.start[0], 6), round(x.segment.start[1], 6)) for x in r.segments if x.spraying]
+
+    assert control.mode == "section"
+    assert on_runs(shaken) == on_runs(plain)
