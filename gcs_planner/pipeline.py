@@ -10,7 +10,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from .core.areas import AreaSummary, area_summary
-from .core.coverage import Coverage, footprints, measure_coverage, target_area
+from .core.coverage import Coverage, measure_coverage, target_area
 from .core.planner import Problem
 from .core.resume import Resumed, SprayStop, resume_after, spray_stop
 from .core.route import Route, plan_route
@@ -69,9 +69,7 @@ def coverage_of(
     pieces = [(r.pass_index or 0, r.segment) for r in route.segments if r.spraying]
     nominal = None
     if strips:
-        lines = [Line(pp.pass_.start, pp.pass_.end) for pp in route.plan.passes]
-        polys = footprints(lines, problem.spray_radius_m)
-        nominal = {pp.pass_.index: poly for pp, poly in zip(route.plan.passes, polys)}
+        nominal = {pp.pass_.index: Line(pp.pass_.start, pp.pass_.end) for pp in route.plan.passes}
     return measure_coverage(problem.field, target, pieces, problem.spray_radius_m, nominal)
 
 

@@ -37,6 +37,7 @@ __all__ = [
 
 _GROUP = 16  # polygons intersected with one local cut of a large geometry
 _CHUNK = 16  # passes whose coverage overlays run in one shapely call
+_ON_LINE_M = 1e-9  # a straight piece this close to a pass's line runs along it
 _ARC_STEP_RAD = 0.005  # arc boundaries of swaths: within r (1 - cos 0.0025), a few micrometres
 
 
@@ -269,7 +270,8 @@ class _NewCover:
 
     def __init__(self, target: BaseGeometry, pieces: Sequence[tuple[int, Segment]], spray_radius_m: float) -> None:
         kept = [(k, seg) for k, seg in pieces if seg.length_m > 1e-9]
-        self.polys = footprints([seg for _, seg in kept], spray_radius_m)
+        self.segments = [seg for _, seg in kept]
+        self.polys = footprints(self.segments, spray_radius_m)
         self.by_pass: dict[int, list[int]] = {}
         for i, (k, _) in enumerate(kept):
             self.by_pass.setdefault(k, []).append(i)
@@ -333,12 +335,12 @@ def measure_coverage(
     target: BaseGeometry,
     pieces: Sequence[tuple[int, Segment]],
     spray_radius_m: float,
-    strips: dict[int, BaseGeometry] | None = None,
+    strips: dict[int, Line] | None = None,
 ) -> Coverage:
     """Coverage of the spraying ``pieces`` ((pass index, segment), in flight order).
 
-    ``strips``: each pass's nominal swath (its pre-planned line buffered by r_p), to tell per pass
-    what it left unsprayed.
+    ``strips``: each pass's pre-planned line (its nominal strip is the line buffered by r_p), to
+    tell per pass what it left unsprayed.
 
     Every figure is an exact area of swath polygons, summed pass by pass in flight order (see
     ``_NewCover``).
@@ -373,9 +375,9 @@ def measure_coverage(
             covered += mine_t_area - again
             outside_total += out - float(out_again[j])
     total = float(target.area)
-    own = {k: mines[j] for j, k in enumerate(cover.order)}
     wanted = {k: strips[k] for k, *_ in per_pass if k in strips} if strips else {}
-    skips = _strip_skips(wanted, own, local_target, polys)
+    own = {k: [cover.segments[i] for i in by_pass[k]] for k in wanted}
+    skips = _strip_skips(wanted, own, local_target, polys, spray_radius_m)
     passes = [PassCoverage(k, sprayed, ov, out, skips.get(k, 0.0)) for k, sprayed, ov, out in per_pass]
 
     def pictures() -> tuple[BaseGeometry, BaseGeometry]:
@@ -394,27 +396,36 @@ def measure_coverage(
 
 
 def _strip_skips(
-    strips: dict[int, BaseGeometry], own: dict[int, BaseGeometry], target: LocalClip, pieces: np.ndarray
+    strips: dict[int, Line],
+    own: dict[int, list[Segment]],
+    target: LocalClip,
+    pieces: np.ndarray,
+    spray_radius_m: float,
 ) -> dict[int, float]:
-    """Per pass: the area of its strip (``strips``) on the target that none of the swath ``pieces``
-    covers.
+    """Per pass: the area of its strip (its nominal line ``strips`` buffered by r_p) on the target
+    that none of the swath ``pieces`` covers.
 
-    The pass's own swath first (``own``; ``_CHUNK`` passes at once): what it leaves of the strip is
-    small (detours, ends), often nothing, and only each part of that is cut by the pieces that
-    meet it (an STRtree of the pieces, not of whole passes' swaths): the k-th piece meeting each
-    part taken off all the parts of a chunk in one shapely call.
+    The pass's own straight pieces along its line cover the strip where they run (their swaths
+    are the strip's own slabs), so only the stretches between them (detours, ends), often none,
+    are cut out of the target; each part of those is cut by the pieces that meet it (an STRtree
+    of the pieces): the k-th piece meeting each part taken off all the parts of ``_CHUNK``
+    passes in one shapely call.
     """
-    if not strips:
-        return {}
+    gaps: list[Line] = []
+    gap_pass: list[int] = []
+    for k, line in strips.items():
+        for a, b in _uncovered(line, own.get(k, [])):
+            gaps.append(Line(_along(line, a), _along(line, b)))
+            gap_pass.append(k)
+    out = dict.fromkeys(strips, 0.0)
+    if not gaps:
+        return out
     tree = shapely.STRtree(pieces) if len(pieces) else None
-    every = list(strips)
-    out: dict[int, float] = {}
-    for lo in range(0, len(every), _CHUNK):
-        keys = every[lo : lo + _CHUNK]
-        arr = np.array([strips[k] for k in keys], dtype=object)
+    rects = footprints(gaps, spray_radius_m)
+    for lo in range(0, len(rects), _CHUNK * 4):
+        arr = rects[lo : lo + _CHUNK * 4]
         cut = shapely.intersection(arr, target.boxes(shapely.bounds(arr)))
-        rests = shapely.difference(cut, np.array([own[k] for k in keys], dtype=object))
-        parts, owner = shapely.get_parts(rests, return_index=True)
+        parts, owner = shapely.get_parts(cut, return_index=True)
         if tree is not None and len(parts):
             part, near = tree.query(parts, predicate="intersects")
             by = np.argsort(part, kind="stable")
@@ -423,11 +434,40 @@ def _strip_skips(
             for k in range(int(rank.max()) + 1 if len(rank) else 0):
                 sel = rank == k
                 parts[part[sel]] = shapely.difference(parts[part[sel]], pieces[near[sel]])
-        left = (
-            np.bincount(owner, weights=shapely.area(parts), minlength=len(keys)) if len(parts) else np.zeros(len(keys))
-        )
-        out.update(zip(keys, left.tolist()))
+        if len(parts):
+            for g, area in zip((owner + lo).tolist(), shapely.area(parts).tolist()):
+                out[gap_pass[g]] += area
     return out
+
+
+def _uncovered(line: Line, segs: Sequence[Segment]) -> list[tuple[float, float]]:
+    """The stretches (distances along ``line``) that none of ``segs`` runs along the line over."""
+    (x0, y0), length = line.start, line.length_m
+    if length <= 0.0:
+        return []
+    ux, uy = (line.end[0] - x0) / length, (line.end[1] - y0) / length
+    runs = []
+    for seg in segs:
+        if isinstance(seg, Line):
+            (ax, ay), (bx, by) = seg.start, seg.end
+            off = max(abs((ax - x0) * uy - (ay - y0) * ux), abs((bx - x0) * uy - (by - y0) * ux))
+            if off < _ON_LINE_M:
+                sa, sb = (ax - x0) * ux + (ay - y0) * uy, (bx - x0) * ux + (by - y0) * uy
+                runs.append((max(0.0, min(sa, sb)), min(length, max(sa, sb))))
+    out, at = [], 0.0
+    for a, b in sorted(runs):
+        if a > at + _ON_LINE_M:
+            out.append((at, a))
+        at = max(at, b)
+    if length > at + _ON_LINE_M:
+        out.append((at, length))
+    return out
+
+
+def _along(line: Line, d: float) -> tuple[float, float]:
+    (x0, y0), (x1, y1) = line.start, line.end
+    t = d / line.length_m
+    return (x0 + t * (x1 - x0), y0 + t * (y1 - y0))
 
 
 def _multi_covered(polys: list[BaseGeometry]) -> BaseGeometry:
