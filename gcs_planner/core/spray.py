@@ -409,7 +409,8 @@ class _Section:
                 tight[j] = True
         exact = np.flatnonzero(~tight)
         if len(exact):
-            out[:3, exact] = swath_step_areas(segs, lo[exact], hi[exact], geoms, r_p)
+            cuts = (None, self.target.boxes, self.field.boxes)  # the target and field: from their clips
+            out[:3, exact] = swath_step_areas(segs, lo[exact], hi[exact], geoms, r_p, cuts)
             out[3, exact] = 2 * r_p * (hi[exact] - lo[exact])
         curved = np.flatnonzero(tight)
         if len(curved):

@@ -10,7 +10,7 @@ the boundary integral, so only the polygon's own edges, clipped to the stretch, 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import shapely
@@ -19,6 +19,8 @@ from shapely.geometry.base import BaseGeometry
 from .segments import Arc, Segment
 
 __all__ = ["ring_edges", "ring_edges_of", "strip_areas", "annulus_areas", "piece_parts", "swath_step_areas"]
+
+BoxCut = Callable[[np.ndarray], np.ndarray]  # (n, 4) box bounds -> the geometry in each box
 
 _FLAT = 1e-6  # t-ramps flatter than this along an edge: the clamp taken at the middle
 _HALF_TURN = 3.0  # arcs sweeping less (rad) have a convex wedge: edges outside it are left out
@@ -258,12 +260,15 @@ def swath_step_areas(
     hi: np.ndarray,
     geoms: Sequence[BaseGeometry],
     r_p: float,
+    box_cuts: Sequence[BoxCut | None] = (),
 ) -> np.ndarray:
     """(len(geoms), len(lo)) areas of each of ``geoms`` under the swath (2 r_p, square to the
     track) of the path ``segs`` between the distances lo_j and hi_j (sorted, disjoint).
 
     Every arc must be at least r_p in radius (its swath an annular sector). Consecutive arcs
-    (one detour) share one cut of each geometry to a box round their outer circles.
+    (one detour) share one cut of each geometry to a box round their outer circles: by
+    ``box_cuts[g]`` where given (the same geometry cut to each box of an (n, 4) array of bounds,
+    e.g. ``coverage.LocalClip.boxes``, quicker than an overlay of the whole), else by overlay.
     """
     out = np.zeros((len(geoms), len(lo)))
     parts = piece_parts(segs, lo, hi)
@@ -281,7 +286,14 @@ def swath_step_areas(
     # every detour's arcs in every geometry at once: group g * len(detours) + d
     # an exact overlay with every detour's box at once (GEOS's clip_by_rect fails on some rings)
     cut = shapely.box(*np.array(boxes).reshape(-1, 4).T) if boxes else np.zeros(0, dtype=object)
-    pieces = np.concatenate([shapely.intersection(geom, cut) for geom in geoms]) if boxes else cut
+    if boxes:
+        by = [box_cuts[g] if g < len(box_cuts) else None for g in range(len(geoms))]
+        bounds = np.array(boxes).reshape(-1, 4)
+        pieces = np.concatenate(
+            [np.asarray(shapely.intersection(geom, cut)) if f is None else f(bounds) for geom, f in zip(geoms, by)]
+        )
+    else:
+        pieces = cut
     near, edge_group = ring_edges_of(pieces)
     arc_parts = [p for detour in detours for p in detour]
     arc_detour = np.concatenate([np.full(len(detour), d) for d, detour in enumerate(detours)] or [np.zeros(0, int)])
