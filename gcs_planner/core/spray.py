@@ -331,6 +331,7 @@ class _Section:
         on_pieces = _pieces_between(block, runs)
         if on_pieces:
             done = swath_unions([on_pieces], [footprints(on_pieces, self.r_p)], self.r_p)[0]
+            shapely.prepare(done)  # later passes test their reach against it: an index, built once
             self.done.append(done)
             self.done_bounds.append(done.bounds)
         return runs
