@@ -7,6 +7,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
 import numpy as np
+import shapely
 
 from ..core.pace import straight_through
 from ..core.route import Route
@@ -143,16 +144,34 @@ def _leg_positions(
 ) -> Iterator[np.ndarray]:
     """Each flown leg's waypoints as (lat, lon) degrees, in order: one pyproj call for them all."""
     pts: list[list[tuple[float, float]]] = []
-    for r in route.segments:
-        seg = r.segment
-        if seg.length_m <= 1e-9:
-            continue
-        densified = isinstance(seg, Arc) and settings.arc_mode != "arc"
-        pts.append(_arc_points(seg, zones, settings) if isinstance(seg, Arc) and densified else [seg.end])
+    real = [r.segment for r in route.segments if r.segment.length_m > 1e-9]
+    densified = settings.arc_mode != "arc"
+    arcs = [seg for seg in real if isinstance(seg, Arc)] if densified else []
+    near = iter(_zones_near(arcs, zones, 2.0 * settings.chord_tolerance_m))
+    for seg in real:
+        pts.append(_arc_points(seg, next(near), settings) if isinstance(seg, Arc) and densified else [seg.end])
     if not pts:
         return iter(())
     ll = frame.to_geo(np.array([p for leg in pts for p in leg], dtype=float))
     return iter(np.split(ll, np.cumsum([len(leg) for leg in pts])[:-1]))
+
+
+def _zones_near(
+    arcs: list[Arc], zones: tuple[np.ndarray, np.ndarray], reach_m: float
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """For each arc, the zones (centres, radii, in their order) whose circles may come within
+    ``reach_m`` of the arc's circle: one bulk query of a tree of the zones' boxes."""
+    centers, radii = zones
+    if not arcs or not len(radii):
+        return [(centers, radii)] * len(arcs)
+    tree = shapely.STRtree(shapely.box(*(centers - radii[:, None]).T, *(centers + radii[:, None]).T))
+    reach = np.array([a.radius_m for a in arcs]) + reach_m
+    c = np.array([a.center for a in arcs])
+    arc_i, zone_i = tree.query(shapely.box(*(c - reach[:, None]).T, *(c + reach[:, None]).T))
+    by = np.lexsort((zone_i, arc_i))
+    arc_i, zone_i = arc_i[by], zone_i[by]
+    cut = np.searchsorted(arc_i, np.arange(len(arcs) + 1))
+    return [(centers[zone_i[a:b]], radii[zone_i[a:b]]) for a, b in zip(cut[:-1], cut[1:])]
 
 
 def _arc_points(arc: Arc, zones: tuple[np.ndarray, np.ndarray], settings: MissionSettings) -> list[tuple[float, float]]:
