@@ -39,10 +39,13 @@ def swath_unions(groups: Sequence[Sequence[Segment]], polys: Sequence[np.ndarray
             else:
                 runs.append((g, [k]))
     bands = _bands([(groups[g], polys[g], ks) for g, ks in runs], spray_radius_m)
-    ok = shapely.is_valid(bands)
-    areas = [np.asarray(shapely.area(p)) for p in polys]
-    whole = np.array([float(areas[g][ks].sum()) for g, ks in runs])
-    ok &= np.abs(shapely.area(bands) - whole) <= _AREA_REL * whole + 1e-12
+    ok = np.ones(len(runs), dtype=bool)  # a run of one piece is its footprint
+    many = np.flatnonzero([len(ks) > 1 for _, ks in runs])
+    if len(many):
+        whole = np.array([float(shapely.area(polys[runs[i][0]][runs[i][1]]).sum()) for i in many])
+        ok[many] = shapely.is_valid(bands[many]) & (
+            np.abs(shapely.area(bands[many]) - whole) <= _AREA_REL * whole + 1e-12
+        )
     parts: list[list[BaseGeometry]] = [[] for _ in groups]
     for (g, ks), band, good in zip(runs, bands, ok.tolist()):
         parts[g].append(band if good else _union(polys[g][ks]))
