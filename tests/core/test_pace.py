@@ -44,33 +44,38 @@ def _job(name: str, **vehicle: float):
     return parse_mission(data, name)
 
 
-def _missions():
-    """The paper mission flown as a whole, a 20 ha sortie, and a headland round field."""
-    paper = load_mission(ROOT / "missions" / "paper_sec4_flight.toml")
-    st = Stages(paper)
-    yield "paper_sec4_flight", paper, st.plan().bundle, st.plan().route
-    twenty = _job("twenty_ha.toml", tank_l=20.0, flight_time_min=12.0)
-    st = Stages(twenty)
-    m = st.sortie_missions(st.sorties(st.plan().route))[4]
-    yield "twenty_ha sortie 5", twenty, m.bundle, m.sortie.route
-    rect = load_mission(ROOT / "missions" / "coverage" / "rect_60x40.toml")
-    st = Stages(rect)
-    yield "rect_60x40 headland", rect, st.plan().bundle, st.plan().route
+def _mission(name: str):
+    """The paper mission flown as a whole, a 20 ha sortie, or a headland round field: its spec,
+    bundle and route."""
+    if name == "paper_sec4_flight":
+        spec = load_mission(ROOT / "missions" / "paper_sec4_flight.toml")
+        st = Stages(spec)
+        return spec, st.plan().bundle, st.plan().route
+    if name == "twenty_ha sortie 5":
+        spec = _job("twenty_ha.toml", tank_l=20.0, flight_time_min=12.0)
+        st = Stages(spec)
+        m = st.sortie_missions(st.sorties(st.plan().route))[4]
+        return spec, m.bundle, m.sortie.route
+    spec = load_mission(ROOT / "missions" / "coverage" / "rect_60x40.toml")
+    st = Stages(spec)
+    return spec, st.plan().bundle, st.plan().route
 
 
-def test_the_pace_of_a_mission_is_the_flight_models():
-    for name, spec, bundle, route in _missions():
-        fm = _model(spec, bundle)
-        items = list(bundle.mission)
-        p = mission_pace(fm, items, 1)
-        fly_mission(fm, items, 1, dt_s=0.5)
-        # the whole flight, from the items (0.2 % on these) and from the route the items come from
-        assert p.flight_time_s == pytest.approx(fm.t, rel=0.01), name
-        planned = route_pace(list(route.segments), spec.pace_limits())[0].flight_time_s
-        assert planned == pytest.approx(fm.t, rel=0.05), name
-        # and when each waypoint is reached (the pump items run then)
-        nav = [k for k, it in enumerate(items) if k >= 1 and it.command in (16,)]
-        reached = dict(zip(fm.reached, fm.reached_s))
-        sim = np.array([reached[k] for k in nav]) - reached[nav[0]]
-        est = p.reached_s[: len(nav)] - p.reached_s[0]
-        assert np.abs(est - sim).max() < max(2.0, 0.01 * fm.t), name
+# one test each, so that the workers fly them side by side
+@pytest.mark.parametrize("name", ["paper_sec4_flight", "twenty_ha sortie 5", "rect_60x40 headland"])
+def test_the_pace_of_a_mission_is_the_flight_models(name):
+    spec, bundle, route = _mission(name)
+    fm = _model(spec, bundle)
+    items = list(bundle.mission)
+    p = mission_pace(fm, items, 1)
+    fly_mission(fm, items, 1, dt_s=0.5)
+    # the whole flight, from the items (0.2 % on these) and from the route the items come from
+    assert p.flight_time_s == pytest.approx(fm.t, rel=0.01), name
+    planned = route_pace(list(route.segments), spec.pace_limits())[0].flight_time_s
+    assert planned == pytest.approx(fm.t, rel=0.05), name
+    # and when each waypoint is reached (the pump items run then)
+    nav = [k for k, it in enumerate(items) if k >= 1 and it.command in (16,)]
+    reached = dict(zip(fm.reached, fm.reached_s))
+    sim = np.array([reached[k] for k in nav]) - reached[nav[0]]
+    est = p.reached_s[: len(nav)] - p.reached_s[0]
+    assert np.abs(est - sim).max() < max(2.0, 0.01 * fm.t), name
