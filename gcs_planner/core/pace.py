@@ -31,7 +31,7 @@ __all__ = [
     "pace",
     "planned_speeds",
     "route_legs",
-    "straight_through",
+    "straight_through_next",
     "route_pace",
     "flown_time_s",
     "pump_commands",
@@ -317,18 +317,35 @@ def _may_turn(prof: Profiles, unit: np.ndarray, k: np.ndarray, u: np.ndarray, li
     return ok
 
 
-def straight_through(a: RouteSegment, b: RouteSegment) -> bool:
-    """``b`` goes on along ``a``'s line at the same speed with the same pump command: their joint
-    needs no waypoint (one would make the vehicle brake towards it: every leg is rest to rest)."""
-    sa, sb = a.segment, b.segment
-    if isinstance(sa, Arc) or isinstance(sb, Arc) or a.pump != b.pump:
-        return False
-    if not math.isclose(a.speed_m_s, b.speed_m_s, rel_tol=1e-9):
-        return False
-    (x0, y0), (x1, y1), (x2, y2) = sa.start, sa.end, sb.end
+def straight_through_next(pieces: Sequence[RouteSegment]) -> np.ndarray:
+    """For each piece, whether the next one goes on along its line at the same speed with the same
+    pump command (the last: no), for all pieces at once: their joint needs no waypoint (one would
+    make the vehicle brake towards it: every leg is rest to rest)."""
+    n = len(pieces)
+    out = np.zeros(n, dtype=bool)
+    if n < 2:
+        return out
+    line = np.array([not isinstance(r.segment, Arc) for r in pieces])
+    pump = np.array([r.pump for r in pieces])
+    speed = np.array([r.speed_m_s for r in pieces])
+    ends = np.array([(*r.segment.start, *r.segment.end) for r in pieces], dtype=float)
+    x0, y0, x1, y1 = ends[:-1].T
+    x2, y2 = ends[1:, 2], ends[1:, 3]
     ux, uy = x1 - x0, y1 - y0
-    n = math.hypot(ux, uy)
-    return n > 0 and abs((x2 - x0) * uy - (y2 - y0) * ux) / n < 1e-6 and (x2 - x1) * ux + (y2 - y1) * uy > 0
+    norm = np.hypot(ux, uy)
+    a, b = speed[:-1], speed[1:]
+    same_speed = np.abs(a - b) <= 1e-9 * np.maximum(np.abs(a), np.abs(b))  # math.isclose, rel_tol 1e-9
+    on_line = np.abs((x2 - x0) * uy - (y2 - y0) * ux) < 1e-6 * norm
+    out[:-1] = (
+        line[:-1]
+        & line[1:]
+        & (pump[:-1] == pump[1:])
+        & same_speed
+        & (norm > 0)
+        & on_line
+        & ((x2 - x1) * ux + (y2 - y1) * uy > 0)
+    )
+    return out
 
 
 def route_legs(segments: list[RouteSegment], limits: PaceLimits) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -338,7 +355,8 @@ def route_legs(segments: list[RouteSegment], limits: PaceLimits) -> tuple[np.nda
     of the segment each leg ends in."""
     tol, spacing = limits.chord_tol_m, limits.min_spacing_m
     real = [(i, r) for i, r in enumerate(segments) if r.segment.length_m > 1e-9]
-    kept = [(i, r) for k, (i, r) in enumerate(real) if k + 1 == len(real) or not straight_through(r, real[k + 1][1])]
+    through = straight_through_next([r for _, r in real])
+    kept = [ir for ir, skip in zip(real, through.tolist()) if not skip]
     if not kept:
         return np.array([segments[0].segment.start]) if segments else np.empty((0, 2)), np.empty(0), np.empty(0, int)
     arcs = [(i, r.segment) for i, r in kept if isinstance(r.segment, Arc) and r.segment.length_m >= spacing]

@@ -9,7 +9,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import shapely
 
-from ..core.pace import straight_through
+from ..core.pace import straight_through_next
 from ..core.route import Route
 from ..core.segments import Arc
 from ..geo import LocalFrame
@@ -111,6 +111,7 @@ def route_to_mission(
     speed: float | None = None
     spraying = False
     real = [r for r in route.segments if r.segment.length_m > 1e-9]
+    through = straight_through_next(real).tolist()
     for k, r in enumerate(real):
         seg = r.segment
         if speed is None or not math.isclose(r.speed_m_s, speed, rel_tol=1e-9):
@@ -125,7 +126,7 @@ def route_to_mission(
             add(Cmd.NAV_ARC_WAYPOINT, frame=nav, params=(angle, 0, 0, 0), x=_deg_e7(e[0]), y=_deg_e7(e[1]), z=alt)
             continue
         legs = next(geo)  # consumed for every leg, in order
-        if k + 1 < len(real) and straight_through(r, real[k + 1]):
+        if through[k]:
             continue  # on along the same line: no waypoint (the vehicle would brake towards it)
         for lat, lon in legs:
             add(Cmd.NAV_WAYPOINT, frame=nav, params=(0.0, 0.0, 0.0, yaw), x=_deg_e7(lat), y=_deg_e7(lon), z=alt)

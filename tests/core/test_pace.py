@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import math
 import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from gcs_planner.core.pace import PaceLimits, profiles, route_pace
+from gcs_planner.core.pace import PaceLimits, profiles, route_pace, straight_through_next
+from gcs_planner.core.route import RouteSegment
+from gcs_planner.core.segments import Arc, Line
 from gcs_planner.geo import LocalFrame
 from gcs_planner.mavlink.sim.flight import FlightModel, fly_mission, mission_pace
 from gcs_planner.mavlink.sim.scurve import SCurve, jerk_ramp_s
@@ -79,3 +82,23 @@ def test_the_pace_of_a_mission_is_the_flight_models(name):
     sim = np.array([reached[k] for k in nav]) - reached[nav[0]]
     est = p.reached_s[: len(nav)] - p.reached_s[0]
     assert np.abs(est - sim).max() < max(2.0, 0.01 * fm.t), name
+
+
+def test_straight_through_joints_need_no_waypoint():
+    """A joint needs no waypoint only where the next piece goes on along the same line, the same
+    way, at the same speed, with the same pump command."""
+
+    def piece(a, b, speed=5.0, spraying=True):
+        return RouteSegment(Line(a, b), speed, spraying, "pass")
+
+    on = piece((0.0, 0.0), (10.0, 0.0))
+    cases = {
+        "on along the line": (piece((10.0, 0.0), (20.0, 0.0)), True),
+        "another speed": (piece((10.0, 0.0), (20.0, 0.0), speed=3.0), False),
+        "pump off": (piece((10.0, 0.0), (20.0, 0.0), spraying=False), False),
+        "back along the line": (piece((10.0, 0.0), (5.0, 0.0)), False),
+        "a corner": (piece((10.0, 0.0), (20.0, 1.0)), False),
+        "an arc": (RouteSegment(Arc((10.0, 5.0), 5.0, -math.pi / 2, 1.0), 5.0, True, "pass"), False),
+    }
+    for name, (nxt, want) in cases.items():
+        assert straight_through_next([on, nxt]).tolist() == [want, False], name
