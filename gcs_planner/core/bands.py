@@ -21,7 +21,7 @@ from shapely.geometry.base import BaseGeometry
 
 from .segments import Arc, Segment
 
-__all__ = ["swath_unions"]
+__all__ = ["swath_unions", "union_of"]
 
 _JOIN_M = 1e-7  # pieces continue one another: the next starts this close to where one ends
 _JOIN_RAD = 1e-7  # and heading this close to its end heading
@@ -48,7 +48,7 @@ def swath_unions(groups: Sequence[Sequence[Segment]], polys: Sequence[np.ndarray
         )
     parts: list[list[BaseGeometry]] = [[] for _ in groups]
     for (g, ks), band, good in zip(runs, bands, ok.tolist()):
-        parts[g].append(band if good else _union(polys[g][ks]))
+        parts[g].append(band if good else union_of(polys[g][ks]))
     out = np.empty(len(groups), dtype=object)
     for g, p in enumerate(parts):
         out[g] = _join(p)
@@ -101,7 +101,8 @@ def _bands(runs: list[tuple[Sequence[Segment], np.ndarray, list[int]]], r: float
     return out
 
 
-def _union(polys: np.ndarray) -> BaseGeometry:
+def union_of(polys: Sequence[BaseGeometry] | np.ndarray) -> BaseGeometry:
+    """The union of ``polys``; one polygon is its own (GEOS would rebuild it)."""
     return polys[0] if len(polys) == 1 else shapely.union_all(polys)
 
 

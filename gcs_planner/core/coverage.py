@@ -18,9 +18,9 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from .bands import swath_unions
+from .bands import swath_unions, union_of
 from .obstacles import Zone, zone_shape
-from .segments import Arc, Line, Segment
+from .segments import Arc, Line, Segment, points_along
 
 __all__ = [
     "PassCoverage",
@@ -194,11 +194,6 @@ class LocalClip:
         return kept
 
 
-def union_of(polys: Sequence[BaseGeometry] | np.ndarray) -> BaseGeometry:
-    """The union of ``polys``; one polygon is its own (GEOS would rebuild it)."""
-    return polys[0] if len(polys) == 1 else shapely.union_all(polys)
-
-
 def footprint(seg: Segment, spray_radius_m: float) -> Polygon:
     """One piece's swath: the area the boom (2 r_p, square to the track) sweeps along it.
 
@@ -277,7 +272,7 @@ class _NewCover:
             self.by_pass.setdefault(k, []).append(i)
         self.order = list(self.by_pass)
         self.mines = swath_unions(
-            [[kept[i][1] for i in self.by_pass[k]] for k in self.order],
+            [[self.segments[i] for i in self.by_pass[k]] for k in self.order],
             [self.polys[self.by_pass[k]] for k in self.order],
             spray_radius_m,
         )
@@ -415,7 +410,8 @@ def _strip_skips(
     gap_pass: list[int] = []
     for k, line in strips.items():
         for a, b in _uncovered(line, own.get(k, [])):
-            gaps.append(Line(_along(line, a), _along(line, b)))
+            ends = points_along([line], np.array([a, b]))
+            gaps.append(Line(tuple(ends[0]), tuple(ends[1])))
             gap_pass.append(k)
     out = dict.fromkeys(strips, 0.0)
     if not gaps:
@@ -462,12 +458,6 @@ def _uncovered(line: Line, segs: Sequence[Segment]) -> list[tuple[float, float]]
     if length > at + _ON_LINE_M:
         out.append((at, length))
     return out
-
-
-def _along(line: Line, d: float) -> tuple[float, float]:
-    (x0, y0), (x1, y1) = line.start, line.end
-    t = d / line.length_m
-    return (x0 + t * (x1 - x0), y0 + t * (y1 - y0))
 
 
 def _multi_covered(polys: list[BaseGeometry]) -> BaseGeometry:

@@ -21,6 +21,8 @@ from .segments import Arc, Segment
 __all__ = ["ring_edges", "ring_edges_of", "strip_areas", "annulus_areas", "piece_parts", "swath_step_areas"]
 
 BoxCut = Callable[[np.ndarray], np.ndarray]  # (n, 4) box bounds -> the geometry in each box
+Part = tuple[int, np.ndarray, np.ndarray, np.ndarray]  # a piece, its stretches, their start and end in it
+Run = tuple[np.ndarray, np.ndarray, list[tuple[Part, float]]]  # a line's origin, unit vector, parts and offsets
 
 _FLAT = 1e-6  # t-ramps flatter than this along an edge: the clamp taken at the middle
 _HALF_TURN = 3.0  # arcs sweeping less (rad) have a convex wedge: edges outside it are left out
@@ -231,9 +233,7 @@ def annulus_areas(
     return np.bincount(j, ring, minlength=len(a))
 
 
-def piece_parts(
-    segs: Sequence[Segment], lo: np.ndarray, hi: np.ndarray
-) -> list[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
+def piece_parts(segs: Sequence[Segment], lo: np.ndarray, hi: np.ndarray) -> list[Part]:
     """The stretches [lo_j, hi_j] (path distances, sorted) cut at the pieces' joints: per piece
     k that holds some, (k, which stretches, their start and end in the piece's own distance)."""
     lengths = np.array([seg.length_m for seg in segs])
@@ -273,7 +273,7 @@ def swath_step_areas(
     out = np.zeros((len(geoms), len(lo)))
     parts = piece_parts(segs, lo, hi)
     lines = [p for p in parts if not isinstance(segs[p[0]], Arc)]
-    detours: list[list[tuple[int, np.ndarray, np.ndarray, np.ndarray]]] = []
+    detours: list[list[Part]] = []
     for p in parts:
         if isinstance(segs[p[0]], Arc):
             if detours and detours[-1][-1][0] == p[0] - 1:
@@ -286,14 +286,13 @@ def swath_step_areas(
     # every detour's arcs in every geometry at once: group g * len(detours) + d
     # an exact overlay with every detour's box at once (GEOS's clip_by_rect fails on some rings)
     cut = shapely.box(*np.array(boxes).reshape(-1, 4).T) if boxes else np.zeros(0, dtype=object)
+    pieces = cut
     if boxes:
-        by = [box_cuts[g] if g < len(box_cuts) else None for g in range(len(geoms))]
+        by = list(box_cuts) + [None] * (len(geoms) - len(box_cuts))
         bounds = np.array(boxes).reshape(-1, 4)
         pieces = np.concatenate(
             [np.asarray(shapely.intersection(geom, cut)) if f is None else f(bounds) for geom, f in zip(geoms, by)]
         )
-    else:
-        pieces = cut
     near, edge_group = ring_edges_of(pieces)
     arc_parts = [p for detour in detours for p in detour]
     arc_detour = np.concatenate([np.full(len(detour), d) for d, detour in enumerate(detours)] or [np.zeros(0, int)])
@@ -304,9 +303,8 @@ def swath_step_areas(
             j = np.concatenate([p[1] for p, _ in run])
             a = np.concatenate([p[2] + off for p, off in run])
             b = np.concatenate([p[3] + off for p, off in run])
-            np.add.at(
-                out.T, j, strip_areas(edges, origin, u, r_p, a, b, group, len(geoms)).T
-            )  # a step may span two pieces
+            areas = strip_areas(edges, origin, u, r_p, a, b, group, len(geoms))
+            np.add.at(out.T, j, areas.T)  # a step may span two pieces: both add to it
     if arc_parts:
         n_g = len(geoms)
         arcs = [segs[k] for _ in range(n_g) for k, *_ in arc_parts]
@@ -321,13 +319,11 @@ def swath_step_areas(
     return out
 
 
-def _collinear(
-    segs: Sequence[Segment], lines: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]]
-) -> list[tuple[np.ndarray, np.ndarray, list[tuple[tuple[int, np.ndarray, np.ndarray, np.ndarray], float]]]]:
+def _collinear(segs: Sequence[Segment], lines: list[Part]) -> list[Run]:
     """The line parts in runs along one line (a pass's pieces between its detours): per run the
     first piece's start and unit vector, and each part with its piece's offset along that line,
     so that one slab sweep over the edges serves the whole run."""
-    runs: list[tuple[np.ndarray, np.ndarray, list[tuple[tuple[int, np.ndarray, np.ndarray, np.ndarray], float]]]] = []
+    runs: list[Run] = []
     end = 0.0
     for p in lines:
         seg = segs[p[0]]
