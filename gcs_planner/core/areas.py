@@ -141,8 +141,9 @@ def _union_area(polys: np.ndarray, field: Polygon) -> float:
         return 0.0
     tree = shapely.STRtree(polys)
     a, b = tree.query(polys, predicate="intersects")
-    touching = np.unique(np.concatenate([a[a != b], b[a != b]]))
-    alone = np.setdiff1d(np.arange(len(polys)), touching)
+    meets = np.zeros(len(polys), dtype=bool)
+    meets[a[a != b]] = meets[b[a != b]] = True
+    touching, alone = np.flatnonzero(meets), np.flatnonzero(~meets)
     total = float(shapely.area(shapely.intersection(polys[alone], field)).sum())
     if len(touching):
         total += float(shapely.union_all(polys[touching]).intersection(field).area)

@@ -12,12 +12,14 @@ import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from dataclasses import field as _field
+from typing import TypeVar
 
 import numpy as np
 import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
+from .background import in_pairs
 from .bands import swath_unions, union_of
 from .obstacles import Zone, zone_shape
 from .segments import Arc, Line, Segment, points_along
@@ -254,6 +256,7 @@ def areas_within(polys: np.ndarray, geom: BaseGeometry, inner: np.ndarray | None
 # (pass index, its swath, the target in its box, its swath on the target, the earlier swaths it
 # meets or None, the area of the latter two in common)
 _Step = tuple[int, BaseGeometry, BaseGeometry, BaseGeometry, BaseGeometry | None, float]
+R = TypeVar("R")
 
 
 class _NewCover:
@@ -282,39 +285,41 @@ class _NewCover:
     def each(self) -> Iterator[_Step]:
         """Per pass: (pass index, its swath, the target in its box, its swath on the target, the
         union of the earlier swaths it meets or None, the area of the latter two in common)."""
-        for chunk in self.chunks():
+        for chunk in self.chunks(lambda steps: steps):
             yield from chunk
 
-    def chunks(self) -> Iterator[list[_Step]]:
+    def chunks(self, then: Callable[[list[_Step]], R]) -> Iterator[R]:
         """``each``, ``_CHUNK`` passes at a time: each overlay runs for all of them in one shapely
         call (the passes do not depend on each other here) and gives what it gives pass by pass;
-        the chunks keep only a few passes' pieces of geometry alive at once."""
+        the chunks keep only a few passes' pieces of geometry alive at once. ``then``: what to
+        make of each chunk, done with it (two chunks at a time, each in its own thread)."""
+        return in_pairs(lambda lo: then(self._chunk(lo)), range(0, len(self.order), _CHUNK))
+
+    def _chunk(self, lo: int) -> list[_Step]:
+        """The steps of the ``_CHUNK`` passes from the ``lo``-th."""
         mines = self.mines
-        for lo in range(0, len(self.order), _CHUNK):
-            hi = min(lo + _CHUNK, len(self.order))
-            here = mines[lo:hi]
-            t_here = self.target.boxes(shapely.bounds(here))
-            mine_t = shapely.intersection(here, t_here)
-            # the earlier swaths whose boxes meet each one's, then the exact test on those alone
-            earlier: list[list[int]] = [[] for _ in range(hi - lo)]
-            if self.tree is not None:
-                src, hit = self.tree.query(here)
-                keep = hit < src + lo
-                src, hit = src[keep], hit[keep]
-                by = np.lexsort((hit, src))
-                src, hit = src[by], hit[by]
-                meets = shapely.intersects(mines[hit], here[src])
-                for a, b in zip(src[meets].tolist(), hit[meets].tolist()):
-                    earlier[a].append(b)
-            prior = [union_of(mines[e]) if e else None for e in earlier]
-            met = [j for j, e in enumerate(earlier) if e]
-            again = np.zeros(hi - lo)
-            if met:
-                priors = np.array([prior[j] for j in met], dtype=object)
-                again[met] = shapely.area(shapely.intersection(mine_t[met], priors))
-            yield [
-                (self.order[lo + j], here[j], t_here[j], mine_t[j], prior[j], float(again[j])) for j in range(hi - lo)
-            ]
+        hi = min(lo + _CHUNK, len(self.order))
+        here = mines[lo:hi]
+        t_here = self.target.boxes(shapely.bounds(here))
+        mine_t = shapely.intersection(here, t_here)
+        # the earlier swaths whose boxes meet each one's, then the exact test on those alone
+        earlier: list[list[int]] = [[] for _ in range(hi - lo)]
+        if self.tree is not None:
+            src, hit = self.tree.query(here)
+            keep = hit < src + lo
+            src, hit = src[keep], hit[keep]
+            by = np.lexsort((hit, src))
+            src, hit = src[by], hit[by]
+            meets = shapely.intersects(mines[hit], here[src])
+            for a, b in zip(src[meets].tolist(), hit[meets].tolist()):
+                earlier[a].append(b)
+        prior = [union_of(mines[e]) if e else None for e in earlier]
+        met = [j for j, e in enumerate(earlier) if e]
+        again = np.zeros(hi - lo)
+        if met:
+            priors = np.array([prior[j] for j in met], dtype=object)
+            again[met] = shapely.area(shapely.intersection(mine_t[met], priors))
+        return [(self.order[lo + j], here[j], t_here[j], mine_t[j], prior[j], float(again[j])) for j in range(hi - lo)]
 
 
 def skip_area(target: BaseGeometry, pieces: Sequence[tuple[int, Segment]], spray_radius_m: float) -> float:
@@ -344,10 +349,10 @@ def measure_coverage(
     polys, by_pass, mines = cover.polys, cover.by_pass, cover.mines
     local_target = cover.target
     local_field = local_target if field is target else LocalClip(field)
-    layers = covered = outside_total = 0.0
-    per_pass = []
-    for steps in cover.chunks():
-        # the overlays of a chunk of passes at once (each gives what it gives pass by pass); sums in flight order
+
+    def areas(steps: list[_Step]) -> list[tuple[int, float, float, float, float, float]]:
+        """Per pass of a chunk: its swath on the target, its layers there, the area it shares
+        with the earlier swaths, and its spray outside the field (all, and not sprayed before)."""
         swaths = np.array([mine for _, mine, *_ in steps], dtype=object)
         f_here = (
             np.array([step[2] for step in steps], dtype=object)
@@ -362,13 +367,26 @@ def measure_coverage(
             priors = np.array([steps[j][4] for j in met], dtype=object)
             out_again[met] = shapely.area(shapely.intersection(out_here[met], priors))
         on_target = shapely.area(np.array([step[3] for step in steps], dtype=object))
-        for j, (k, _, t_here, _, _, again) in enumerate(steps):
-            area_layers = float(areas_within(polys[by_pass[k]], t_here).sum())
-            mine_t_area, out = float(on_target[j]), float(out_area[j])
+        return [
+            (
+                k,
+                float(on_target[j]),
+                float(areas_within(polys[by_pass[k]], t_here).sum()),
+                again,
+                float(out_area[j]),
+                float(out_again[j]),
+            )
+            for j, (k, _, t_here, _, _, again) in enumerate(steps)
+        ]
+
+    layers = covered = outside_total = 0.0
+    per_pass = []
+    for chunk in cover.chunks(areas):  # sums in flight order
+        for k, mine_t_area, area_layers, again, out, out_again in chunk:
             per_pass.append((k, mine_t_area, area_layers - mine_t_area + again, out))
             layers += area_layers
             covered += mine_t_area - again
-            outside_total += out - float(out_again[j])
+            outside_total += out - out_again
     total = float(target.area)
     wanted = {k: strips[k] for k, *_ in per_pass if k in strips} if strips else {}
     own = {k: [cover.segments[i] for i in by_pass[k]] for k in wanted}
@@ -418,7 +436,9 @@ def _strip_skips(
         return out
     tree = shapely.STRtree(pieces) if len(pieces) else None
     rects = footprints(gaps, spray_radius_m)
-    for lo in range(0, len(rects), _CHUNK * 4):
+
+    def uncovered(lo: int) -> tuple[np.ndarray, np.ndarray]:
+        """The gaps from the ``lo``-th: each part's gap and its area that no piece covers."""
         arr = rects[lo : lo + _CHUNK * 4]
         cut = shapely.intersection(arr, target.boxes(shapely.bounds(arr)))
         parts, owner = shapely.get_parts(cut, return_index=True)
@@ -430,9 +450,11 @@ def _strip_skips(
             for k in range(int(rank.max()) + 1 if len(rank) else 0):
                 sel = rank == k
                 parts[part[sel]] = shapely.difference(parts[part[sel]], pieces[near[sel]])
-        if len(parts):
-            for g, area in zip((owner + lo).tolist(), shapely.area(parts).tolist()):
-                out[gap_pass[g]] += area
+        return owner + lo, shapely.area(parts)
+
+    for gap, area in in_pairs(uncovered, range(0, len(rects), _CHUNK * 4)):  # summed in order
+        for g, a in zip(gap.tolist(), area.tolist()):
+            out[gap_pass[g]] += a
     return out
 
 

@@ -290,7 +290,7 @@ def points_along(segments: Sequence[Segment], d_m: np.ndarray) -> np.ndarray:
     k = np.minimum(np.searchsorted(ends, d, side="left"), len(segments) - 1)
     local = np.clip(d - starts[k], 0.0, lengths[k])
     out = np.empty((len(d), 2))
-    for i in np.unique(k):
+    for i in np.flatnonzero(np.bincount(k, minlength=len(segments))).tolist():  # the pieces holding a distance
         seg, m = segments[i], k == i
         if isinstance(seg, Arc):
             a = seg.start_angle_rad + seg.turn_sign * local[m] / seg.radius_m
