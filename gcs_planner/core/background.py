@@ -6,6 +6,7 @@ cores a second thread runs them while the first goes on (coverage's chunks of pa
 
 from __future__ import annotations
 
+import functools
 import threading
 from collections.abc import Callable, Iterable, Iterator
 from typing import Generic, TypeVar
@@ -34,6 +35,9 @@ class _Pending(Generic[T]):
         except BaseException as exc:  # handed to the thread that asks for the result
             self._error = exc
 
+    def wait(self) -> None:
+        self._thread.join()
+
     def result(self) -> T:
         self._thread.join()
         if self._error is not None:
@@ -41,16 +45,24 @@ class _Pending(Generic[T]):
         return self._value  # type: ignore[return-value]
 
 
+_NONE: object = object()
+
+
 def in_pairs(fn: Callable[[A], T], items: Iterable[A]) -> Iterator[T]:
     """``fn`` of each of ``items``, in their order, two at a time: the second of each pair in a
-    thread of its own while this one works on the first (only two results are alive at once)."""
+    thread of its own while this one works on the first (only two results are alive at once).
+
+    Whatever ``fn`` touches in both threads must be read only: a geometry it prepares, or any
+    other cache it fills, must be its own item's."""
     it = iter(items)
     for first in it:
         second = next(it, _NONE)
-        later = None if second is _NONE else _Pending(lambda x=second: fn(x))  # type: ignore[misc]
-        yield fn(first)
+        later = None if second is _NONE else _Pending(functools.partial(fn, second))  # type: ignore[arg-type]
+        try:
+            yield fn(first)
+        except (Exception, GeneratorExit):  # the first failed, or the caller stopped: no stray worker
+            if later is not None:
+                later.wait()
+            raise
         if later is not None:
             yield later.result()
-
-
-_NONE: object = object()

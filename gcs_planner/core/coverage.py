@@ -39,6 +39,8 @@ __all__ = [
 
 _GROUP = 16  # polygons intersected with one local cut of a large geometry
 _CHUNK = 16  # passes whose coverage overlays run in one shapely call
+
+R = TypeVar("R")
 _ON_LINE_M = 1e-9  # a straight piece this close to a pass's line runs along it
 _ARC_STEP_RAD = 0.005  # arc boundaries of swaths: within r (1 - cos 0.0025), a few micrometres
 
@@ -164,7 +166,8 @@ class LocalClip:
         return ca, ca if b is a else cls(b)
 
     def box(self, xmin: float, ymin: float, xmax: float, ymax: float) -> BaseGeometry:
-        """The part of the geometry inside the box (the same box asked again: the same cut)."""
+        """The part of the geometry inside the box (the same box asked again: the same cut; one
+        thread's cache: the threads of ``in_pairs`` cut by ``boxes``)."""
         key = (xmin, ymin, xmax, ymax)
         if self._last is None or self._last[0] != key:
             self._last = (key, self._box(*key))
@@ -256,7 +259,6 @@ def areas_within(polys: np.ndarray, geom: BaseGeometry, inner: np.ndarray | None
 # (pass index, its swath, the target in its box, its swath on the target, the earlier swaths it
 # meets or None, the area of the latter two in common)
 _Step = tuple[int, BaseGeometry, BaseGeometry, BaseGeometry, BaseGeometry | None, float]
-R = TypeVar("R")
 
 
 class _NewCover:

@@ -485,4 +485,6 @@ def pump_commands(
 def _times(p: Pace) -> np.ndarray:
     """A time grid fine enough to invert the target's progress (every leg's start, end and reach)."""
     t = np.sort(np.concatenate((p.start_s, p.end_s, p.reached_s, (p.start_s + p.end_s) / 2.0)))
-    return t[np.concatenate(([True], t[1:] != t[:-1]))]  # np.unique's values (it would load numpy.ma)
+    keep = np.ones(len(t), dtype=bool)
+    keep[1:] = t[1:] != t[:-1]
+    return t[keep]  # np.unique's values (np.unique would load numpy.ma)

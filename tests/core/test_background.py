@@ -2,6 +2,7 @@
 
 import tempfile
 import threading
+import time
 import warnings
 from pathlib import Path
 
@@ -38,8 +39,23 @@ def test_in_pairs_keeps_the_order_and_works_each_second_item_in_another_thread(n
 def test_in_pairs_works_ahead_by_one_pair_at_most():
     started: list[int] = []
     results = in_pairs(lambda i: started.append(i) or i, range(6))
-    assert next(results) == 0 and sorted(started) == [0, 1]  # the first pair only
-    assert next(results) == 1 and next(results) == 2 and sorted(started) == [0, 1, 2, 3]
+    assert next(results) == 0 and set(started) <= {0, 1}  # the first pair only (1 may not have begun)
+    assert next(results) == 1 and next(results) == 2 and {0, 1, 2} <= set(started) <= {0, 1, 2, 3}
+
+
+def test_a_failing_first_item_waits_for_its_pair_and_raises():
+    done = threading.Event()
+
+    def fn(i: int) -> int:
+        if i == 0:
+            raise ValueError("item 0")
+        time.sleep(0.01)
+        done.set()
+        return i
+
+    with pytest.raises(ValueError, match="item 0"):
+        next(in_pairs(fn, range(2)))
+    assert done.is_set()  # the second was waited for: no worker left behind
 
 
 def _sequential(fn, items):
@@ -64,12 +80,17 @@ def test_coverage_in_two_threads_is_the_coverage_in_one_to_the_bit(seed, monkeyp
             warnings.simplefilter("ignore")
             spec = load_mission(path)
     stages = Stages(spec)
-    route, threaded = stages.sprayed(stages.route(), "section")
+    route, _ = stages.sprayed(stages.route(), "section")
     passes = [(r.pass_index or 0, r.segment) for r in route.segments if r.kind == "pass"]
     r_p = stages.problem.spray_radius_m
+    # chunks of one pass (and of four strip gaps): every chunk path in pairs many times over;
+    # the figures are per pass and per gap, so the chunking itself changes none of them
+    monkeypatch.setattr(coverage_module, "_CHUNK", 1)
+    threaded = coverage_of(spec, route, stages.target, stages.problem)
     skip_threaded = skip_area(stages.target, passes, r_p)
+    monkeypatch.setattr(coverage_module, "_CHUNK", 16)
     monkeypatch.setattr(coverage_module, "in_pairs", _sequential)
     alone = coverage_of(spec, route, stages.target, stages.problem)
-    assert len(threaded.passes) > coverage_module._CHUNK  # at least one pair of chunks
+    assert sum(p.skip_m2 > 0.0 for p in alone.passes) > 2 and len(threaded.passes) > 2  # strip gaps to pair
     assert _figures(threaded) == _figures(alone)
     assert skip_threaded == skip_area(stages.target, passes, r_p)
