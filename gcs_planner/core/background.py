@@ -39,7 +39,7 @@ class _Pending(Generic[T]):
         self._thread.join()
 
     def result(self) -> T:
-        self._thread.join()
+        self.wait()
         if self._error is not None:
             raise self._error
         return self._value  # type: ignore[return-value]

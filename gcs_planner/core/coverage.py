@@ -39,10 +39,10 @@ __all__ = [
 
 _GROUP = 16  # polygons intersected with one local cut of a large geometry
 _CHUNK = 16  # passes whose coverage overlays run in one shapely call
-
-R = TypeVar("R")
 _ON_LINE_M = 1e-9  # a straight piece this close to a pass's line runs along it
 _ARC_STEP_RAD = 0.005  # arc boundaries of swaths: within r (1 - cos 0.0025), a few micrometres
+
+R = TypeVar("R")  # what a caller makes of each chunk of passes
 
 
 @dataclass(frozen=True, slots=True)
