@@ -90,6 +90,11 @@ def cases(squares: bool) -> dict[str, dict[str, Any]]:
     job["vehicle"].update(tank_l=20.0, flight_time_min=12.0)
     job["spray"] = {**job.get("spray", {}), "rate_l_ha": 10.0}
     out["twenty_ha split"] = job
+    # the split job of tests/cli/test_resume_cli.py: 1 L, 2 minutes, transits round the pond
+    pond = tomllib.loads((ROOT / "missions" / "pond.toml").read_text(encoding="utf-8"))
+    pond["vehicle"].update(tank_l=1.0, flight_time_min=2.0)
+    pond["spray"] = {**pond.get("spray", {}), "rate_l_ha": 10.0}
+    out["pond split"] = pond
     if squares:
         out.update({k: square(size, trees) for k, (size, trees) in SQUARES.items()})
     return out

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Generic, TypeVar
 
 import numpy as np
 from shapely.geometry import Polygon
@@ -89,11 +91,29 @@ class Resume:
     unsure_m: float = 0.0  # spray on the leg after the item: the item cannot tell how much was sprayed
 
 
+T = TypeVar("T")
+
+
+class _PerRoute(Generic[T]):
+    """One stage's answer per route, found once. Keyed by the route's identity; each entry keeps
+    its route, so an id is never reused for another route while its answer is held."""
+
+    def __init__(self) -> None:
+        self._held: dict[int, tuple[Route, T]] = {}
+
+    def get(self, route: Route, make: Callable[[Route], T]) -> T:
+        held = self._held.get(id(route))
+        if held is None or held[0] is not route:
+            held = self._held[id(route)] = (route, make(route))
+        return held[1]
+
+
 class Stages:
     """The stages of one mission file, each computed once and shared by whoever asks again.
 
     Route (per method, search and turning), spray switching and coverage (per route and control
-    mode) and the mission bundle (per sprayed route); a command runs only the stages it asks for.
+    mode), the mission bundle and the split into sorties (per sprayed route) and each sortie's
+    mission; a command runs only the stages it asks for.
     """
 
     def __init__(self, spec: MissionSpec) -> None:
@@ -102,6 +122,9 @@ class Stages:
         self._target: BaseGeometry | None = None
         self._routes: dict[tuple[str, str | None, str], Route] = {}
         self._sprayed: dict[tuple[int, str], tuple[Route, Coverage]] = {}
+        self._bundles: _PerRoute[tuple[MissionBundle, FencePlan] | None] = _PerRoute()
+        self._jobs: _PerRoute[SortieJob | None] = _PerRoute()
+        self._sortie: dict[int, SortieMission] = {}
 
     @property
     def target(self) -> BaseGeometry:
@@ -162,6 +185,9 @@ class Stages:
 
     def mission(self, route: Route) -> tuple[MissionBundle, FencePlan] | None:
         """The MAVLink bundle flying the sprayed ``route``; None when the file gives no origin."""
+        return self._bundles.get(route, self._build_mission)
+
+    def _build_mission(self, route: Route) -> tuple[MissionBundle, FencePlan] | None:
         spec = self.spec
         frame = spec.frame()
         if frame is None:
@@ -196,6 +222,9 @@ class Stages:
     def sorties(self, route: Route) -> SortieJob | None:
         """The sprayed ``route`` split into sorties by tank, endurance and items; None when the
         file sets neither ``tank_l`` nor ``flight_time_min`` (one mission, as before)."""
+        return self._jobs.get(route, self._split)
+
+    def _split(self, route: Route) -> SortieJob | None:
         spec = self.spec
         if not spec.split_into_sorties:
             return None
@@ -232,7 +261,9 @@ class Stages:
             raise InputError(self.spec.source, "[vehicle] tank_l", "missing (--sortie needs tank_l or flight_time_min)")
         if not 1 <= number <= len(job.sorties):
             raise InputError(self.spec.source, "--sortie", f"expected 1 to {len(job.sorties)}, got {number}")
-        return self.sortie_missions(replace(job, sorties=(job.sorties[number - 1],)))[0]
+        if number not in self._sortie:
+            self._sortie[number] = self.sortie_missions(replace(job, sorties=(job.sorties[number - 1],)))[0]
+        return self._sortie[number]
 
     def resume(
         self,

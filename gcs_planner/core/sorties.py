@@ -174,6 +174,10 @@ class SortieBuilder:
         probe = [RouteSegment(half_turn, v, False, "transit"), RouteSegment(line, v, False, "transit")]
         turn_s = flown_time_s(probe, replace(self.pace, altitude_m=0.0))
         self.transit_extra_s = 2.0 * (turn_s - (half_turn.length_m + 10.0) / v) + self.pace.vertical_s
+        # what every estimate reads at every break, taken once (the split asks hundreds of times)
+        b, w = self.breaks, self.work
+        self._sprayed_at, self._seconds_at, self._legs_at = w.sprayed(b.at), w.seconds(b.at), w.legs(b.at)
+        self._back_m = np.hypot(b.xy[:, 0] - self.refill[0], b.xy[:, 1] - self.refill[1]) + self.turn_m
 
     def full(self) -> _Budget:
         lim = self.limits
@@ -190,15 +194,14 @@ class SortieBuilder:
         ok = after & ~self.banned
         if math.isfinite(budget.litres):
             assert self.app is not None
-            ok &= self.app.litres(w.sprayed(b.at) - w.sprayed(np.array([s]))) <= budget.litres
+            ok &= self.app.litres(self._sprayed_at - w.sprayed(np.array([s]))) <= budget.litres
         v = w.speed_m_s
         out_m = float(np.hypot(*(s_xy - np.asarray(self.refill)))) + self.turn_m + (self.run_in_m if mid else 0.0)
-        back_m = np.hypot(b.xy[:, 0] - self.refill[0], b.xy[:, 1] - self.refill[1]) + self.turn_m
         if math.isfinite(budget.seconds):
-            t = w.seconds(b.at) - w.seconds(np.array([s])) + (out_m + back_m) / v + self.transit_extra_s
+            t = self._seconds_at - w.seconds(np.array([s])) + (out_m + self._back_m) / v + self.transit_extra_s
             ok &= t <= budget.seconds
         if math.isfinite(budget.items):
-            ok &= w.legs(b.at) - w.legs(np.array([s])) + _OVERHEAD_ITEMS + self.transit_items <= budget.items
+            ok &= self._legs_at - w.legs(np.array([s])) + _OVERHEAD_ITEMS + self.transit_items <= budget.items
         return ok
 
     def _furthest(self, s: float, s_xy: np.ndarray, mid: bool, budget: _Budget, pass_end: bool) -> int | None:

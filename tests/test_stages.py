@@ -1,0 +1,100 @@
+"""Each stage of a command runs once: the split into sorties and every route's mission bundle,
+however many times a command asks for them (``pipeline.Stages``)."""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from gcs_planner import pipeline
+from gcs_planner.cli import main
+from gcs_planner.pipeline import Stages, _PerRoute
+from gcs_planner.spec import load_mission
+from tests.cli.test_resume_cli import mid_item
+from tests.conftest import ROOT
+
+
+@pytest.fixture(scope="module")
+def job(tmp_path_factory) -> Path:
+    """pond.toml with a 1 L tank, 2 minutes per battery, 10 L/ha: six sorties, transits round the pond."""
+    text = (ROOT / "missions" / "pond.toml").read_text()
+    text = text.replace("[vehicle]\n", "[vehicle]\ntank_l = 1\nflight_time_min = 2\n") + "\n[spray]\nrate_l_ha = 10\n"
+    path = tmp_path_factory.mktemp("stages") / "job.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture
+def counted(monkeypatch):
+    """How often the split ran, and how often each route (by identity) was built into a bundle."""
+    splits: list[int] = []
+    built: Counter[int] = Counter()
+    held = []  # the routes built, kept alive so that their ids stay theirs
+    split, build = pipeline.plan_sorties, pipeline.build_bundle
+
+    def plan_sorties(route, *args, **kwargs):
+        splits.append(id(route))
+        return split(route, *args, **kwargs)
+
+    def build_bundle(route, *args, **kwargs):
+        held.append(route)
+        built[id(route)] += 1
+        return build(route, *args, **kwargs)
+
+    monkeypatch.setattr(pipeline, "plan_sorties", plan_sorties)
+    monkeypatch.setattr(pipeline, "build_bundle", build_bundle)
+    return splits, built
+
+
+def _commands(job: Path, item: int, tmp: Path) -> dict[str, list[str]]:
+    return {
+        "resume": ["resume", str(job), "--from-item", str(item), "--sortie", "2", "--out", str(tmp / "r")],
+        "export": ["export", str(job), "--sortie", "2", "--format", "plan", "-o", str(tmp / "s2.plan")],
+        "validate": ["validate", str(job)],
+        "plan": ["plan", str(job), "--json"],
+    }
+
+
+@pytest.mark.parametrize("command", ["resume", "export", "validate", "plan"])
+def test_a_command_splits_the_job_once_and_builds_each_mission_once(job, counted, tmp_path, capsys, command):
+    item = mid_item(Stages(load_mission(str(job))), 2)
+    splits, built = counted
+    splits.clear(), built.clear()
+    assert main(_commands(job, item, tmp_path)[command]) == 0
+    capsys.readouterr()
+    assert len(splits) == 1, f"{command} split the job {len(splits)} times"
+    assert built and max(built.values()) == 1, f"{command} built a route's bundle {max(built.values())} times"
+
+
+def test_stages_ask_twice_get_the_same_answers(job, counted):
+    splits, built = counted
+    stages = Stages(load_mission(str(job)))
+    route = stages.plan().route
+    first = stages.sorties(route)
+    assert first is not None and len(first.sorties) > 2
+    assert stages.sorties(route) is first and stages.plan().bundle is stages.plan().bundle
+    assert stages.sortie(2) is stages.sortie(2)
+    assert stages.sortie(2).sortie == first.sorties[1]
+    assert len(splits) == 1 and max(built.values()) == 1
+    # another route, equal or not, is a stage of its own
+    other = replace(route)
+    assert other is not route
+    stages.sorties(other)
+    assert len(splits) == 2
+
+
+def test_per_route_answers_belong_to_their_route():
+    made: list[object] = []
+
+    def make(route):
+        made.append(route)
+        return len(made)
+
+    held: _PerRoute[int] = _PerRoute()
+    a, b = object(), object()
+    assert held.get(a, make) == 1 and held.get(a, make) == 1  # type: ignore[arg-type]
+    assert held.get(b, make) == 2 and held.get(a, make) == 1  # type: ignore[arg-type]
+    assert made == [a, b]
