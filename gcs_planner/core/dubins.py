@@ -66,76 +66,119 @@ class DubinsPath:
         return (last.end[0], last.end[1], last.end_heading_rad)
 
 
-def _solve(word: str, alpha: float, beta: float, d: float) -> tuple[float, float, float] | None:
-    sa, sb, ca, cb = math.sin(alpha), math.sin(beta), math.cos(alpha), math.cos(beta)
-    cab = math.cos(alpha - beta)
-    if word == "LSL":
-        p2 = 2 + d * d - 2 * cab + 2 * d * (sa - sb)
-        if p2 < 0:
-            return None
-        tmp = math.atan2(cb - ca, d + sa - sb)
-        return _mod2pi(-alpha + tmp), math.sqrt(p2), _mod2pi(beta - tmp)
-    if word == "RSR":
-        p2 = 2 + d * d - 2 * cab + 2 * d * (sb - sa)
-        if p2 < 0:
-            return None
-        tmp = math.atan2(ca - cb, d - sa + sb)
-        return _mod2pi(alpha - tmp), math.sqrt(p2), _mod2pi(tmp - beta)
-    if word == "LSR":
-        p2 = -2 + d * d + 2 * cab + 2 * d * (sa + sb)
-        if p2 < 0:
-            return None
-        p = math.sqrt(p2)
-        tmp = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
-        return _mod2pi(-alpha + tmp), p, _mod2pi(-_mod2pi(beta) + tmp)
-    if word == "RSL":
-        p2 = d * d - 2 + 2 * cab - 2 * d * (sa + sb)
-        if p2 < 0:
-            return None
-        p = math.sqrt(p2)
-        tmp = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
-        return _mod2pi(alpha - tmp), p, _mod2pi(beta - tmp)
-    if word == "RLR":
-        c = (6.0 - d * d + 2 * cab + 2 * d * (sa - sb)) / 8.0
-        if abs(c) > 1:
-            return None
-        p = _mod2pi(_TAU - math.acos(c))
-        t = _mod2pi(alpha - math.atan2(ca - cb, d - sa + sb) + p / 2.0)
-        return t, p, _mod2pi(alpha - beta - t + p)
-    if word == "LRL":
-        c = (6.0 - d * d + 2 * cab + 2 * d * (sb - sa)) / 8.0
-        if abs(c) > 1:
-            return None
-        p = _mod2pi(_TAU - math.acos(c))
-        t = _mod2pi(-alpha - math.atan2(ca - cb, d + sa - sb) + p / 2.0)
-        return t, p, _mod2pi(_mod2pi(beta) - alpha - t + p)
-    raise ValueError(f"word must be one of {WORDS}, got {word!r}")
+_Lengths = tuple[float, float, float]
+_Trig = tuple[float, float, float, float, float]  # sin alpha, sin beta, cos alpha, cos beta, cos(alpha - beta)
 
 
-def dubins_word(
-    start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float, word: str
-) -> DubinsPath | None:
-    """The path of one ``word`` from ``start`` to ``goal`` (x, y, heading_rad), or None if infeasible."""
+def _lsl(alpha: float, beta: float, d: float, t: _Trig) -> _Lengths | None:
+    sa, sb, ca, cb, cab = t
+    p2 = 2 + d * d - 2 * cab + 2 * d * (sa - sb)
+    if p2 < 0:
+        return None
+    tmp = math.atan2(cb - ca, d + sa - sb)
+    return _mod2pi(-alpha + tmp), math.sqrt(p2), _mod2pi(beta - tmp)
+
+
+def _rsr(alpha: float, beta: float, d: float, t: _Trig) -> _Lengths | None:
+    sa, sb, ca, cb, cab = t
+    p2 = 2 + d * d - 2 * cab + 2 * d * (sb - sa)
+    if p2 < 0:
+        return None
+    tmp = math.atan2(ca - cb, d - sa + sb)
+    return _mod2pi(alpha - tmp), math.sqrt(p2), _mod2pi(tmp - beta)
+
+
+def _lsr(alpha: float, beta: float, d: float, t: _Trig) -> _Lengths | None:
+    sa, sb, ca, cb, cab = t
+    p2 = -2 + d * d + 2 * cab + 2 * d * (sa + sb)
+    if p2 < 0:
+        return None
+    p = math.sqrt(p2)
+    tmp = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
+    return _mod2pi(-alpha + tmp), p, _mod2pi(-_mod2pi(beta) + tmp)
+
+
+def _rsl(alpha: float, beta: float, d: float, t: _Trig) -> _Lengths | None:
+    sa, sb, ca, cb, cab = t
+    p2 = d * d - 2 + 2 * cab - 2 * d * (sa + sb)
+    if p2 < 0:
+        return None
+    p = math.sqrt(p2)
+    tmp = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
+    return _mod2pi(alpha - tmp), p, _mod2pi(beta - tmp)
+
+
+def _rlr(alpha: float, beta: float, d: float, t: _Trig) -> _Lengths | None:
+    sa, sb, ca, cb, cab = t
+    c = (6.0 - d * d + 2 * cab + 2 * d * (sa - sb)) / 8.0
+    if abs(c) > 1:
+        return None
+    p = _mod2pi(_TAU - math.acos(c))
+    u = _mod2pi(alpha - math.atan2(ca - cb, d - sa + sb) + p / 2.0)
+    return u, p, _mod2pi(alpha - beta - u + p)
+
+
+def _lrl(alpha: float, beta: float, d: float, t: _Trig) -> _Lengths | None:
+    sa, sb, ca, cb, cab = t
+    c = (6.0 - d * d + 2 * cab + 2 * d * (sb - sa)) / 8.0
+    if abs(c) > 1:
+        return None
+    p = _mod2pi(_TAU - math.acos(c))
+    u = _mod2pi(-alpha - math.atan2(ca - cb, d + sa - sb) + p / 2.0)
+    return u, p, _mod2pi(_mod2pi(beta) - alpha - u + p)
+
+
+_SOLVE = {"LSL": _lsl, "RSR": _rsr, "LSR": _lsr, "RSL": _rsl, "RLR": _rlr, "LRL": _lrl}  # in WORDS' order
+
+
+def _normalised(
+    start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float
+) -> tuple[float, float, float, _Trig]:
+    """alpha, beta and d of the normalised frame, and the trigonometry every word shares."""
     if not radius_m > 0.0:
         raise ValueError(f"radius_m must be > 0, got {radius_m!r}")
     dx, dy = goal[0] - start[0], goal[1] - start[1]
     d = math.hypot(dx, dy) / radius_m
     theta = _mod2pi(math.atan2(dy, dx)) if d > 0 else 0.0
     alpha, beta = _mod2pi(start[2] - theta), _mod2pi(goal[2] - theta)
-    lengths = _solve(word, alpha, beta, d)
-    if lengths is None:
-        return None
-    return DubinsPath(start, radius_m, word, lengths)
+    trig = (math.sin(alpha), math.sin(beta), math.cos(alpha), math.cos(beta), math.cos(alpha - beta))
+    return alpha, beta, d, trig
+
+
+def dubins_word(
+    start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float, word: str
+) -> DubinsPath | None:
+    """The path of one ``word`` from ``start`` to ``goal`` (x, y, heading_rad), or None if infeasible."""
+    if word not in _SOLVE:
+        raise ValueError(f"word must be one of {WORDS}, got {word!r}")
+    lengths = _SOLVE[word](*_normalised(start, goal, radius_m))
+    return None if lengths is None else DubinsPath(start, radius_m, word, lengths)
 
 
 def dubins_all(
     start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float
 ) -> list[DubinsPath]:
     """Every feasible word's path from ``start`` to ``goal``."""
-    paths = (dubins_word(start, goal, radius_m, w) for w in WORDS)
-    return [p for p in paths if p is not None]
+    frame = _normalised(start, goal, radius_m)
+    out = []
+    for word, solve in _SOLVE.items():
+        lengths = solve(*frame)
+        if lengths is not None:
+            out.append(DubinsPath(start, radius_m, word, lengths))
+    return out
 
 
 def dubins_shortest(start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float) -> DubinsPath:
-    """The shortest Dubins path from ``start`` to ``goal`` (x, y metres; heading radians)."""
-    return min(dubins_all(start, goal, radius_m), key=lambda p: p.length_m)
+    """The shortest Dubins path from ``start`` to ``goal`` (x, y metres; heading radians); of
+    equally short ones the first in ``WORDS``. Only the winner becomes a path (callers ask often)."""
+    frame = _normalised(start, goal, radius_m)
+    best: tuple[float, str, _Lengths] | None = None
+    for word, solve in _SOLVE.items():
+        lengths = solve(*frame)
+        if lengths is not None:
+            length = radius_m * sum(lengths)  # as DubinsPath.length_m
+            if best is None or length < best[0]:
+                best = (length, word, lengths)
+    if best is None:  # some word always fits (LSL or RSR at least); as min() over no paths
+        raise ValueError("no Dubins path")
+    return DubinsPath(start, radius_m, best[1], best[2])

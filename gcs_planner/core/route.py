@@ -416,6 +416,7 @@ class _Router:
             if not part.is_empty:
                 points += [tuple(c) for c in np.asarray(part.exterior.coords)[:-1]]
         self.vias = [(float(x), float(y)) for x, y in dict.fromkeys(points)]
+        self._legs: dict[tuple[tuple[float, ...], tuple[float, float], int, bool], list[Segment]] = {}
 
     def clear(self, segs: list[Segment]) -> bool:
         return self.checker.zone_violation(segs) is None and not self.checker.leaves_area(segs)
@@ -425,15 +426,17 @@ class _Router:
     ) -> list[Segment]:
         """The shortest Dubins path from pose ``a`` to point ``b``; with ``clear``, the shortest
         clear one among the shorter half, or none (a pose facing a polygon zone must turn away first)."""
-        arrive = [2 * math.pi * k / headings for k in range(headings)]
-        paths = sorted((dubins_shortest(a, (*b, h), self.rz) for h in arrive), key=lambda d: d.length_m)
-        if clear:
-            for d in paths[:8]:
-                segs = d.segments()
-                if self.clear(segs):
-                    return segs
-            return []
-        return paths[0].segments()
+        key = (a, b, headings, clear)
+        if key not in self._legs:  # a via search asks for the same first leg option after option
+            arrive = [2 * math.pi * k / headings for k in range(headings)]
+            paths = (dubins_shortest(a, (*b, h), self.rz) for h in arrive)
+            if clear:
+                ranked = sorted(paths, key=lambda d: d.length_m)
+                fits = (segs for segs in (d.segments() for d in ranked[:8]) if self.clear(segs))
+                self._legs[key] = next(fits, [])
+            else:
+                self._legs[key] = min(paths, key=lambda d: d.length_m).segments()
+        return list(self._legs[key])
 
     def _via(
         self, start: tuple[float, float, float], end: tuple[float, float, float] | tuple[float, float], what: str
