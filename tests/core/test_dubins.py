@@ -37,8 +37,12 @@ def test_every_feasible_word_reaches_the_goal_pose(start, goal, r):
 @given(pose, pose, radius)
 def test_shortest_is_no_longer_than_any_other_word(start, goal, r):
     best = dubins_shortest(start, goal, r)
-    for p in dubins_all(start, goal, r):
+    paths = dubins_all(start, goal, r)
+    for p in paths:
         assert best.length_m <= p.length_m + 1e-9
+    # exactly the first shortest of all words (ties to WORDS' order), and each word as dubins_word solves it
+    assert best == min(paths, key=lambda p: p.length_m)
+    assert paths == [p for p in (dubins_word(start, goal, r, w) for w in WORDS) if p is not None]
 
 
 def test_straight_ahead_is_a_straight_line():
