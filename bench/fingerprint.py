@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from pipeline import square  # noqa: E402
+from pipeline import split_text, square  # noqa: E402
 
 from gcs_planner.pipeline import Stages  # noqa: E402
 from gcs_planner.spec import parse_mission  # noqa: E402
@@ -84,12 +84,7 @@ def cases(squares: bool) -> dict[str, dict[str, Any]]:
         str(p.relative_to(ROOT / "missions")): tomllib.loads(p.read_text(encoding="utf-8"))
         for p in sorted((ROOT / "missions").rglob("*.toml"))
     }
-    # the split job of bench/flown_coverage.py: 10 L/ha, a 20 L tank, 12 minutes, 650 items
-    job = tomllib.loads((ROOT / "missions" / "twenty_ha.toml").read_text(encoding="utf-8"))
-    job["mission"].pop("mission_capacity", None)
-    job["vehicle"].update(tank_l=20.0, flight_time_min=12.0)
-    job["spray"] = {**job.get("spray", {}), "rate_l_ha": 10.0}
-    out["twenty_ha split"] = job
+    out["twenty_ha split"] = tomllib.loads(split_text())  # bench/pipeline.py's split case
     # the split job of tests/cli/test_resume_cli.py: 1 L, 2 minutes, transits round the pond
     pond = tomllib.loads((ROOT / "missions" / "pond.toml").read_text(encoding="utf-8"))
     pond["vehicle"].update(tank_l=1.0, flight_time_min=2.0)

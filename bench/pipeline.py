@@ -14,9 +14,12 @@ steadier figure on a machine shared with other work. ``--repeat N`` keeps each t
 Growth exponents come from the bare squares (20 ha, 1 km², 5 km², same vehicle) and from the
 1 km² square with 250 and 1,000 trees: log(t2 / t1) / log(x2 / x1).
 
-``cli`` times two commands as a user runs them, process start and imports included:
-``gcs-plan plan missions/paper_sec4.toml`` and ``gcs-plan compare missions/twenty_ha.toml`` (wall
-and the child's CPU; one warm-up run first, bytecode written as an installed package has it).
+``cli`` times commands as a user runs them, process start and imports included:
+``gcs-plan plan missions/paper_sec4.toml``, ``gcs-plan compare missions/twenty_ha.toml``, and on
+the ``split`` job (twenty_ha in sorties, written to a temporary TOML file) ``export --sortie 2``
+and ``resume --sortie 2 --from-item 40`` (wall and the child's CPU; one warm-up run first,
+bytecode written as an installed package has it). ``sorties`` is the split of a job into sorties
+and each sortie's mission built and validated (the ``split`` case only).
 
 ``--base DIR``: a checkout of the code before (e.g. ``git worktree`` or ``git archive`` of main),
 each case run with it alternately in the same session: the ``before`` columns.
@@ -51,7 +54,7 @@ from gcs_planner.pipeline import Stages, checks_for, coverage_of  # noqa: E402
 from gcs_planner.spec import parse_mission  # noqa: E402
 
 F2C_BARE_KM2_S = 0.257  # Fields2Cover 2.1, bare 1 km² boustrophedon + Dubins U-turns (issue 12)
-STAGES = ("route", "spray", "coverage", "mission", "validate")
+STAGES = ("route", "spray", "coverage", "mission", "validate", "sorties")
 
 
 def square(size_m: float, trees: int = 0, seed: int = 12) -> dict[str, Any]:
@@ -85,9 +88,20 @@ def _mission(name: str) -> dict[str, Any]:
     return tomllib.loads((ROOT / "missions" / name).read_text(encoding="utf-8"))
 
 
+def split_text() -> str:
+    """twenty_ha.toml as a job of sorties (README, Sorties): 10 L/ha, a 20 L tank, 12 minutes, and
+    ArduPilot's default 650 mission items (the file's SD-card capacity dropped)."""
+    text = (ROOT / "missions" / "twenty_ha.toml").read_text(encoding="utf-8")
+    lines = [line for line in text.splitlines() if not line.startswith("mission_capacity")]
+    text = "\n".join(lines).replace("[vehicle]\n", "[vehicle]\ntank_l = 20\nflight_time_min = 12\n", 1)
+    assert "[spray]" not in text
+    return text + "\n\n[spray]\nrate_l_ha = 10\n"
+
+
 CASES: dict[str, tuple[str, Any]] = {
     "paper": ("missions/paper_sec4.toml", lambda: _mission("paper_sec4.toml")),
     "20ha": ("missions/twenty_ha.toml", lambda: _mission("twenty_ha.toml")),
+    "split": ("twenty_ha.toml, 20 L tank, 12 min", lambda: tomllib.loads(split_text())),
     "sq20ha": ("447 m square, bare", lambda: square(447.2)),
     "km": ("1 km square, bare", lambda: square(1000.0)),
     "km250": ("1 km square, 250 trees", lambda: square(1000.0, 250)),
@@ -119,6 +133,8 @@ def run_case(name: str) -> dict[str, Any]:
     cov = timed("coverage", coverage_of, spec, sprayed, stages.target, p)
     built = timed("mission", stages.mission, sprayed)
     findings = timed("validate", validate_bundle, built[0], checks_for(spec)) if built else []
+    if spec.split_into_sorties:  # the split, and each sortie built and validated
+        timed("sorties", lambda: stages.sortie_missions(stages.sorties(sprayed)))
     whole, whole_cpu = time.perf_counter() - t_all, time.process_time() - c_all
     t0 = time.perf_counter()
     Stages(bare).route()
@@ -144,9 +160,12 @@ def run_case(name: str) -> dict[str, Any]:
     }
 
 
+SPLIT_TOML = Path(os.environ.get("TMPDIR", "/tmp")) / "gcs_plan_bench_split.toml"  # split_text() as a file
 COMMANDS = {
     "plan paper_sec4": ["plan", "missions/paper_sec4.toml"],
     "compare twenty_ha": ["compare", "missions/twenty_ha.toml"],
+    "export split --sortie 2": ["export", str(SPLIT_TOML), "--sortie", "2", "--format", "plan", "-o", os.devnull],
+    "resume split --sortie 2": ["resume", str(SPLIT_TOML), "--sortie", "2", "--from-item", "40"],
 }
 
 
@@ -255,6 +274,7 @@ def main() -> int:
     commands = {}
     if "cli" in names:
         roots = {"new": ROOT, **({"before": args.base.resolve()} if args.base else {})}
+        SPLIT_TOML.write_text(split_text(), encoding="utf-8")
         commands = run_commands(roots, args.repeat)
         print()
         for name, t in commands.items():

@@ -11,6 +11,7 @@ import pytest
 
 from gcs_planner import pipeline
 from gcs_planner.cli import main
+from gcs_planner.mission.items import Cmd
 from gcs_planner.pipeline import Stages, _PerRoute
 from gcs_planner.spec import load_mission
 from tests.cli.test_resume_cli import mid_item
@@ -98,3 +99,24 @@ def test_per_route_answers_belong_to_their_route():
     assert held.get(a, make) == 1 and held.get(a, make) == 1  # type: ignore[arg-type]
     assert held.get(b, make) == 2 and held.get(a, make) == 1  # type: ignore[arg-type]
     assert made == [a, b]
+
+
+def test_every_sortie_shares_the_jobs_inclusion_fence(job):
+    """The inclusion polygon depends on the flight area alone: found for the first mission built,
+    then the same polygon for every other sortie of the job."""
+    from gcs_planner.mission import fence
+
+    stages = Stages(load_mission(str(job)))
+    planned = stages.plan()
+    fence._inclusion.cache_clear()
+    stages.mission(stages.sorties(planned.route).sorties[0].route)
+    first = fence._inclusion.cache_info().misses
+    missions = stages.sortie_missions(stages.sorties(planned.route))
+    assert len(missions) > 2 and first >= 1
+    assert fence._inclusion.cache_info().misses == first
+
+    def inclusion(bundle):
+        return [(i.x, i.y) for i in bundle.fence if i.command == Cmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION]
+
+    assert inclusion(planned.bundle)
+    assert all(inclusion(m.bundle) == inclusion(planned.bundle) for m in missions)

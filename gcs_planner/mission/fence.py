@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -87,6 +88,7 @@ def _beyond(outer: Polygon, inner: Polygon, step_m: float) -> float:
     return float(shapely.distance(shapely.points(pts), inner.exterior).max()) + step_m / 2.0
 
 
+@functools.lru_cache(maxsize=16)  # every sortie of a job has the same flight area: found once
 def _inclusion(area: Polygon, max_vertices: int, tol_m: float) -> tuple[Polygon, float]:
     """A polygon with few corners (at most ``max_vertices``) that contains ``area`` and reaches at
     most ``tol_m`` beyond it; when none within ``tol_m`` has few enough corners, the one within the
