@@ -13,6 +13,7 @@ from shapely.geometry.base import BaseGeometry
 
 from .core.areas import AreaSummary, area_summary
 from .core.coverage import Coverage, measure_coverage, target_area
+from .core.modes import SprayMode
 from .core.planner import Problem
 from .core.resume import Resumed, SprayStop, resume_after, spray_stop
 from .core.route import Route, plan_route
@@ -107,6 +108,11 @@ class _PerRoute(Generic[T]):
             held = self._held[id(route)] = (route, make(route))
         return held[1]
 
+    def peek(self, route: Route) -> T | None:
+        """The answer found for ``route`` so far, or None."""
+        held = self._held.get(id(route))
+        return held[1] if held is not None and held[0] is route else None
+
 
 class Stages:
     """The stages of one mission file, each computed once and shared by whoever asks again.
@@ -121,7 +127,7 @@ class Stages:
         self.problem = spec.problem()
         self._target: BaseGeometry | None = None
         self._routes: dict[tuple[str, str | None, str], Route] = {}
-        self._sprayed: dict[tuple[int, str], tuple[Route, Coverage]] = {}
+        self._sprayed: dict[str, _PerRoute[tuple[Route, Coverage]]] = {mode: _PerRoute() for mode in SprayMode}
         self._bundles: _PerRoute[tuple[MissionBundle, FencePlan] | None] = _PerRoute()
         self._jobs: _PerRoute[SortieJob | None] = _PerRoute()
         self._sortie: dict[int, SortieMission] = {}
@@ -173,15 +179,15 @@ class Stages:
     def sprayed(self, route: Route, spray_control: str | None = None) -> tuple[Route, Coverage]:
         """``route`` with its spray switching, and its true coverage."""
         control = self.spec.spray_control(spray_control)
-        key = (id(route), control.mode)
-        if key not in self._sprayed:
-            pass_skip = None
-            if control.mode == "section" and (id(route), "pass") in self._sprayed:
-                pass_skip = self._sprayed[(id(route), "pass")][1].skip_area_m2
+
+        def switched(route: Route) -> tuple[Route, Coverage]:
+            by_pass = self._sprayed[SprayMode.PASS].peek(route) if control.mode == "section" else None
+            pass_skip = None if by_pass is None else by_pass[1].skip_area_m2  # section's budget is a share of it
             p = self.problem
             out = apply_spray_control(route, p.field, self.target, p.spray_radius_m, control, pass_skip)
-            self._sprayed[key] = (out, coverage_of(self.spec, out, self.target, p))
-        return self._sprayed[key]
+            return out, coverage_of(self.spec, out, self.target, p)
+
+        return self._sprayed[control.mode].get(route, switched)
 
     def mission(self, route: Route) -> tuple[MissionBundle, FencePlan] | None:
         """The MAVLink bundle flying the sprayed ``route``; None when the file gives no origin."""

@@ -120,3 +120,28 @@ def test_every_sortie_shares_the_jobs_inclusion_fence(job):
 
     assert inclusion(planned.bundle)
     assert all(inclusion(m.bundle) == inclusion(planned.bundle) for m in missions)
+
+
+def test_section_control_takes_its_skip_budget_from_pass_controls_coverage_when_found(monkeypatch):
+    """compare sprays each route with pass control, then section control: the section budget (a share
+    of pass control's skip) comes from the coverage found, not from a second skip sum."""
+    from gcs_planner.core import spray
+
+    sums: list[float] = []
+    skip_area = spray.skip_area
+
+    def counted(*args, **kwargs):
+        sums.append(skip_area(*args, **kwargs))
+        return sums[-1]
+
+    monkeypatch.setattr(spray, "skip_area", counted)
+    spec = load_mission(ROOT / "missions" / "twenty_ha.toml")
+    alone = Stages(spec)
+    by_section = alone.sprayed(alone.route(), "section")
+    assert len(sums) == 1  # twenty_ha's section control needs its budget
+    shared = Stages(spec)
+    route = shared.route()
+    by_pass = shared.sprayed(route, "pass")
+    assert shared.sprayed(route, "section") == by_section and len(sums) == 1
+    assert by_pass[1].skip_area_m2 == pytest.approx(sums[0], rel=1e-9)
+    assert shared.sprayed(route, "pass") is by_pass
