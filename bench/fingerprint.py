@@ -76,6 +76,8 @@ def fingerprint(data: dict[str, Any], name: str) -> dict[str, Any]:
     if job is not None:
         out["sorties"] = _digest([_route_rows(s.route) for s in job.sorties])
         out["n_sorties"] = len(job.sorties)
+        built = [m.bundle for m in stages.sortie_missions(job) if m.bundle is not None]
+        out["sortie_items"] = _digest([_items(b.mission) + _items(b.fence) for b in built])
     return out
 
 

@@ -37,6 +37,7 @@ import os
 import resource
 import subprocess
 import sys
+import tempfile
 import time
 import tomllib
 from pathlib import Path
@@ -93,9 +94,10 @@ def split_text() -> str:
     ArduPilot's default 650 mission items (the file's SD-card capacity dropped)."""
     text = (ROOT / "missions" / "twenty_ha.toml").read_text(encoding="utf-8")
     lines = [line for line in text.splitlines() if not line.startswith("mission_capacity")]
-    text = "\n".join(lines).replace("[vehicle]\n", "[vehicle]\ntank_l = 20\nflight_time_min = 12\n", 1)
-    assert "[spray]" not in text
-    return text + "\n\n[spray]\nrate_l_ha = 10\n"
+    assert "[vehicle]" in lines and "[spray]" not in lines, "the split case adds to [vehicle] and [spray]"
+    at = lines.index("[vehicle]") + 1
+    added = [*lines[:at], "tank_l = 20", "flight_time_min = 12", *lines[at:], "", "[spray]", "rate_l_ha = 10", ""]
+    return "\n".join(added)
 
 
 CASES: dict[str, tuple[str, Any]] = {
@@ -160,12 +162,11 @@ def run_case(name: str) -> dict[str, Any]:
     }
 
 
-SPLIT_TOML = Path(os.environ.get("TMPDIR", "/tmp")) / "gcs_plan_bench_split.toml"  # split_text() as a file
-COMMANDS = {
+COMMANDS = {  # "{split}": split_text() written to a temporary file
     "plan paper_sec4": ["plan", "missions/paper_sec4.toml"],
     "compare twenty_ha": ["compare", "missions/twenty_ha.toml"],
-    "export split --sortie 2": ["export", str(SPLIT_TOML), "--sortie", "2", "--format", "plan", "-o", os.devnull],
-    "resume split --sortie 2": ["resume", str(SPLIT_TOML), "--sortie", "2", "--from-item", "40"],
+    "export split --sortie 2": ["export", "{split}", "--sortie", "2", "--format", "plan", "-o", os.devnull],
+    "resume split --sortie 2": ["resume", "{split}", "--sortie", "2", "--from-item", "40"],
 }
 
 
@@ -181,10 +182,12 @@ def _command(root: Path, argv: list[str]) -> tuple[float, float]:
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
-def run_commands(roots: dict[str, Path], repeat: int) -> dict[str, dict[str, float]]:
-    """Each command's best wall and CPU over ``repeat`` runs, per code tree, the trees alternating."""
+def run_commands(roots: dict[str, Path], repeat: int, split: str) -> dict[str, dict[str, float]]:
+    """Each command's best wall and CPU over ``repeat`` runs, per code tree, the trees alternating
+    (``split``: the split job's file)."""
     out: dict[str, dict[str, float]] = {}
-    for name, argv in COMMANDS.items():
+    for name, template in COMMANDS.items():
+        argv = [split if a == "{split}" else a for a in template]
         for root in roots.values():
             _command(root, argv)  # warm-up: bytecode written, files in the page cache
         best: dict[str, list[tuple[float, float]]] = {label: [] for label in roots}
@@ -274,8 +277,10 @@ def main() -> int:
     commands = {}
     if "cli" in names:
         roots = {"new": ROOT, **({"before": args.base.resolve()} if args.base else {})}
-        SPLIT_TOML.write_text(split_text(), encoding="utf-8")
-        commands = run_commands(roots, args.repeat)
+        with tempfile.TemporaryDirectory() as tmp:
+            split = Path(tmp) / "split.toml"
+            split.write_text(split_text(), encoding="utf-8")
+            commands = run_commands(roots, args.repeat, str(split))
         print()
         for name, t in commands.items():
             extra = f"   before: {t['before_wall_s']:.3f} s wall, {t['before_cpu_s']:.3f} s CPU" if args.base else ""

@@ -92,24 +92,25 @@ class Resume:
     unsure_m: float = 0.0  # spray on the leg after the item: the item cannot tell how much was sprayed
 
 
-T = TypeVar("T")
+_T = TypeVar("_T")
 
 
-class _PerRoute(Generic[T]):
+class _PerRoute(Generic[_T]):
     """One stage's answer per route, found once. Keyed by the route's identity; each entry keeps
     its route, so an id is never reused for another route while its answer is held."""
 
     def __init__(self) -> None:
-        self._held: dict[int, tuple[Route, T]] = {}
+        self._held: dict[int, tuple[Route, _T]] = {}
 
-    def get(self, route: Route, make: Callable[[Route], T]) -> T:
+    def get(self, route: Route, make: Callable[[Route], _T]) -> _T:
+        """The answer for ``route``: ``make(route)`` the first time, the same object after."""
         held = self._held.get(id(route))
         if held is None or held[0] is not route:
             held = self._held[id(route)] = (route, make(route))
         return held[1]
 
-    def peek(self, route: Route) -> T | None:
-        """The answer found for ``route`` so far, or None."""
+    def peek(self, route: Route) -> _T | None:
+        """The answer found for ``route`` so far, or None (also when the answer is None)."""
         held = self._held.get(id(route))
         return held[1] if held is not None and held[0] is route else None
 
@@ -180,11 +181,11 @@ class Stages:
         """``route`` with its spray switching, and its true coverage."""
         control = self.spec.spray_control(spray_control)
 
-        def switched(route: Route) -> tuple[Route, Coverage]:
-            by_pass = self._sprayed[SprayMode.PASS].peek(route) if control.mode == "section" else None
+        def switched(planned: Route) -> tuple[Route, Coverage]:
+            by_pass = self._sprayed[SprayMode.PASS].peek(planned) if control.mode == "section" else None
             pass_skip = None if by_pass is None else by_pass[1].skip_area_m2  # section's budget is a share of it
             p = self.problem
-            out = apply_spray_control(route, p.field, self.target, p.spray_radius_m, control, pass_skip)
+            out = apply_spray_control(planned, p.field, self.target, p.spray_radius_m, control, pass_skip)
             return out, coverage_of(self.spec, out, self.target, p)
 
         return self._sprayed[control.mode].get(route, switched)

@@ -61,6 +61,8 @@ def _commands(job: Path, item: int, tmp: Path) -> dict[str, list[str]]:
 
 @pytest.mark.parametrize("command", ["resume", "export", "validate", "plan"])
 def test_a_command_splits_the_job_once_and_builds_each_mission_once(job, counted, tmp_path, capsys, command):
+    """Each command as a user runs it (resume split the job twice and built sortie 2 twice before
+    Stages kept them; the other commands hold the same promise)."""
     item = mid_item(Stages(load_mission(str(job))), 2)
     splits, built = counted
     splits.clear(), built.clear()

@@ -128,7 +128,7 @@ def _lrl(alpha: float, beta: float, d: float, t: _Trig) -> _Lengths | None:
     return u, p, _mod2pi(_mod2pi(beta) - alpha - u + p)
 
 
-_SOLVE = {"LSL": _lsl, "RSR": _rsr, "LSR": _lsr, "RSL": _rsl, "RLR": _rlr, "LRL": _lrl}  # in WORDS' order
+_SOLVE = dict(zip(WORDS, (_lsl, _rsr, _lsr, _rsl, _rlr, _lrl)))  # in WORDS' order: ties go to the first
 
 
 def _normalised(

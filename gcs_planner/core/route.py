@@ -416,7 +416,7 @@ class _Router:
             if not part.is_empty:
                 points += [tuple(c) for c in np.asarray(part.exterior.coords)[:-1]]
         self.vias = [(float(x), float(y)) for x, y in dict.fromkeys(points)]
-        self._legs: dict[tuple[tuple[float, ...], tuple[float, float], int, bool], list[Segment]] = {}
+        self._legs: dict[str, list[Segment]] = {}
 
     def clear(self, segs: list[Segment]) -> bool:
         return self.checker.zone_violation(segs) is None and not self.checker.leaves_area(segs)
@@ -426,7 +426,7 @@ class _Router:
     ) -> list[Segment]:
         """The shortest Dubins path from pose ``a`` to point ``b``; with ``clear``, the shortest
         clear one among the shorter half, or none (a pose facing a polygon zone must turn away first)."""
-        key = (a, b, headings, clear)
+        key = repr((a, b, headings, clear))  # repr: -0.0 is not 0.0 (an arc's centre keeps its sign)
         if key not in self._legs:  # a via search asks for the same first leg option after option
             arrive = [2 * math.pi * k / headings for k in range(headings)]
             paths = (dubins_shortest(a, (*b, h), self.rz) for h in arrive)

@@ -170,3 +170,34 @@ def test_a_turn_that_would_need_less_than_the_minimum_speed_is_flown_at_cruise()
     assert turn_speed_radius(limits, 0.2, may_slow=True) == (4.0, 2.0)
     speed, radius = turn_speed_radius(limits, 2.0, may_slow=True)  # 1 m at 2.83 m/s is fine
     assert radius == 1.0 and speed == pytest.approx(math.sqrt(8.0))
+
+
+@pytest.mark.parametrize("name", ["ditch", "pond"])  # polygon zones (legs that must turn away first), circles
+def test_the_routers_remembered_legs_are_the_legs_a_fresh_router_finds(name):
+    """``_Router._leg`` keeps each leg it found: asked again, or asked after other legs, it gives
+    what a router that never saw them gives, to the bit and to the sign of zero."""
+    import warnings
+
+    from gcs_planner.core.route import _Router
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        problem = load_mission(MISSIONS / f"{name}.toml").problem()
+    rz = 2.5
+    x0, y0, x1, y1 = problem.field.bounds
+    rng = np.random.default_rng(8)
+    ends = [
+        (
+            (float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1)), float(rng.uniform(-4, 4))),
+            (float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))),
+        )
+        for _ in range(16)
+    ]
+    asks = [(a, b, clear) for a, b in ends for clear in (False, True)]  # the same ends, clear or not
+    asks += [((0.0, y0 + 5.0, 0.0), (0.0, y0 - 20.0), False), ((-0.0, y0 + 5.0, 0.0), (0.0, y0 - 20.0), False)]
+    remembering = _Router(problem, rz)
+    for a, b, clear in asks + asks[::-1]:  # each asked twice, among others
+        got = remembering._leg(a, b, clear=clear)
+        assert repr(got) == repr(_Router(problem, rz)._leg(a, b, clear=clear)), (a, b, clear)
+        got.clear()  # a caller's copy: the remembered leg stays whole
+    assert len(remembering._legs) == len(asks)
