@@ -30,3 +30,10 @@ def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "gcs_planner", *args], capture_output=True, text=True, timeout=120, cwd=ROOT
     )
+
+
+def split_pond_text() -> str:
+    """pond.toml with a 1 L tank, 2 minutes per battery, 10 L/ha: a job of six sorties whose
+    transits go round the pond."""
+    text = (MISSIONS / "pond.toml").read_text()
+    return text.replace("[vehicle]\n", "[vehicle]\ntank_l = 1\nflight_time_min = 2\n") + "\n[spray]\nrate_l_ha = 10\n"

@@ -15,16 +15,14 @@ from gcs_planner.mission.items import Cmd
 from gcs_planner.pipeline import Stages, _PerRoute
 from gcs_planner.spec import load_mission
 from tests.cli.test_resume_cli import mid_item
-from tests.conftest import ROOT
+from tests.conftest import ROOT, split_pond_text
 
 
 @pytest.fixture(scope="module")
 def job(tmp_path_factory) -> Path:
-    """pond.toml with a 1 L tank, 2 minutes per battery, 10 L/ha: six sorties, transits round the pond."""
-    text = (ROOT / "missions" / "pond.toml").read_text()
-    text = text.replace("[vehicle]\n", "[vehicle]\ntank_l = 1\nflight_time_min = 2\n") + "\n[spray]\nrate_l_ha = 10\n"
+    """``split_pond_text()`` as a file."""
     path = tmp_path_factory.mktemp("stages") / "job.toml"
-    path.write_text(text)
+    path.write_text(split_pond_text())
     return path
 
 

@@ -23,17 +23,15 @@ from gcs_planner.mavlink.sim.vehicle import VehicleCore
 from gcs_planner.mavlink.upload import upload_bundle
 from gcs_planner.pipeline import Stages
 from gcs_planner.spec import load_mission
-from tests.conftest import ROOT
+from tests.conftest import split_pond_text
 from tests.core.test_resume import leg_item
 
 
 @pytest.fixture(scope="module")
 def job(tmp_path_factory):
-    """pond.toml with a 1 L tank, 2 minutes per battery, 10 L/ha: a job of several sorties."""
-    text = (ROOT / "missions" / "pond.toml").read_text()
-    text = text.replace("[vehicle]\n", "[vehicle]\ntank_l = 1\nflight_time_min = 2\n") + "\n[spray]\nrate_l_ha = 10\n"
+    """``split_pond_text()`` as a file."""
     path = tmp_path_factory.mktemp("resume") / "job.toml"
-    path.write_text(text)
+    path.write_text(split_pond_text())
     return path
 
 

@@ -8,16 +8,14 @@ import pytest
 
 from gcs_planner.cli import main
 from gcs_planner.formats.qgc_plan import load_plan
-from tests.conftest import ROOT
+from tests.conftest import ROOT, split_pond_text
 
 
 @pytest.fixture()
 def job(tmp_path):
-    """pond.toml with a 1 L tank, 2 minutes per battery, 10 L/ha."""
-    text = (ROOT / "missions" / "pond.toml").read_text()
-    text = text.replace("[vehicle]\n", "[vehicle]\ntank_l = 1\nflight_time_min = 2\n") + "\n[spray]\nrate_l_ha = 10\n"
+    """``split_pond_text()`` as a file."""
     path = tmp_path / "job.toml"
-    path.write_text(text)
+    path.write_text(split_pond_text())
     return path
 
 
