@@ -8,6 +8,7 @@ the start at the origin, the goal on the +x axis at distance d = D / r, headings
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 from .segments import Arc, Line, Segment
@@ -155,30 +156,32 @@ def dubins_word(
     return None if lengths is None else DubinsPath(start, radius_m, word, lengths)
 
 
+def _feasible(
+    start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float
+) -> Iterator[tuple[str, _Lengths]]:
+    """Each feasible word and its lengths, in ``WORDS``' order (the frame's trigonometry taken once)."""
+    frame = _normalised(start, goal, radius_m)
+    for word, solve in _SOLVE.items():
+        lengths = solve(*frame)
+        if lengths is not None:
+            yield word, lengths
+
+
 def dubins_all(
     start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float
 ) -> list[DubinsPath]:
     """Every feasible word's path from ``start`` to ``goal``."""
-    frame = _normalised(start, goal, radius_m)
-    out = []
-    for word, solve in _SOLVE.items():
-        lengths = solve(*frame)
-        if lengths is not None:
-            out.append(DubinsPath(start, radius_m, word, lengths))
-    return out
+    return [DubinsPath(start, radius_m, word, lengths) for word, lengths in _feasible(start, goal, radius_m)]
 
 
 def dubins_shortest(start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float) -> DubinsPath:
     """The shortest Dubins path from ``start`` to ``goal`` (x, y metres; heading radians); of
     equally short ones the first in ``WORDS``. Only the winner becomes a path (callers ask often)."""
-    frame = _normalised(start, goal, radius_m)
     best: tuple[float, str, _Lengths] | None = None
-    for word, solve in _SOLVE.items():
-        lengths = solve(*frame)
-        if lengths is not None:
-            length = radius_m * sum(lengths)  # as DubinsPath.length_m
-            if best is None or length < best[0]:
-                best = (length, word, lengths)
+    for word, lengths in _feasible(start, goal, radius_m):
+        length = radius_m * sum(lengths)  # as DubinsPath.length_m
+        if best is None or length < best[0]:
+            best = (length, word, lengths)
     if best is None:  # some word always fits (LSL or RSR at least); as min() over no paths
         raise ValueError("no Dubins path")
     return DubinsPath(start, radius_m, best[1], best[2])
