@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,8 +21,11 @@ def test_own_commands_located_exactly_as_the_dialect_says():
     assert not has_location(176) and 176 not in dialect  # DO_SET_MODE
 
 
-def _modules_after(code: str) -> set[str]:
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+def _modules_after(code: str, cwd: Path | None = None) -> set[str]:
+    """The modules loaded once ``code`` has run in a fresh interpreter (in ``cwd``)."""
+    code += "print(' '.join(sys.modules))\n"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd)
+    assert out.returncode == 0, out.stderr
     return set(out.stdout.split())
 
 
@@ -31,19 +35,46 @@ def test_plan_loads_neither_pymavlink_nor_matplotlib():
         "from gcs_planner.cli import main\n"
         "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):\n"
         f"    assert main(['plan', {str(MISSIONS / 'paper_sec4.toml')!r}]) == 0\n"
-        "print(' '.join(m.split('.')[0] for m in sys.modules))\n"
     )
     loaded = _modules_after(code)
     assert "gcs_planner" in loaded and "pyproj" in loaded  # it did plan, with lat/lon
     assert "pymavlink" not in loaded and "matplotlib" not in loaded and "mavsdk" not in loaded
 
 
+_PLANNING = {"gcs_planner.pipeline", "gcs_planner.core.route", "shapely", "pyproj", "matplotlib"}
+
+
+def test_the_parser_and_help_load_no_command():
+    code = (
+        "import sys, io, contextlib\n"
+        "from gcs_planner.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    assert main(['--help']) == 0 and main(['plan', '--help']) == 0\n"
+    )
+    loaded = _modules_after(code)
+    assert "gcs_planner.cli" in loaded
+    assert not loaded & (_PLANNING | {"numpy", "pymavlink", "gcs_planner.cli.plan_cmds"})
+
+
+@pytest.mark.parametrize("command", [["download", "-o", "back.plan"], ["clear"]])
+def test_link_commands_on_no_mission_file_load_no_planning_core(command, tmp_path):
+    from gcs_planner.mavlink.sim.runner import free_udp_port
+
+    args = [*command, "--port", f"udpout:127.0.0.1:{free_udp_port()}", "--wait", "0.2"]
+    code = (
+        "import sys, io, contextlib\n"
+        "from gcs_planner.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):\n"
+        f"    assert main({args!r}) == 3  # nobody answers: a link error\n"
+    )
+    loaded = _modules_after(code, cwd=tmp_path)
+    assert "pymavlink" in loaded and "gcs_planner.mavlink.upload" in loaded  # it did open the link
+    assert not loaded & _PLANNING
+
+
 def test_reading_a_mission_file_loads_no_pyproj():
     code = (
-        "import sys\n"
-        "from gcs_planner.spec import load_mission\n"
-        f"load_mission({str(MISSIONS / 'paper_sec4.toml')!r})\n"
-        "print(' '.join(m.split('.')[0] for m in sys.modules))\n"
+        f"import sys\nfrom gcs_planner.spec import load_mission\nload_mission({str(MISSIONS / 'paper_sec4.toml')!r})\n"
     )
     loaded = _modules_after(code)
     assert "gcs_planner" in loaded and "pyproj" not in loaded

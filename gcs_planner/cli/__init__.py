@@ -3,17 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import re
 import sys
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
 
 from ..core.modes import Autopilot, Method, SearchName, SprayMode, Turning
 from ..errors import EXIT_FAIL, GcsPlannerError, InputError, InputWarning
-from . import plan_cmds
+from ..formats import EXPORTS
 from .link_cmds import add_link_commands
 from .resume_cmd import add_resume_command
 
@@ -31,6 +32,17 @@ class Parser(argparse.ArgumentParser):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = re.compile(r"^-\.?\d")
+
+
+def _later(module: str, name: str) -> Callable[[argparse.Namespace], int]:
+    """The command ``name`` of ``gcs_planner.cli.<module>``, imported when it runs: the parser,
+    ``--help`` and the link commands do not load the planning core."""
+
+    def run(args: argparse.Namespace) -> int:
+        command: Callable[[argparse.Namespace], int] = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+        return command(args)
+
+    return run
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -52,20 +64,20 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--force", action="store_true", help="write the mission files even when the planned mission fails validation"
     )
-    p.set_defaults(run=plan_cmds.cmd_plan)
+    p.set_defaults(run=_later("plan_cmds", "cmd_plan"))
     c = sub.add_parser("compare", help="compare detour methods and turning strategies (the paper's tables)")
     c.add_argument("mission", help="mission file (TOML)")
     c.add_argument("--json", action="store_true", help="print the comparison as JSON on stdout")
-    c.set_defaults(run=plan_cmds.cmd_compare)
+    c.set_defaults(run=_later("plan_cmds", "cmd_compare"))
     e = sub.add_parser("export", help="write one file of the planned mission")
     e.add_argument("mission", help="mission file (TOML)")
-    e.add_argument("--format", required=True, choices=plan_cmds.EXPORTS, help="file format")
+    e.add_argument("--format", required=True, choices=EXPORTS, help="file format")
     e.add_argument("-o", "--output", required=True, metavar="FILE", help="file to write")
     e.add_argument("--force", action="store_true", help="write the file even when the mission fails validation")
     e.add_argument(
         "--sortie", type=int, metavar="N", help="export sortie N (from 1) of a job split by tank_l / flight_time_min"
     )
-    e.set_defaults(run=plan_cmds.cmd_export)
+    e.set_defaults(run=_later("plan_cmds", "cmd_export"))
     v = sub.add_parser("validate", help="dry-run checks of a mission (exit 0 valid, 1 findings, 2 unreadable)")
     v.add_argument("file", help="FILE.plan, FILE.waypoints or MISSION.toml")
     v.add_argument("--mission", metavar="MISSION.toml", help="check against this mission's zones, area and limits")
@@ -75,7 +87,7 @@ def _parser() -> argparse.ArgumentParser:
         help="profile for a .waypoints file (default ardupilot) or to override a .plan's firmwareType",
     )
     v.add_argument("--json", action="store_true", help="print the findings as JSON")
-    v.set_defaults(run=plan_cmds.cmd_validate)
+    v.set_defaults(run=_later("plan_cmds", "cmd_validate"))
     add_link_commands(sub)
     add_resume_command(sub)
     return ap

@@ -8,11 +8,11 @@ import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from ..errors import EXIT_OK, InputError, LinkTimeout
 
 if TYPE_CHECKING:
+    import numpy as np
+
     from ..mission.bundle import MissionBundle
     from ..mission.items import MissionItem
     from ..spec import MissionSpec
@@ -118,6 +118,8 @@ def cmd_monitor(args: argparse.Namespace) -> int:
 def pump_on_to(items: Sequence[MissionItem], on_pwm: int) -> np.ndarray:
     """Per item ``k``: whether the mission's pump is on while the vehicle flies to ``k`` (its pump
     items before ``k`` switched it so)."""
+    import numpy as np
+
     from ..mavlink.sim.flight import pump_switch
 
     on, out = False, np.zeros(len(items), dtype=bool)

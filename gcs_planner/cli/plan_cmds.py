@@ -13,6 +13,7 @@ from pathlib import Path
 from ..core.route import STRATEGIES, Route
 from ..errors import InputError, InputWarning, ValidationFailed
 from ..fileio import write_text_atomic
+from ..formats import EXPORTS
 from ..mission.sorties import SortieMission
 from ..mission.validate import Finding, validate_bundle
 from ..pipeline import Planned, Stages, checks_for, load_bundle, plan_mission, sprayer_for
@@ -22,9 +23,7 @@ from ..spec.reader import Reader
 from ..spec.schema import key
 from .render import comparison_table, coverage_table, job_summary, plan_summary, turning_table
 
-__all__ = ["cmd_plan", "cmd_compare", "cmd_export", "cmd_validate", "EXPORTS"]
-
-EXPORTS = ("plan", "waypoints", "geojson")
+__all__ = ["cmd_plan", "cmd_compare", "cmd_export", "cmd_validate"]
 
 
 def _mission_files(planned: Planned, formats: tuple[str, ...] = EXPORTS) -> dict[str, str]:

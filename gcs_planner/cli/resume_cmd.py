@@ -9,7 +9,6 @@ import sys
 from typing import Any
 
 from ..errors import EXIT_OK, InputError, LinkError
-from ..report import h_min
 
 __all__ = ["add_resume_command", "cmd_resume", "resume_on_vehicle", "track_runs"]
 
@@ -39,6 +38,8 @@ def add_resume_command(sub: Any) -> None:
 
 
 def _report(res: Any, app: Any, source: str) -> dict[str, Any]:
+    from ..report import h_min
+
     s = res.resumed.sortie
     m = res.mission
     return {

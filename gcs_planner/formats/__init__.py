@@ -1,1 +1,3 @@
 """File formats: pure dump/load functions (text in, text out)."""
+
+EXPORTS = ("plan", "waypoints", "geojson")  # what ``plan --out`` writes and ``export --format`` takes
