@@ -72,6 +72,13 @@ def test_link_commands_on_no_mission_file_load_no_planning_core(command, tmp_pat
     assert not loaded & _PLANNING
 
 
+def test_the_simulator_loads_no_planning_core():
+    """``gcs-plan sim`` (and ``fly --port sim``'s vehicle) runs on the items alone."""
+    loaded = _modules_after("import sys\nimport gcs_planner.mavlink.sim.runner, gcs_planner.mavlink.link\n")
+    assert "pymavlink" in loaded and "gcs_planner.core.pace" in loaded  # it flies at the planner's pace
+    assert not loaded & _PLANNING
+
+
 def test_reading_a_mission_file_loads_no_pyproj():
     code = (
         f"import sys\nfrom gcs_planner.spec import load_mission\nload_mission({str(MISSIONS / 'paper_sec4.toml')!r})\n"

@@ -15,11 +15,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .route import RouteSegment
 from .segments import Arc
+
+if TYPE_CHECKING:
+    from .route import RouteSegment
 
 __all__ = [
     "PaceLimits",
