@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import Generic, TypeVar
 
 import numpy as np
@@ -26,11 +25,10 @@ from .mission.build import build_bundle
 from .mission.bundle import MissionBundle
 from .mission.convert import route_to_mission
 from .mission.fence import FencePlan
-from .mission.profiles import PROFILES
 from .mission.sorties import SortieMission, sortie_missions, sprayed_at_item
 from .mission.sprayer import SprayerParams, sprayer_params
-from .mission.validate import Checks, checks_from_fence
-from .spec import MissionSpec, load_mission
+from .mission.validate import Checks
+from .spec import MissionSpec
 
 __all__ = [
     "Planned",
@@ -39,8 +37,6 @@ __all__ = [
     "plan_mission",
     "coverage_of",
     "checks_for",
-    "load_bundle",
-    "load_job",
     "sprayer_for",
 ]
 
@@ -418,43 +414,3 @@ def checks_for(spec: MissionSpec) -> Checks:
         limits=spec.vehicle.limits(),
         spray_pwm=(spray.on_pwm, spray.off_pwm) if spray.kind == "servo" else None,
     )
-
-
-def load_bundle(
-    path: str, autopilot: str | None = None, sortie: int | None = None
-) -> tuple[MissionBundle, Checks, MissionSpec | None]:
-    """A bundle from a .plan, a .waypoints or a mission file (or one of its sorties), with the
-    checks that file supports."""
-    bundle, checks, spec, _ = load_job(path, autopilot, sortie)
-    return bundle, checks, spec
-
-
-def load_job(
-    path: str, autopilot: str | None = None, sortie: int | None = None
-) -> tuple[MissionBundle, Checks, MissionSpec | None, Route | None]:
-    """``load_bundle``, and for a mission file also the whole job's sprayed route."""
-    suffix = Path(path).suffix.lower()
-    if sortie is not None and suffix != ".toml":
-        raise InputError(path, "--sortie", "expected a mission file (.toml) to take a sortie of")
-    if suffix == ".toml":
-        spec = load_mission(path)
-        stages = Stages(spec)
-        planned = stages.plan()
-        bundle = stages.sortie(sortie).bundle if sortie is not None else planned.bundle
-        if bundle is None:
-            raise InputError(path, "[mission] origin", "missing (needed to build the mission items)")
-        return bundle, checks_for(spec), spec, planned.route
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(path, "file", f"cannot read ({getattr(exc, 'strerror', None) or exc})") from None
-    from .formats.qgc_plan import load_plan  # the readers load only when a file is read
-    from .formats.waypoints import load_waypoints
-
-    if suffix == ".plan":
-        bundle = load_plan(text, path, PROFILES[autopilot] if autopilot else None)
-    elif suffix == ".waypoints":
-        bundle = load_waypoints(text, PROFILES[autopilot or "ardupilot"], path)
-    else:
-        raise InputError(path, "file", "expected a .plan, .waypoints or .toml file")
-    return bundle, checks_from_fence(bundle), None, None

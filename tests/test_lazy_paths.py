@@ -56,20 +56,43 @@ def test_the_parser_and_help_load_no_command():
     assert not loaded & (_PLANNING | {"numpy", "pymavlink", "gcs_planner.cli.plan_cmds"})
 
 
-@pytest.mark.parametrize("command", [["download", "-o", "back.plan"], ["clear"]])
-def test_link_commands_on_no_mission_file_load_no_planning_core(command, tmp_path):
+@pytest.fixture(scope="module")
+def paper_plan(tmp_path_factory) -> Path:
+    """The paper mission as a QGroundControl .plan file."""
+    from gcs_planner.cli import main
+
+    out = tmp_path_factory.mktemp("paper")
+    assert main(["plan", str(MISSIONS / "paper_sec4.toml"), "--out", str(out)]) == 0
+    return out / "mission.plan"
+
+
+@pytest.mark.parametrize("command", ["download", "clear", "upload"])
+def test_link_commands_on_no_mission_file_load_no_planning_core(command, tmp_path, paper_plan):
     from gcs_planner.mavlink.sim.runner import free_udp_port
 
-    args = [*command, "--port", f"udpout:127.0.0.1:{free_udp_port()}", "--wait", "0.2"]
+    what = {"download": ["download", "-o", "back.plan"], "clear": ["clear"], "upload": ["upload", str(paper_plan)]}
+    args = [*what[command], "--port", f"udpout:127.0.0.1:{free_udp_port()}", "--wait", "0.2"]
     code = (
         "import sys, io, contextlib\n"
         "from gcs_planner.cli import main\n"
         "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):\n"
-        f"    assert main({args!r}) == 3  # nobody answers: a link error\n"
+        f"    assert main({args!r}) == 3  # (validated, for upload, then) nobody answers: a link error\n"
     )
     loaded = _modules_after(code, cwd=tmp_path)
-    assert "pymavlink" in loaded and "gcs_planner.mavlink.upload" in loaded  # it did open the link
-    assert not loaded & _PLANNING
+    assert "pymavlink" in loaded and "gcs_planner.mavlink.link" in loaded  # it did open the link
+    assert not loaded & (_PLANNING - {"shapely", "pyproj"} if command == "upload" else _PLANNING)
+
+
+def test_validating_a_plan_file_loads_no_planning_core(paper_plan):
+    code = (
+        "import sys, io, contextlib\n"
+        "from gcs_planner.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        f"    assert main(['validate', {str(paper_plan)!r}]) == 0\n"
+    )
+    loaded = _modules_after(code)
+    assert "gcs_planner.mission.validate" in loaded and "shapely" in loaded and "pyproj" in loaded  # it checked
+    assert not loaded & (_PLANNING - {"shapely", "pyproj"})
 
 
 def test_the_simulator_loads_no_planning_core():

@@ -87,7 +87,7 @@ def _parser() -> argparse.ArgumentParser:
         help="profile for a .waypoints file (default ardupilot) or to override a .plan's firmwareType",
     )
     v.add_argument("--json", action="store_true", help="print the findings as JSON")
-    v.set_defaults(run=_later("plan_cmds", "cmd_validate"))
+    v.set_defaults(run=_later("validate_cmd", "cmd_validate"))
     add_link_commands(sub)
     add_resume_command(sub)
     return ap

@@ -244,7 +244,7 @@ def _validated(bundle: Any, checks: Any, name: str, force: bool) -> None:
 
 @_json_errors
 def cmd_upload(args: argparse.Namespace) -> int:
-    from ..pipeline import load_job
+    from ..mission_source import load_job
     from .sprayer_params import param_json, param_lines, set_sprayer_params, sprayer_to_set
 
     bundle, checks, spec, route = load_job(args.file, args.autopilot, args.sortie)

@@ -5,7 +5,8 @@ from pathlib import Path
 import pytest
 
 from gcs_planner.mission.validate import validate_bundle
-from gcs_planner.pipeline import checks_for, load_bundle, plan_mission
+from gcs_planner.mission_source import load_bundle
+from gcs_planner.pipeline import checks_for, plan_mission
 from gcs_planner.spec import load_mission
 from tests.conftest import MISSIONS
 
