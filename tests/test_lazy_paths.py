@@ -1,5 +1,7 @@
 """What `plan` leaves unloaded, and the shortcuts that let it: each checked against what it replaces."""
 
+import os
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -9,7 +11,7 @@ import pytest
 
 from gcs_planner.geo import LocalFrame
 from gcs_planner.mission.items import Cmd, _location_commands, has_location
-from tests.conftest import MISSIONS
+from tests.conftest import MISSIONS, ROOT
 
 
 def test_own_commands_located_exactly_as_the_dialect_says():
@@ -21,10 +23,12 @@ def test_own_commands_located_exactly_as_the_dialect_says():
     assert not has_location(176) and 176 not in dialect  # DO_SET_MODE
 
 
-def _modules_after(code: str, cwd: Path | None = None) -> set[str]:
-    """The modules loaded once ``code`` has run in a fresh interpreter (in ``cwd``)."""
-    code += "print(' '.join(sys.modules))\n"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd)
+def _modules_after(code: str) -> set[str]:
+    """The modules loaded once ``code`` has run in a fresh interpreter, on this tree's gcs_planner
+    whatever is installed."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
+    code = "import sys\n" + code + "print(' '.join(sys.modules))\n"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert out.returncode == 0, out.stderr
     return set(out.stdout.split())
 
@@ -68,17 +72,18 @@ def paper_plan(tmp_path_factory) -> Path:
 
 @pytest.mark.parametrize("command", ["download", "clear", "upload"])
 def test_link_commands_on_no_mission_file_load_no_planning_core(command, tmp_path, paper_plan):
-    from gcs_planner.mavlink.sim.runner import free_udp_port
-
-    what = {"download": ["download", "-o", "back.plan"], "clear": ["clear"], "upload": ["upload", str(paper_plan)]}
-    args = [*what[command], "--port", f"udpout:127.0.0.1:{free_udp_port()}", "--wait", "0.2"]
-    code = (
-        "import sys, io, contextlib\n"
-        "from gcs_planner.cli import main\n"
-        "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):\n"
-        f"    assert main({args!r}) == 3  # (validated, for upload, then) nobody answers: a link error\n"
-    )
-    loaded = _modules_after(code, cwd=tmp_path)
+    back = str(tmp_path / "back.plan")
+    what = {"download": ["download", "-o", back], "clear": ["clear"], "upload": ["upload", str(paper_plan)]}
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as quiet:  # held: no other test's vehicle takes the port
+        quiet.bind(("127.0.0.1", 0))
+        args = [*what[command], "--port", f"udpout:127.0.0.1:{quiet.getsockname()[1]}", "--wait", "0.2"]
+        code = (
+            "import io, contextlib\n"
+            "from gcs_planner.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):\n"
+            f"    assert main({args!r}) == 3  # (validated, for upload, then) nobody answers: a link error\n"
+        )
+        loaded = _modules_after(code)
     assert "pymavlink" in loaded and "gcs_planner.mavlink.link" in loaded  # it did open the link
     assert not loaded & (_PLANNING - {"shapely", "pyproj"} if command == "upload" else _PLANNING)
 
@@ -97,7 +102,7 @@ def test_validating_a_plan_file_loads_no_planning_core(paper_plan):
 
 def test_the_simulator_loads_no_planning_core():
     """``gcs-plan sim`` (and ``fly --port sim``'s vehicle) runs on the items alone."""
-    loaded = _modules_after("import sys\nimport gcs_planner.mavlink.sim.runner, gcs_planner.mavlink.link\n")
+    loaded = _modules_after("import gcs_planner.mavlink.sim.runner, gcs_planner.mavlink.link\n")
     assert "pymavlink" in loaded and "gcs_planner.core.pace" in loaded  # it flies at the planner's pace
     assert not loaded & _PLANNING
 

@@ -10,6 +10,8 @@ import sys
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
+from dataclasses import dataclass
+from enum import StrEnum
 from typing import Any
 
 from ..core.modes import Autopilot, Method, SearchName, SprayMode, Turning
@@ -34,15 +36,24 @@ class Parser(argparse.ArgumentParser):
         self._negative_number_matcher = re.compile(r"^-\.?\d")
 
 
-def _later(module: str, name: str) -> Callable[[argparse.Namespace], int]:
-    """The command ``name`` of ``gcs_planner.cli.<module>``, imported when it runs: the parser,
-    ``--help`` and the link commands do not load the planning core."""
+@dataclass(frozen=True, slots=True)
+class _Later:
+    """The command ``name`` of ``gcs_planner.cli.<module>``, imported only when it is the one run:
+    the parser, ``--help`` and the link commands do not load the planning core."""
 
-    def run(args: argparse.Namespace) -> int:
-        command: Callable[[argparse.Namespace], int] = getattr(importlib.import_module(f"{__name__}.{module}"), name)
-        return command(args)
+    module: str
+    name: str
 
-    return run
+    def load(self) -> Callable[[argparse.Namespace], int]:
+        command: Callable[[argparse.Namespace], int] = getattr(
+            importlib.import_module(f".{self.module}", __package__), self.name
+        )
+        return command
+
+
+def _choices(modes: type[StrEnum]) -> tuple[str, ...]:
+    """A mode's names as argparse lists them in its errors (its members would show as reprs)."""
+    return tuple(m.value for m in modes)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -52,10 +63,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("mission", help="mission file (TOML)")
     p.add_argument("--out", metavar="DIR", help="write report.json, mission.plan, mission.waypoints, plan.geojson")
     p.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
-    p.add_argument("--method", choices=tuple(Method), help="override [planner] method")
-    p.add_argument("--search", choices=tuple(SearchName), help="override [planner] search")
-    p.add_argument("--turning", choices=tuple(Turning), help="override [planner] turning")
-    p.add_argument("--spray-control", choices=tuple(SprayMode), help="override [planner] spray_control")
+    p.add_argument("--method", choices=_choices(Method), help="override [planner] method")
+    p.add_argument("--search", choices=_choices(SearchName), help="override [planner] search")
+    p.add_argument("--turning", choices=_choices(Turning), help="override [planner] turning")
+    p.add_argument("--spray-control", choices=_choices(SprayMode), help="override [planner] spray_control")
     p.add_argument("--pass-angle", metavar="auto|DEG", help='override [field] pass_angle_deg (degrees, or "auto")')
     p.add_argument("--plot", metavar="FILE.png|FILE.svg", help="draw the plan")
     p.add_argument(
@@ -64,11 +75,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--force", action="store_true", help="write the mission files even when the planned mission fails validation"
     )
-    p.set_defaults(run=_later("plan_cmds", "cmd_plan"))
+    p.set_defaults(run=_Later("plan_cmds", "cmd_plan"))
     c = sub.add_parser("compare", help="compare detour methods and turning strategies (the paper's tables)")
     c.add_argument("mission", help="mission file (TOML)")
     c.add_argument("--json", action="store_true", help="print the comparison as JSON on stdout")
-    c.set_defaults(run=_later("plan_cmds", "cmd_compare"))
+    c.set_defaults(run=_Later("plan_cmds", "cmd_compare"))
     e = sub.add_parser("export", help="write one file of the planned mission")
     e.add_argument("mission", help="mission file (TOML)")
     e.add_argument("--format", required=True, choices=EXPORTS, help="file format")
@@ -77,17 +88,17 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument(
         "--sortie", type=int, metavar="N", help="export sortie N (from 1) of a job split by tank_l / flight_time_min"
     )
-    e.set_defaults(run=_later("plan_cmds", "cmd_export"))
+    e.set_defaults(run=_Later("plan_cmds", "cmd_export"))
     v = sub.add_parser("validate", help="dry-run checks of a mission (exit 0 valid, 1 findings, 2 unreadable)")
     v.add_argument("file", help="FILE.plan, FILE.waypoints or MISSION.toml")
     v.add_argument("--mission", metavar="MISSION.toml", help="check against this mission's zones, area and limits")
     v.add_argument(
         "--autopilot",
-        choices=tuple(Autopilot),
+        choices=_choices(Autopilot),
         help="profile for a .waypoints file (default ardupilot) or to override a .plan's firmwareType",
     )
     v.add_argument("--json", action="store_true", help="print the findings as JSON")
-    v.set_defaults(run=_later("validate_cmd", "cmd_validate"))
+    v.set_defaults(run=_Later("validate_cmd", "cmd_validate"))
     add_link_commands(sub)
     add_resume_command(sub)
     return ap
@@ -129,7 +140,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = _parser().parse_args(argv)
     except SystemExit as exc:  # argparse has printed its usage line and error (or the help)
         return exc.code if isinstance(exc.code, int) else EXIT_FAIL
-    run: Any = args.run
+    # a command's modules load here, outside the warnings block (the filters numpy sets on import stay)
+    run: Any = args.run.load() if isinstance(args.run, _Later) else args.run
     with _warnings_on_stderr():
         try:
             return int(run(args))

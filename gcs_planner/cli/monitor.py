@@ -22,8 +22,8 @@ __all__ = ["TrackRecorder", "add_monitor_command", "cmd_monitor", "job_plan", "p
 
 
 def add_monitor_command(sub: Any, link_args: Any) -> None:
-    m = sub.add_parser("monitor", help="show a flight's progress: item, sortie, % sprayed, litres left, ETA")
-    m.add_argument("mission", nargs="?", help="the mission file flown (for sortie, % sprayed, litres and ETA)")
+    m = sub.add_parser("monitor", help="show a flight's progress: item, sortie, %% sprayed, litres left, ETA")
+    m.add_argument("mission", nargs="?", help="the mission file flown (for sortie, %% sprayed, litres and ETA)")
     link_args(m)
     m.add_argument("--sortie", type=int, metavar="N", help="the sortie on the vehicle (default: found by item count)")
     m.add_argument("--until", type=float, default=86400.0, help="seconds to follow at most (default a day)")

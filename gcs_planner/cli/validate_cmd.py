@@ -73,7 +73,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
         if spec.split_into_sorties:
             return _validate_sorties(args, spec)
     bundle, checks, _ = load_bundle(args.file, args.autopilot)
-    if args.mission:  # the zones, area and limits of a mission file: planned for them
+    if args.mission:  # checks from that mission file's zones, area and limits
         from ..pipeline import checks_for
         from ..spec import load_mission
 

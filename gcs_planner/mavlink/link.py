@@ -39,7 +39,16 @@ from .messages import (
 )
 from .session import Vehicle, find_vehicle
 
-__all__ = ["Link", "Vehicle", "signing_key", "to_message", "to_received", "encode_message", "DatagramParsers"]
+__all__ = [
+    "Link",
+    "Vehicle",
+    "open_connection",
+    "signing_key",
+    "to_message",
+    "to_received",
+    "encode_message",
+    "DatagramParsers",
+]
 
 mav = mavutil.mavlink
 GCS_SYSTEM, GCS_COMPONENT = 255, mav.MAV_COMP_ID_MISSIONPLANNER
@@ -211,23 +220,24 @@ class DatagramParsers:
         return [m for m in got if m.get_type() != "BAD_DATA"]
 
 
+def open_connection(url: str, **options: Any) -> Any:
+    """pymavlink's MAVLink 2 connection for ``url`` (ardupilotmega dialect); one it cannot open is a
+    LinkError naming it."""
+    os.environ.setdefault("MAVLINK20", "1")
+    try:
+        return mavutil.mavlink_connection(url, dialect="ardupilotmega", **options)
+    except Exception as exc:  # pymavlink raises bare OSErrors and SerialExceptions alike
+        raise LinkError(f"cannot open {url}: {exc}") from None
+
+
 class Link:
     """A ground-station connection in pymavlink's vocabulary (udp:, udpin:, udpout:, tcp:, tcpin:,
     serial paths), MAVLink 2, with our HEARTBEAT at 1 Hz while open. It is a ``session.Transport``."""
 
     def __init__(self, url: str, *, baud: int = 57600, key: bytes | None = None) -> None:
-        os.environ.setdefault("MAVLINK20", "1")
-        try:
-            self.conn = mavutil.mavlink_connection(
-                url,
-                baud=baud,
-                source_system=GCS_SYSTEM,
-                source_component=GCS_COMPONENT,
-                dialect="ardupilotmega",
-                autoreconnect=False,
-            )
-        except Exception as exc:  # pymavlink raises bare OSErrors and SerialExceptions alike
-            raise LinkError(f"cannot open {url}: {exc}") from None
+        self.conn = open_connection(
+            url, baud=baud, source_system=GCS_SYSTEM, source_component=GCS_COMPONENT, autoreconnect=False
+        )
         self.us = (GCS_SYSTEM, GCS_COMPONENT)
         self.conn.WIRE_PROTOCOL_VERSION = "2.0"
         if key is not None:

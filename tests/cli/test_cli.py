@@ -271,4 +271,32 @@ def test_output_files_honour_the_umask(tmp_path):
 
 def test_argparse_errors_return_2_in_process(capsys):
     assert main(["plan", PAPER, "--turning", "loop"]) == 2
-    assert "invalid choice" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "invalid choice: 'loop' (choose from 'auto', 'paper', 'slow-down', 'bulb')" in err  # names, not reprs
+
+
+def test_every_help_renders(capsys):
+    from gcs_planner.cli import _parser
+
+    commands = _parser()._subparsers._group_actions[0].choices  # argparse keeps the subcommands there
+    for argv in [["--help"]] + [[name, "--help"] for name in commands]:
+        assert main(argv) == 0, argv
+        out = capsys.readouterr().out
+        assert "usage: gcs-plan" in out and "option_strings" not in out and "%(" not in out, argv
+
+
+def test_writing_onto_a_directory_names_it_and_leaves_nothing(tmp_path, capsys):
+    target = tmp_path / "out.plan"
+    target.mkdir()
+    assert main(["export", PAPER, "--format", "plan", "-o", str(target)]) == 1
+    assert f"gcs-plan: error: {target}: Is a directory" in capsys.readouterr().err
+    assert [p.name for p in tmp_path.iterdir()] == ["out.plan"] and not list(target.iterdir())
+
+
+@pytest.mark.parametrize("command", ["sim", "download", "upload"])
+def test_a_serial_port_that_is_not_there_is_a_one_line_link_error(command, tmp_path, capsys):
+    port = str(tmp_path / "ttyUSB9")  # a serial device path (pyserial opens it) that nobody has
+    argv = {"sim": ["sim"], "download": ["download", "-o", str(tmp_path / "b.plan")], "upload": ["upload", PAPER]}
+    assert main([*argv[command], "--port", port]) == 3
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith(f"gcs-plan: error: cannot open {port}: ") and "could not open port" in err

@@ -5,7 +5,6 @@ from __future__ import annotations
 import csv
 import io
 import math
-import os
 import random
 import select
 import socket
@@ -22,7 +21,7 @@ from ...fileio import write_text_atomic
 from ...geo import LocalFrame
 from ...mission.items import Cmd, Frame, MissionType, item
 from ...mission.profiles import PROFILES
-from ..link import encode_message, to_received
+from ..link import encode_message, open_connection, to_received
 from ..messages import AutopilotVersion, CommandAck, CommandLong, Heartbeat, ItemInt, StatusText
 from .flight import RTL_MODE, FlightModel
 from .mission_server import HABITS, MissionServer
@@ -95,12 +94,9 @@ class SimVehicle:
     """``start()`` runs the vehicle in a thread; ``stop()`` ends it (and writes the track)."""
 
     def __init__(self, url: str, config: SimConfig = SimConfig(), faults: Faults = Faults()) -> None:
-        os.environ.setdefault("MAVLINK20", "1")
         self.cfg, self.faults = config, faults
         self.profile = PROFILES[config.autopilot]
-        self.conn = mavutil.mavlink_connection(
-            url, source_system=config.system_id, source_component=1, dialect="ardupilotmega"
-        )
+        self.conn = open_connection(url, source_system=config.system_id, source_component=1)
         self.conn.WIRE_PROTOCOL_VERSION = "2.0"
         if config.signing_key is not None:
             self.conn.setup_signing(config.signing_key, sign_outgoing=True, allow_unsigned_callback=lambda *a: False)
