@@ -101,16 +101,23 @@ BAD = {
 }
 
 
+AS_A_PROCESS = {"not_toml", "detour_cannot_fit"}  # a reader's and a planner's error; the others in-process
+
+
 @pytest.mark.parametrize("case", sorted(BAD))
-def test_bad_input_is_one_line_naming_file_and_key_exit_2(case, tmp_path):
+def test_bad_input_is_one_line_naming_file_and_key_exit_2(case, tmp_path, capsys):
     text, key = BAD[case]
     path = tmp_path / f"{case}.toml"
     path.write_text(text)
     out = tmp_path / "out"
-    r = run("plan", str(path), "--out", str(out))
-    assert r.returncode == 2, (r.stdout, r.stderr)
-    assert "Traceback" not in r.stderr
-    lines = r.stderr.strip().splitlines()
+    if case in AS_A_PROCESS:
+        r = run("plan", str(path), "--out", str(out))
+        code, err = r.returncode, r.stderr
+    else:
+        code, err = main(["plan", str(path), "--out", str(out)]), capsys.readouterr().err
+    assert code == 2, err
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
     assert len(lines) == 1, lines
     assert str(path) in lines[0] and key in lines[0]
     assert not out.exists(), "nothing is written for a bad mission"
