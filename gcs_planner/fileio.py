@@ -31,9 +31,12 @@ def atomic_path(path: str | Path, suffix: str = ".tmp") -> Iterator[Path]:
     (normally 0644) before the rename. On failure the temporary file is removed.
     """
     target = Path(path)
-    if target.is_dir():  # the rename would fail naming the temporary file: name the target instead
+    if target.is_dir():  # the rename would fail naming the temporary file
         raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(target))
-    fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix, dir=target.parent)
+    try:
+        fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix, dir=target.parent)
+    except OSError as exc:  # no such folder, not a folder, not writable: about the target, not the temporary
+        raise type(exc)(exc.errno, exc.strerror, str(target)) from None
     os.close(fd)
     tmp = Path(name)
     try:

@@ -48,6 +48,20 @@ def test_plan_loads_neither_pymavlink_nor_matplotlib():
 _PLANNING = {"gcs_planner.pipeline", "gcs_planner.core.route", "shapely", "pyproj", "matplotlib"}
 
 
+def test_a_command_loads_outside_the_warnings_block():
+    """numpy's warning filters, set when the command first imports it, outlive the command's
+    own (``main`` shows InputWarnings in a block that restores the filters on the way out)."""
+    code = (
+        "import io, contextlib, warnings\n"
+        "from gcs_planner.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):\n"
+        f"    assert main(['plan', {str(MISSIONS / 'paper_sec4.toml')!r}]) == 0\n"
+        "kept = [f for f in warnings.filters if f[1] is not None and 'numpy' in f[1].pattern]\n"
+        "assert kept, warnings.filters\n"
+    )
+    assert "numpy" in _modules_after(code)
+
+
 def test_the_parser_and_help_load_no_command():
     code = (
         "import sys, io, contextlib\n"

@@ -278,8 +278,9 @@ def test_output_files_honour_the_umask(tmp_path):
 
 def test_argparse_errors_return_2_in_process(capsys):
     assert main(["plan", PAPER, "--turning", "loop"]) == 2
-    err = capsys.readouterr().err
-    assert "invalid choice: 'loop' (choose from 'auto', 'paper', 'slow-down', 'bulb')" in err  # names, not reprs
+    err = capsys.readouterr().err.splitlines()[-1]
+    assert "invalid choice" in err and "loop" in err
+    assert all(name in err for name in ("auto", "paper", "slow-down", "bulb")) and "Turning." not in err  # names
 
 
 def test_every_help_renders(capsys):
@@ -298,6 +299,13 @@ def test_writing_onto_a_directory_names_it_and_leaves_nothing(tmp_path, capsys):
     assert main(["export", PAPER, "--format", "plan", "-o", str(target)]) == 1
     assert f"gcs-plan: error: {target}: Is a directory" in capsys.readouterr().err
     assert [p.name for p in tmp_path.iterdir()] == ["out.plan"] and not list(target.iterdir())
+
+
+def test_writing_into_a_folder_that_is_not_there_names_the_file(tmp_path, capsys):
+    target = tmp_path / "nowhere" / "out.plan"
+    assert main(["export", PAPER, "--format", "plan", "-o", str(target)]) == 1
+    assert f"gcs-plan: error: {target}: No such file or directory" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
 
 
 @pytest.mark.parametrize("command", ["sim", "download", "upload"])
