@@ -31,8 +31,8 @@ def atomic_path(path: str | Path, suffix: str = ".tmp") -> Iterator[Path]:
     (normally 0644) before the rename. On failure the temporary file is removed.
     """
     target = Path(path)
-    if target.is_dir():  # the rename would fail naming the temporary file
-        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(target))
+    if target.is_dir() or str(path).endswith(("/", os.sep)):  # a folder, not a file (Path drops the slash)
+        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
     try:
         fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix, dir=target.parent)
     except OSError as exc:  # no such folder, not a folder, not writable: about the target, not the temporary

@@ -301,6 +301,13 @@ def test_writing_onto_a_directory_names_it_and_leaves_nothing(tmp_path, capsys):
     assert [p.name for p in tmp_path.iterdir()] == ["out.plan"] and not list(target.iterdir())
 
 
+def test_a_name_ending_in_a_slash_is_a_folder_not_a_file(tmp_path, capsys):
+    target = f"{tmp_path / 'out'}/"
+    assert main(["export", PAPER, "--format", "plan", "-o", target]) == 1
+    assert f"gcs-plan: error: {target}: Is a directory" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
+
+
 def test_writing_into_a_folder_that_is_not_there_names_the_file(tmp_path, capsys):
     target = tmp_path / "nowhere" / "out.plan"
     assert main(["export", PAPER, "--format", "plan", "-o", str(target)]) == 1
