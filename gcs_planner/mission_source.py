@@ -14,7 +14,7 @@ if TYPE_CHECKING:
     from .mission.validate import Checks
     from .spec import MissionSpec
 
-__all__ = ["load_bundle", "load_job"]
+__all__ = ["load_bundle", "load_job", "planned_job"]
 
 
 def load_bundle(
@@ -34,16 +34,9 @@ def load_job(
     if sortie is not None and suffix != ".toml":
         raise InputError(path, "--sortie", "expected a mission file (.toml) to take a sortie of")
     if suffix == ".toml":
-        from .pipeline import Stages, checks_for
         from .spec import load_mission
 
-        spec = load_mission(path)
-        stages = Stages(spec)
-        planned = stages.plan()
-        bundle = stages.sortie(sortie).bundle if sortie is not None else planned.bundle
-        if bundle is None:
-            raise InputError(path, "[mission] origin", "missing (needed to build the mission items)")
-        return bundle, checks_for(spec), spec, planned.route
+        return planned_job(load_mission(path), sortie)
     try:
         text = Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -60,3 +53,16 @@ def load_job(
     else:
         raise InputError(path, "file", "expected a .plan, .waypoints or .toml file")
     return bundle, checks_from_fence(bundle), None, None
+
+
+def planned_job(spec: MissionSpec, sortie: int | None = None) -> tuple[MissionBundle, Checks, MissionSpec, Route]:
+    """``load_job`` of a mission file already read: its (sortie's) bundle, its checks, and the
+    whole job's sprayed route."""
+    from .pipeline import Stages, checks_for
+
+    stages = Stages(spec)
+    planned = stages.plan()
+    bundle = stages.sortie(sortie).bundle if sortie is not None else planned.bundle
+    if bundle is None:
+        raise InputError(spec.source, "[mission] origin", "missing (needed to build the mission items)")
+    return bundle, checks_for(spec), spec, planned.route

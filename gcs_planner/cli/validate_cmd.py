@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 from ..errors import InputError
 from ..mission.validate import validate_bundle
-from ..mission_source import load_bundle
+from ..mission_source import load_bundle, planned_job
 
 if TYPE_CHECKING:
     from ..spec import MissionSpec
@@ -66,13 +66,15 @@ def _validate_sorties(args: argparse.Namespace, spec: MissionSpec) -> int:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    if Path(args.file).suffix.lower() == ".toml":
+    if Path(args.file).suffix.lower() == ".toml":  # read once, planned (whole or in sorties)
         from ..spec import load_mission
 
         spec = load_mission(args.file)
         if spec.split_into_sorties:
             return _validate_sorties(args, spec)
-    bundle, checks, _ = load_bundle(args.file, args.autopilot)
+        bundle, checks, *_ = planned_job(spec)
+    else:
+        bundle, checks, _ = load_bundle(args.file, args.autopilot)
     if args.mission:  # checks from that mission file's zones, area and limits
         from ..pipeline import checks_for
         from ..spec import load_mission
