@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Generic, TypeVar
+from typing import TYPE_CHECKING, Generic, TypeVar
 
 import numpy as np
 from shapely.geometry import Polygon
@@ -14,21 +14,22 @@ from .core.areas import AreaSummary, area_summary
 from .core.coverage import Coverage, measure_coverage, target_area
 from .core.modes import SprayMode
 from .core.planner import Problem
-from .core.resume import Resumed, SprayStop, resume_after, spray_stop
 from .core.route import Route, plan_route
 from .core.segments import Line
-from .core.sorties import SortieJob, plan_sorties
 from .core.spray import apply_spray_control
-from .core.work import distances_along, sprayed_before
 from .errors import InputError, PlanningError
 from .mission.build import build_bundle
 from .mission.bundle import MissionBundle
 from .mission.convert import route_to_mission
 from .mission.fence import FencePlan
-from .mission.sorties import SortieMission, sortie_missions, sprayed_at_item
-from .mission.sprayer import SprayerParams, sprayer_params
 from .mission.validate import Checks
 from .spec import MissionSpec
+
+if TYPE_CHECKING:  # a split job, a resumed one and the sprayer's values load their modules when asked for
+    from .core.resume import Resumed, SprayStop
+    from .core.sorties import SortieJob
+    from .mission.sorties import SortieMission
+    from .mission.sprayer import SprayerParams
 
 __all__ = [
     "Planned",
@@ -231,6 +232,8 @@ class Stages:
         spec = self.spec
         if not spec.split_into_sorties:
             return None
+        from .core.sorties import plan_sorties
+
         if self.problem.headland_passes:  # the splitter cuts and resumes straight passes only
             raise InputError(
                 spec.source,
@@ -280,6 +283,10 @@ class Stages:
         it), or after the flown track's spray-on ``runs`` (``track.spray_runs``: their ends and the
         track's step; ``from_item`` then unused): its spray from where the flown spray stopped, to
         that mission's end."""
+        from .core.resume import resume_after, spray_stop
+        from .core.sorties import SortieJob
+        from .mission.sorties import sprayed_at_item
+
         spec = self.spec
         planned = self.plan()
         job = self.sorties(planned.route)
@@ -345,6 +352,8 @@ class Stages:
     ) -> float:
         """Metres of spray on the leg after item ``seq`` (to the next waypoint): the item alone cannot
         tell how much of it was sprayed before the vehicle left the mission."""
+        from .core.work import distances_along, sprayed_before
+
         items = bundle.mission
         later = [k for k in range(seq + 1, len(items)) if items[k].has_position]
         if not later:
@@ -358,6 +367,8 @@ class Stages:
 
     def sortie_missions(self, job: SortieJob) -> tuple[SortieMission, ...]:
         """Each sortie's bundle, validated against the file's checks (none without an origin)."""
+        from .mission.sorties import sortie_missions
+
         checks = checks_for(self.spec) if self.spec.frame() is not None else None
         return sortie_missions(job, self.mission, checks)
 
@@ -384,6 +395,8 @@ def sprayer_for(spec: MissionSpec, route: Route) -> SprayerParams | None:
         raise InputError(spec.source, "[spray] pump_max_l_min", "needs [spray] rate_l_ha (the rate in L/ha)")
     if spec.mission.autopilot != "ardupilot" or spec.vehicle.spray.kind != "sprayer":
         return None
+    from .mission.sprayer import sprayer_params
+
     speeds = [r.speed_m_s for r in route.segments if r.spraying and r.segment.length_m > 0]
     cruise = route.limits.speed_m_s
     slow, fast = (min(speeds), max(speeds)) if speeds else (cruise, cruise)

@@ -4,18 +4,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .core.areas import AreaSummary
 from .core.coverage import Coverage
 from .core.pace import PaceLimits, flown_time_s
-from .core.pass_angle import AngleChoice
 from .core.planner import Plan
 from .core.route import Route
 from .core.segments import Arc
-from .core.sorties import Application, SortieJob
-from .mission.sorties import SortieMission
 from .spec.reader import SpecWarning
+
+if TYPE_CHECKING:  # an auto pass angle and a split job load their modules only when planned
+    from .core.pass_angle import AngleChoice
+    from .core.sorties import Application, SortieJob
+    from .mission.sorties import SortieMission
 
 __all__ = [
     "PlanReport",

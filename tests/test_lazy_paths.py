@@ -11,7 +11,7 @@ import pytest
 
 from gcs_planner.geo import LocalFrame
 from gcs_planner.mission.items import Cmd, _location_commands, has_location
-from tests.conftest import MISSIONS, ROOT
+from tests.conftest import MISSIONS, ROOT, split_pond_text
 
 
 def test_own_commands_located_exactly_as_the_dialect_says():
@@ -43,6 +43,42 @@ def test_plan_loads_neither_pymavlink_nor_matplotlib():
     loaded = _modules_after(code)
     assert "gcs_planner" in loaded and "pyproj" in loaded  # it did plan, with lat/lon
     assert "pymavlink" not in loaded and "matplotlib" not in loaded and "mavsdk" not in loaded
+
+
+# what a plain field's plan never calls: a job in sorties, a resumed one, clusters of zones, a
+# field read from GeoJSON or KML, the sprayer's parameters
+_NOT_FOR_A_PLAIN_FIELD = {
+    "gcs_planner.core.sorties",
+    "gcs_planner.core.work",
+    "gcs_planner.core.resume",
+    "gcs_planner.core.chain",
+    "gcs_planner.mission.sorties",
+    "gcs_planner.mission.sprayer",
+    "gcs_planner.formats.field_files",
+}
+
+
+def _plan_modules(path: Path) -> set[str]:
+    code = (
+        "import sys, io, contextlib\n"
+        "from gcs_planner.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):\n"
+        f"    assert main(['plan', {str(path)!r}]) == 0\n"
+    )
+    loaded = _modules_after(code)
+    assert "gcs_planner.core.route" in loaded  # it did plan
+    return loaded
+
+
+def test_plan_of_a_plain_field_loads_none_of_the_rest():
+    assert not _plan_modules(MISSIONS / "paper_sec4.toml") & _NOT_FOR_A_PLAIN_FIELD
+
+
+def test_plan_of_a_job_in_sorties_loads_the_splitter(tmp_path):
+    job = tmp_path / "job.toml"
+    job.write_text(split_pond_text())
+    loaded = _plan_modules(job)
+    assert {"gcs_planner.core.sorties", "gcs_planner.mission.sorties"} <= loaded
 
 
 _PLANNING = {"gcs_planner.pipeline", "gcs_planner.core.route", "shapely", "pyproj", "matplotlib"}

@@ -11,6 +11,7 @@ import pytest
 
 from gcs_planner import pipeline
 from gcs_planner.cli import main
+from gcs_planner.core import sorties
 from gcs_planner.mission.items import Cmd
 from gcs_planner.pipeline import Stages, _PerRoute
 from gcs_planner.spec import load_mission
@@ -32,7 +33,7 @@ def counted(monkeypatch):
     splits: list[int] = []
     built: Counter[int] = Counter()
     held = []  # the routes built, kept alive so that their ids stay theirs
-    split, build = pipeline.plan_sorties, pipeline.build_bundle
+    split, build = sorties.plan_sorties, pipeline.build_bundle  # the split loads its module when asked for
 
     def plan_sorties(route, *args, **kwargs):
         splits.append(id(route))
@@ -43,7 +44,7 @@ def counted(monkeypatch):
         built[id(route)] += 1
         return build(route, *args, **kwargs)
 
-    monkeypatch.setattr(pipeline, "plan_sorties", plan_sorties)
+    monkeypatch.setattr(sorties, "plan_sorties", plan_sorties)
     monkeypatch.setattr(pipeline, "build_bundle", build_bundle)
     return splits, built
 

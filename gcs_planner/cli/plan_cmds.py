@@ -9,12 +9,12 @@ import time
 import warnings
 from dataclasses import asdict, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..core.route import STRATEGIES, Route
 from ..errors import InputError, InputWarning, ValidationFailed
 from ..fileio import write_text_atomic
 from ..formats import EXPORTS
-from ..mission.sorties import SortieMission
 from ..mission.validate import Finding, validate_bundle
 from ..pipeline import Planned, Stages, checks_for, plan_mission, sprayer_for
 from ..report import PlanReport, comparison_rows, litres_report, sortie_report, turning_rows
@@ -22,6 +22,9 @@ from ..spec import MissionSpec, load_mission
 from ..spec.reader import Reader
 from ..spec.schema import key
 from .render import comparison_table, coverage_table, job_summary, plan_summary, turning_table
+
+if TYPE_CHECKING:
+    from ..mission.sorties import SortieMission
 
 __all__ = ["cmd_plan", "cmd_compare", "cmd_export"]
 

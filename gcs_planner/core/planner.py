@@ -15,7 +15,6 @@ from shapely.geometry import Polygon
 
 from ..errors import PlanningError
 from .cells import cut_zone_indices, field_passes
-from .chain import ChainZone, pareto_front
 from .clearance import ClearanceChecker
 from .cluster import Blocker, cluster_path, interaction_interval
 from .detours import improved_detour
@@ -507,6 +506,8 @@ def _chain_candidates(
     may be in a detour's way, like the paper's D2); any zone may be left out of it where the path
     clears it anyway.
     """
+    from .chain import ChainZone, pareto_front  # a field with no cluster of zones never loads it
+
     inside = {b.zone_index for b in group}
     lo = min(b.s_m - b.radius_m for b in group) - 2.0 * rz
     hi = max(b.s_m + b.radius_m for b in group) + 2.0 * rz

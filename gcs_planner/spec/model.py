@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import shapely
 from shapely.geometry import Point, Polygon
@@ -17,7 +18,6 @@ from ..core.pace import PaceLimits
 from ..core.pass_angle import DEFAULT_ANGLE_DEG
 from ..core.planner import Problem, with_auto_angle
 from ..core.search import ExactSearch, GeneticSearch, Search
-from ..core.sorties import Application, SortieLimits
 from ..core.spray import SprayControl
 from ..core.vehicle import VehicleLimits
 from ..errors import InputError, PlanningError
@@ -26,6 +26,9 @@ from ..mission.convert import MissionSettings, SprayOutput
 from ..mission.profiles import PROFILES, AutopilotProfile
 from .reader import SpecWarning
 from .schema import default
+
+if TYPE_CHECKING:  # the sortie splitter loads only for a job in sorties or with a rate
+    from ..core.sorties import Application, SortieLimits
 
 __all__ = [
     "FieldSpec",
@@ -255,6 +258,8 @@ class MissionSpec:
 
     def sortie_limits(self, mission_capacity: int | None) -> SortieLimits:
         """What one sortie may use: litres, seconds and mission items (None: unlimited)."""
+        from ..core.sorties import SortieLimits
+
         v = self.vehicle
         return SortieLimits(
             litres=None if v.tank_l is None else v.tank_l - v.reserve_l,
@@ -279,7 +284,11 @@ class MissionSpec:
     def application(self) -> Application | None:
         """The application rate over this swath; None without ``[spray] rate_l_ha``."""
         rate = self.spray.rate_l_ha
-        return None if rate is None else Application(rate, 2.0 * self.vehicle.spray_radius_m)
+        if rate is None:
+            return None
+        from ..core.sorties import Application
+
+        return Application(rate, 2.0 * self.vehicle.spray_radius_m)
 
     def hole_polygons(self) -> list[Polygon]:
         return [Polygon(h) for h in self.field.holes]

@@ -6,7 +6,7 @@ import tomllib
 import warnings
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from shapely.geometry import LineString, Polygon
@@ -15,9 +15,12 @@ from shapely.validation import explain_validity
 from ..core.modes import AltitudeFrame, Autopilot
 from ..core.search import GeneticSearch
 from ..errors import InputError, InputWarning
-from ..formats.field_files import GeoField, load_geojson_field, load_kml_field
 from ..geo import LocalFrame
 from ..mission.convert import SprayOutput
+
+if TYPE_CHECKING:  # a field from a GeoJSON or KML file: its reader loads when one is given
+    from ..formats.field_files import GeoField
+
 from .model import (
     FieldSpec,
     MissionSection,
@@ -220,6 +223,8 @@ def _local(frame: LocalFrame, ring: tuple[tuple[float, float], ...]) -> tuple[tu
 def _geo_field(
     rd: Reader, kind: str, name: str, mission: MissionSection, folder: Path
 ) -> tuple[GeoField, MissionSection]:
+    from ..formats.field_files import load_geojson_field, load_kml_field
+
     path = (folder / name) if not Path(name).is_absolute() else Path(name)
     try:
         text = path.read_text(encoding="utf-8")
