@@ -14,7 +14,7 @@ from ..core.route import Route
 from ..core.segments import Arc
 from ..geo import LocalFrame
 from .densify import arc_waypoints, touch_angles
-from .items import Cmd, Frame, MissionItem, MissionType, item
+from .items import Cmd, Frame, MissionItem, MissionType, item, waypoints
 from .profiles import AutopilotProfile
 
 __all__ = ["SprayOutput", "MissionSettings", "route_to_mission", "waypoint_xy"]
@@ -66,6 +66,12 @@ class MissionSettings:
 
 def _deg_e7(value_deg: float) -> int:
     return int(round(value_deg * 1e7))
+
+
+def _degs_e7(values_deg: np.ndarray) -> np.ndarray:
+    """``_deg_e7`` of each value (the same rounding: half to even, of the same product)."""
+    out: np.ndarray = np.rint(np.asarray(values_deg, dtype=float) * 1e7).astype(np.int64)
+    return out
 
 
 def route_to_mission(
@@ -121,15 +127,14 @@ def route_to_mission(
             add_do(*settings.spray.command(r.pump))
             spraying = r.pump
         if isinstance(seg, Arc) and settings.arc_mode == "arc":
-            e = next(geo)[0]
+            x, y = next(geo)
             angle = -math.degrees(seg.sweep_rad)  # MAVLink: positive clockwise
-            add(Cmd.NAV_ARC_WAYPOINT, frame=nav, params=(angle, 0, 0, 0), x=_deg_e7(e[0]), y=_deg_e7(e[1]), z=alt)
+            add(Cmd.NAV_ARC_WAYPOINT, frame=nav, params=(angle, 0, 0, 0), x=x[0], y=y[0], z=alt)
             continue
-        legs = next(geo)  # consumed for every leg, in order
+        x, y = next(geo)  # consumed for every leg, in order
         if through[k]:
             continue  # on along the same line: no waypoint (the vehicle would brake towards it)
-        for lat, lon in legs:
-            add(Cmd.NAV_WAYPOINT, frame=nav, params=(0.0, 0.0, 0.0, yaw), x=_deg_e7(lat), y=_deg_e7(lon), z=alt)
+        out += waypoints(len(out), nav, x, y, alt, yaw)
     if spraying:
         add_do(*settings.spray.command(False))
     if settings.end == "land":
@@ -142,8 +147,8 @@ def route_to_mission(
 
 def _leg_positions(
     route: Route, zones: tuple[np.ndarray, np.ndarray], settings: MissionSettings, frame: LocalFrame
-) -> Iterator[np.ndarray]:
-    """Each flown leg's waypoints as (lat, lon) degrees, in order: one pyproj call for them all."""
+) -> Iterator[tuple[list[int], list[int]]]:
+    """Each flown leg's waypoints as (lat, lon) degE7 lists, in order: one pyproj call for them all."""
     pts: list[list[tuple[float, float]]] = []
     real = [r.segment for r in route.segments if r.segment.length_m > 1e-9]
     densified = settings.arc_mode != "arc"
@@ -153,8 +158,10 @@ def _leg_positions(
         pts.append(_arc_points(seg, next(near), settings) if isinstance(seg, Arc) and densified else [seg.end])
     if not pts:
         return iter(())
-    ll = frame.to_geo(np.array([p for leg in pts for p in leg], dtype=float))
-    return iter(np.split(ll, np.cumsum([len(leg) for leg in pts])[:-1]))
+    e7 = _degs_e7(frame.to_geo(np.array([p for leg in pts for p in leg], dtype=float)))
+    lat, lon = e7[:, 0].tolist(), e7[:, 1].tolist()
+    cut = np.concatenate(([0], np.cumsum([len(leg) for leg in pts]))).tolist()
+    return ((lat[a:b], lon[a:b]) for a, b in zip(cut[:-1], cut[1:]))
 
 
 def _zones_near(

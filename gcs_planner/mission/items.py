@@ -7,7 +7,7 @@ from dataclasses import dataclass, replace
 from enum import IntEnum
 from functools import cache
 
-__all__ = ["MissionItem", "Cmd", "Frame", "MissionType", "has_location", "item"]
+__all__ = ["MissionItem", "Cmd", "Frame", "MissionType", "has_location", "item", "waypoints"]
 
 
 class Cmd(IntEnum):
@@ -174,3 +174,13 @@ def item(
     return MissionItem(
         0, 0, seq, int(frame), int(command), current, auto, p1, p2, p3, p4, int(x), int(y), float(z), int(mission_type)
     )
+
+
+def waypoints(seq: int, frame: int, x: list[int], y: list[int], z: float, yaw: float) -> list[MissionItem]:
+    """``item(seq + k, NAV_WAYPOINT, frame=frame, params=(0, 0, 0, yaw), x=x[k], y=y[k], z=z)`` for
+    each k: the legs of a whole mission at once, built without ``item``'s conversions per item."""
+    f, wp, zz, p4 = int(frame), int(Cmd.NAV_WAYPOINT), float(z), float(yaw)
+    return [
+        MissionItem(0, 0, seq + k, f, wp, 0, 1, 0.0, 0.0, 0.0, p4, int(xk), int(yk), zz, MissionType.MISSION)
+        for k, (xk, yk) in enumerate(zip(x, y))
+    ]
