@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -12,7 +13,7 @@ from shapely.geometry import LineString, Polygon
 from ..core.vehicle import VehicleLimits
 from ..geo import LocalFrame
 from .bundle import MissionBundle
-from .items import Cmd, Frame, MissionItem, MissionType
+from .items import Cmd, Frame, MissionItem, MissionType, has_location
 from .profiles import AutopilotProfile
 
 __all__ = ["Finding", "Checks", "validate_bundle", "checks_from_fence", "LEG_TOLERANCE_M", "TURN_TOLERANCE"]
@@ -26,6 +27,8 @@ _TERRAIN_FRAMES = {Frame.GLOBAL_TERRAIN_ALT, Frame.GLOBAL_TERRAIN_ALT_INT}
 # altitudes above home or above the ground: both within (0, max_altitude]
 _ABOVE_GROUND = {Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_RELATIVE_ALT_INT} | _TERRAIN_FRAMES
 _SPRAY = {Cmd.DO_SPRAYER, Cmd.DO_SET_SERVO, Cmd.DO_SET_RELAY, Cmd.DO_SET_ACTUATOR}
+_CLIMBS = (Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF, Cmd.NAV_ARC_WAYPOINT)  # their altitude must be above ground
+_FLIES = (Cmd.NAV_WAYPOINT, Cmd.NAV_ARC_WAYPOINT, Cmd.NAV_LAND, Cmd.NAV_TAKEOFF, Cmd.NAV_RETURN_TO_LAUNCH)
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,19 +59,48 @@ class Checks:
     skipped: tuple[str, ...] = field(default=())
 
 
+@dataclass(frozen=True, slots=True)
+class _Columns:
+    """The fields of a list of items as arrays: every check looks at all the items at once."""
+
+    seq: np.ndarray
+    frame: np.ndarray
+    command: np.ndarray
+    param1: np.ndarray
+    param2: np.ndarray
+    x: np.ndarray  # degE7, as float64 (exact)
+    y: np.ndarray
+    z: np.ndarray
+    mission_type: np.ndarray
+    located: np.ndarray  # has_position of each
+
+    @classmethod
+    def of(cls, items: tuple[MissionItem, ...]) -> _Columns:
+        w = np.array([it.wire() for it in items], dtype=float).reshape(-1, 13)  # MAVLink's order
+        seq, frame, command, mission_type = (w[:, k].astype(np.int64) for k in (0, 1, 2, 12))
+        located = np.isin(command, [c for c in np.unique(command).tolist() if has_location(c)])
+        return cls(seq, frame, command, w[:, 5], w[:, 6], w[:, 9], w[:, 10], w[:, 11], mission_type, located)
+
+    def where(self, commands: Collection[int]) -> np.ndarray:
+        """Whether each item's command is one of ``commands``."""
+        return np.isin(self.command, [int(c) for c in commands])
+
+
 def validate_bundle(bundle: MissionBundle, checks: Checks) -> list[Finding]:
     """Every finding, in item order per check."""
     p = bundle.profile
     out: list[Finding] = []
     out += _capacities(bundle, p)
-    for items in (bundle.mission, bundle.fence, bundle.rally):
-        out += _commands_and_frames(items, p)
-        out += _positions(items, checks)
-    flown = _flight_points(bundle, checks.frame)  # one projection for both checks
-    out += _legs(bundle, checks, flown)
-    out += _speeds_and_turns(bundle, checks, flown)
-    out += _spray_balance(bundle.mission, checks)
-    out += _jumps(bundle.mission)
+    mission = _Columns.of(bundle.mission)
+    for items, cols in ((bundle.mission, mission), (bundle.fence, None), (bundle.rally, None)):
+        cols = cols or _Columns.of(items)
+        out += _commands_and_frames(items, cols, p)
+        out += _positions(items, cols, checks)
+    flown = _flight_points(bundle, mission, checks.frame)  # one projection for both checks
+    out += _legs(checks, flown)
+    out += _speeds_and_turns(bundle, mission, checks, flown)
+    out += _spray_balance(bundle.mission, mission, checks)
+    out += _jumps(bundle.mission, mission)
     return out
 
 
@@ -110,54 +142,71 @@ def _capacities(b: MissionBundle, p: AutopilotProfile) -> list[Finding]:
     return out
 
 
-def _commands_and_frames(items: tuple[MissionItem, ...], p: AutopilotProfile) -> list[Finding]:
+def _commands_and_frames(items: tuple[MissionItem, ...], cols: _Columns, p: AutopilotProfile) -> list[Finding]:
+    unsupported = ~cols.where(p.commands)
+    terrain = cols.located & np.isin(cols.frame, list(_TERRAIN_FRAMES))
+    bad_frame = cols.located & ~np.isin(cols.frame, list(_NAV_FRAMES | _TERRAIN_FRAMES))
     out = []
-    for it in items:
-        if it.command not in p.commands:
+    for i in np.flatnonzero(unsupported | (terrain & (not p.terrain_frame)) | bad_frame).tolist():
+        it = items[i]
+        if unsupported[i]:
             out.append(_f("unsupported-command", it, f"command {it.command} is not supported by {p.name}"))
-        elif it.has_position and it.frame in _TERRAIN_FRAMES and not p.terrain_frame:
+        elif terrain[i]:
             out.append(_f("unsupported-frame", it, f"terrain frame {it.frame}: {p.name} takes none in missions"))
-        elif it.has_position and it.frame not in _NAV_FRAMES | _TERRAIN_FRAMES:
+        else:
             out.append(_f("unsupported-frame", it, f"frame {it.frame} for a position command"))
     return out
 
 
-def _positions(items: tuple[MissionItem, ...], checks: Checks) -> list[Finding]:
+def _positions(items: tuple[MissionItem, ...], cols: _Columns, checks: Checks) -> list[Finding]:
+    placed = cols.located | (cols.mission_type == MissionType.FENCE)
+    lat, lon = cols.x / 1e7, cols.y / 1e7  # MissionItem.lat_deg, lon_deg
+    valid = (-90.0 <= lat) & (lat <= 90.0) & (-180.0 <= lon) & (lon <= 180.0) & ~((cols.x == 0) & (cols.y == 0))
+    climbs = np.isin(cols.frame, list(_ABOVE_GROUND)) & cols.where(
+        (Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF, Cmd.NAV_ARC_WAYPOINT)
+    )
+    bad_alt = climbs & ~((0.0 < cols.z) & (cols.z <= checks.max_altitude_m))  # NaN too
     out = []
-    for it in items:
-        if not (it.has_position or it.mission_type == MissionType.FENCE):
-            continue
-        if not (-90.0 <= it.lat_deg <= 90.0 and -180.0 <= it.lon_deg <= 180.0) or (it.x == 0 and it.y == 0):
+    for i in np.flatnonzero(placed & (~valid | bad_alt)).tolist():
+        it = items[i]
+        if not valid[i]:
             out.append(_f("position", it, f"lat {it.lat_deg:.7f}, lon {it.lon_deg:.7f} is not a valid position"))
-        if it.frame in _ABOVE_GROUND and it.command in (Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF, Cmd.NAV_ARC_WAYPOINT):
-            if not 0.0 < it.z <= checks.max_altitude_m:
-                above = "the terrain" if it.frame in _TERRAIN_FRAMES else "home"
-                out.append(
-                    _f("altitude", it, f"{it.z:.2f} m above {above}, expected within (0, {checks.max_altitude_m:g}] m")
-                )
+        if bad_alt[i]:
+            above = "the terrain" if it.frame in _TERRAIN_FRAMES else "home"
+            out.append(
+                _f("altitude", it, f"{it.z:.2f} m above {above}, expected within (0, {checks.max_altitude_m:g}] m")
+            )
     return out
 
 
-def _flight_points(b: MissionBundle, frame: LocalFrame) -> list[tuple[MissionItem, tuple[float, float], float]]:
-    """(item, local position, arc angle deg or 0) of every item the vehicle flies to, home first."""
-    start = 1 if b.profile.home_at_seq0 else 0
-    flies = (Cmd.NAV_WAYPOINT, Cmd.NAV_ARC_WAYPOINT, Cmd.NAV_LAND, Cmd.NAV_TAKEOFF, Cmd.NAV_RETURN_TO_LAUNCH)
-    flown = [it for it in b.mission[start:] if it.command in flies]
-    # home and every position in one projection call (each point is projected on its own either way)
-    latlon = [(b.home_lat_deg, b.home_lon_deg)] + [
-        (it.lat_deg, it.lon_deg) for it in flown if it.command != Cmd.NAV_RETURN_TO_LAUNCH
-    ]
-    local = [(float(x), float(y)) for x, y in frame.to_local(np.array(latlon))]
-    home, at = local[0], iter(local[1:])
-    pts: list[tuple[MissionItem, tuple[float, float], float]] = []
-    for it in flown:
-        if it.command == Cmd.NAV_RETURN_TO_LAUNCH:
-            pts.append((it, home, 0.0))
-        else:
-            pts.append((it, next(at), it.param1 if it.command == Cmd.NAV_ARC_WAYPOINT else 0.0))
+@dataclass(frozen=True, slots=True)
+class _Flown:
+    """Every item the vehicle flies to, home first: the item, its local position, its arc angle
+    (degrees, 0 for a straight leg)."""
+
+    items: list[MissionItem]
+    xy: np.ndarray
+    arc_deg: np.ndarray
+
+
+def _flight_points(b: MissionBundle, cols: _Columns, frame: LocalFrame) -> _Flown:
+    """The points the mission flies through, home first (RTL flies home)."""
     if not b.mission:
-        return []
-    return [(b.mission[0], home, 0.0), *pts]
+        return _Flown([], np.empty((0, 2)), np.empty(0))
+    start = 1 if b.profile.home_at_seq0 else 0
+    at = np.flatnonzero(cols.where(_FLIES))
+    at = at[at >= start]
+    rtl = cols.command[at] == Cmd.NAV_RETURN_TO_LAUNCH
+    # home and every position in one projection call (each point is projected on its own either way)
+    latlon = np.vstack(([(b.home_lat_deg, b.home_lon_deg)], np.column_stack((cols.x, cols.y))[at[~rtl]] / 1e7))
+    local = frame.to_local(latlon)
+    xy = np.empty((len(at) + 1, 2))
+    xy[0] = local[0]
+    xy[1:][~rtl] = local[1:]
+    xy[1:][rtl] = local[0]
+    arc = np.zeros(len(at) + 1)
+    arc[1:] = np.where(cols.command[at] == Cmd.NAV_ARC_WAYPOINT, cols.param1[at], 0.0)
+    return _Flown([b.mission[0]] + [b.mission[i] for i in at.tolist()], xy, arc)
 
 
 def _leg_line(a: tuple[float, float], b: tuple[float, float], arc_deg: float) -> LineString:
@@ -177,30 +226,31 @@ def _leg_line(a: tuple[float, float], b: tuple[float, float], arc_deg: float) ->
     return LineString(np.column_stack((cx + r * np.cos(angles), cy + r * np.sin(angles))))
 
 
-def _leg_lines(pts: list[tuple[MissionItem, tuple[float, float], float]]) -> np.ndarray:
-    """``_leg_line`` of every leg between consecutive ``pts``: the straight ones built in bulk."""
-    xy = np.array([p for _, p, _ in pts], dtype=float)
-    arc = np.array([deg for _, _, deg in pts[1:]], dtype=float)
+def _leg_lines(flown: _Flown) -> np.ndarray:
+    """``_leg_line`` of every leg between consecutive flown points: the straight ones built in bulk."""
+    xy, arc = flown.xy, flown.arc_deg[1:]
     a, c = xy[:-1], xy[1:]
     straight = (arc == 0.0) & np.any(a != c, axis=1)
     legs = np.empty(len(arc), dtype=object)
     legs[straight] = shapely.linestrings(np.stack((a[straight], c[straight]), axis=1))
-    for k in np.flatnonzero(~straight):
-        legs[k] = _leg_line(pts[k][1], pts[k + 1][1], pts[k + 1][2])
+    for k in np.flatnonzero(~straight).tolist():
+        legs[k] = _leg_line(tuple(xy[k].tolist()), tuple(xy[k + 1].tolist()), float(arc[k]))
     return legs
 
 
-def _legs(
-    b: MissionBundle, checks: Checks, flown: list[tuple[MissionItem, tuple[float, float], float]] | None = None
-) -> list[Finding]:
+def _legs(checks: Checks, flown: _Flown) -> list[Finding]:
     """Legs against the zones, hole polygons and inclusion fence: all legs in bulk, an STRtree
     of the legs picking the few each zone or polygon can reach."""
-    pts = _flight_points(b, checks.frame) if flown is None else flown
-    if len(pts) < 2:
+    if len(flown.items) < 2:
         return []
-    legs = _leg_lines(pts)
-    items = [it for it, _, _ in pts[1:]]
-    ends = shapely.points([c for _, c, _ in pts[1:]])
+    legs = _leg_lines(flown)
+    # a leg to a point that is no position (reported by the position check) meets nothing, and
+    # leaves the fence: GEOS refuses infinite coordinates in its predicates
+    lost = ~np.isfinite(flown.xy).all(axis=1)
+    lost = lost[:-1] | lost[1:]
+    legs[lost] = None
+    items = flown.items[1:]
+    ends = shapely.points(flown.xy[1:])
     tree = shapely.STRtree(legs)
     found: list[tuple[int, int, Finding]] = []  # (leg, order within the leg, finding)
     if checks.circles:
@@ -227,84 +277,77 @@ def _legs(
         shapely.prepare(inclusion)
         for k in np.flatnonzero(~shapely.contains(inclusion, legs)):
             far = checks.inclusion.exterior.distance(ends[k])
-            msg = f"leg leaves the inclusion fence (waypoint {far:.2f} m from its edge)"
+            where = "to or from an item that is no position" if lost[k] else f"waypoint {far:.2f} m from its edge"
+            msg = f"leg leaves the inclusion fence ({where})"
             found.append((int(k), len(checks.circles) + len(checks.exclusion_polygons), _f("fence", items[k], msg)))
     return [f for _, _, f in sorted(found, key=lambda x: (x[0], x[1]))]
 
 
-def _deflection(a: tuple[float, float], m: tuple[float, float], c: tuple[float, float]) -> float:
-    h1 = math.atan2(m[1] - a[1], m[0] - a[0])
-    h2 = math.atan2(c[1] - m[1], c[0] - m[0])
-    return abs(math.remainder(h2 - h1, 2 * math.pi))
-
-
-def _implied_radii(pts: list[tuple[float, float]]) -> list[float]:
-    """The tightest radius the vehicle must fly at each inner waypoint to round it within its legs.
+def _implied_radii(xy: np.ndarray) -> np.ndarray:
+    """The tightest radius the vehicle must fly at each inner waypoint of ``xy`` (N, 2) to round
+    it within its legs.
 
     Rounding corner i with a circle of radius r uses r tan(phi_i / 2) of each leg; a leg between two
     corners is shared by both, so r_i <= L / (tan(phi_i / 2) + tan(phi_j / 2)) on each leg. On a
     polygon circumscribing an arc of radius R this gives exactly R.
     """
-    n = len(pts)
-    phi = [0.0]
-    for i in range(1, n - 1):
-        # degE7 rounding moves each point by up to POSITION_NOISE_M: give the turn that benefit of doubt
-        noise = 2 * POSITION_NOISE_M * (1 / math.dist(pts[i - 1], pts[i]) + 1 / math.dist(pts[i], pts[i + 1]))
-        phi.append(max(0.0, _deflection(pts[i - 1], pts[i], pts[i + 1]) - noise))
-    phi.append(0.0)
-    half = [math.tan(min(p, math.pi - 1e-9) / 2) for p in phi]
-    radii = []
-    for i in range(1, n - 1):
-        if phi[i] < 1e-6:
-            radii.append(math.inf)
-            continue
-        before = math.dist(pts[i - 1], pts[i]) / (half[i] + half[i - 1])
-        after = math.dist(pts[i], pts[i + 1]) / (half[i] + half[i + 1])
-        radii.append(min(before, after))
+    if len(xy) < 3:
+        return np.empty(0)
+    d = np.diff(xy, axis=0)
+    length = np.hypot(d[:, 0], d[:, 1])
+    heading = np.arctan2(d[:, 1], d[:, 0])
+    turn = np.abs(np.remainder(heading[1:] - heading[:-1] + math.pi, 2.0 * math.pi) - math.pi)
+    # degE7 rounding moves each point by up to POSITION_NOISE_M: give the turn that benefit of doubt
+    noise = 2 * POSITION_NOISE_M * (1 / length[:-1] + 1 / length[1:])
+    phi = np.concatenate(([0.0], np.maximum(0.0, turn - noise), [0.0]))
+    half = np.tan(np.minimum(phi, math.pi - 1e-9) / 2)
+    with np.errstate(divide="ignore"):  # a straight corner (phi 0 on both sides): no limit
+        before = length[:-1] / (half[1:-1] + half[:-2])
+        after = length[1:] / (half[1:-1] + half[2:])
+    radii: np.ndarray = np.where(phi[1:-1] < 1e-6, math.inf, np.minimum(before, after))
     return radii
 
 
-def _speeds_and_turns(
-    b: MissionBundle, checks: Checks, flown: list[tuple[MissionItem, tuple[float, float], float]] | None = None
-) -> list[Finding]:
+def _speeds_and_turns(b: MissionBundle, cols: _Columns, checks: Checks, flown: _Flown) -> list[Finding]:
     out: list[Finding] = []
     lim = checks.limits
-    speed_at: dict[int, float] = {}
-    speed = lim.speed_m_s if lim else math.nan
-    for it in b.mission:
-        if it.command == Cmd.DO_CHANGE_SPEED:
-            if not it.param2 > 0:
-                out.append(_f("speed", it, f"speed {it.param2:g} m/s, expected > 0"))
-            elif lim is not None and it.param2 > lim.speed_m_s * 1.001:
-                out.append(_f("speed", it, f"speed {it.param2:g} m/s above the vehicle's {lim.speed_m_s:g} m/s"))
-            elif lim is not None and it.param2 < lim.min_speed_m_s * 0.999:
-                out.append(
-                    _f("speed", it, f"speed {it.param2:g} m/s below the vehicle's minimum {lim.min_speed_m_s:g} m/s")
-                )
-            speed = it.param2 if it.param2 > 0 else speed
-        speed_at[it.seq] = speed
+    change = cols.command == Cmd.DO_CHANGE_SPEED
+    for i in np.flatnonzero(change).tolist():
+        it = b.mission[i]
+        if not it.param2 > 0:
+            out.append(_f("speed", it, f"speed {it.param2:g} m/s, expected > 0"))
+        elif lim is not None and it.param2 > lim.speed_m_s * 1.001:
+            out.append(_f("speed", it, f"speed {it.param2:g} m/s above the vehicle's {lim.speed_m_s:g} m/s"))
+        elif lim is not None and it.param2 < lim.min_speed_m_s * 0.999:
+            out.append(
+                _f("speed", it, f"speed {it.param2:g} m/s below the vehicle's minimum {lim.min_speed_m_s:g} m/s")
+            )
     if lim is None:
         return out
-    flown = _flight_points(b, checks.frame) if flown is None else flown
-    pts = [p for p in flown[1:] if p[0].command == Cmd.NAV_WAYPOINT]
+    # the speed in force at each item: the last valid DO_CHANGE_SPEED at or before it (by seq)
+    last = np.maximum.accumulate(np.where(change & (cols.param2 > 0), np.arange(len(change)), -1))
+    speeds = np.where(last >= 0, cols.param2[np.maximum(last, 0)], lim.speed_m_s)
+    speed_at = dict(zip(cols.seq.tolist(), speeds.tolist()))
+    wp = [k for k, it in enumerate(flown.items) if k > 0 and it.command == Cmd.NAV_WAYPOINT]
     # points a few cm apart are one corner: degE7 rounding would bend their tiny legs
-    kept = [pts[0]] if pts else []
-    for p in pts[1:]:
-        if math.dist(p[1], kept[-1][1]) >= 0.05:
-            kept.append(p)
-    radii = _implied_radii([p[1] for p in kept])
-    for (it, _, _), r in zip(kept[1:-1], radii):
-        v = speed_at.get(it.seq, lim.speed_m_s)
-        need = lim.radius_at(v)
-        if r < need * (1.0 - TURN_TOLERANCE):
-            out.append(
-                _f(
-                    "turn",
-                    it,
-                    f"the waypoints turn at radius {r:.2f} m, at {v:g} m/s the vehicle needs "
-                    f"{need:.2f} m (tolerance {100 * TURN_TOLERANCE:.0f} %)",
-                )
+    kept: list[int] = []
+    prev = (math.inf, math.inf)
+    for k, (x, y) in zip(wp, flown.xy[wp].tolist()):
+        if math.hypot(x - prev[0], y - prev[1]) >= 0.05:
+            kept.append(k)
+            prev = (x, y)
+    radii = _implied_radii(flown.xy[kept])
+    v = np.array([speed_at.get(flown.items[k].seq, lim.speed_m_s) for k in kept[1:-1]])
+    need = np.array([lim.radius_at(s) for s in v.tolist()])
+    for j in np.flatnonzero(radii < need * (1.0 - TURN_TOLERANCE)).tolist():
+        out.append(
+            _f(
+                "turn",
+                flown.items[kept[j + 1]],
+                f"the waypoints turn at radius {radii[j]:.2f} m, at {v[j]:g} m/s the vehicle needs "
+                f"{need[j]:.2f} m (tolerance {100 * TURN_TOLERANCE:.0f} %)",
             )
+        )
     return out
 
 
@@ -322,12 +365,11 @@ def _spray_on(it: MissionItem, checks: Checks) -> bool:
     )
 
 
-def _spray_balance(items: tuple[MissionItem, ...], checks: Checks) -> list[Finding]:
+def _spray_balance(items: tuple[MissionItem, ...], cols: _Columns, checks: Checks) -> list[Finding]:
     out: list[Finding] = []
     on_since: MissionItem | None = None
-    for it in items:
-        if it.command not in _SPRAY:
-            continue
+    for i in np.flatnonzero(cols.where(_SPRAY)).tolist():
+        it = items[i]
         on = _spray_on(it, checks)
         if on and on_since is not None:
             out.append(_f("spray", it, f"spray on again, already on since item {on_since.seq}"))
@@ -339,17 +381,15 @@ def _spray_balance(items: tuple[MissionItem, ...], checks: Checks) -> list[Findi
     return out
 
 
-def _jumps(items: tuple[MissionItem, ...]) -> list[Finding]:
+def _jumps(items: tuple[MissionItem, ...], cols: _Columns) -> list[Finding]:
     out = []
-    for it in items:
-        if it.command == Cmd.DO_JUMP:
-            target = int(it.param1)
-            if not 0 <= target < len(items) or target == it.seq:
-                out.append(
-                    _f("jump", it, f"DO_JUMP to item {target}, expected another item within 0..{len(items) - 1}")
-                )
-            if it.param2 < -1:
-                out.append(_f("jump", it, f"repeat count {it.param2:g}, expected >= -1"))
+    for i in np.flatnonzero(cols.command == Cmd.DO_JUMP).tolist():
+        it = items[i]
+        target = int(it.param1)
+        if not 0 <= target < len(items) or target == it.seq:
+            out.append(_f("jump", it, f"DO_JUMP to item {target}, expected another item within 0..{len(items) - 1}"))
+        if it.param2 < -1:
+            out.append(_f("jump", it, f"repeat count {it.param2:g}, expected >= -1"))
     return out
 
 

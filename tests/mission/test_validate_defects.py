@@ -1,0 +1,105 @@
+"""`validate` on seeded random defects: each defect, put at a random item of a real mission, is
+reported at that item by the check that owns it (and the same mission untouched is clean)."""
+
+from __future__ import annotations
+
+import random
+from dataclasses import replace
+
+import pytest
+
+from gcs_planner.mission.bundle import MissionBundle
+from gcs_planner.mission.items import Cmd, MissionItem
+from gcs_planner.mission.validate import Checks, Finding, checks_from_fence, validate_bundle
+from gcs_planner.pipeline import checks_for, plan_mission
+from gcs_planner.spec import load_mission
+from tests.conftest import MISSIONS
+
+# circle zones (paper), polygon zones as exclusion polygons in the fence (hedgerow), holes (pond)
+_NAMES = ("paper_sec4", "hedgerow", "pond")
+
+
+@pytest.fixture(scope="module", params=_NAMES)
+def planned(request) -> tuple[str, MissionBundle, Checks]:
+    spec = load_mission(MISSIONS / f"{request.param}.toml")
+    bundle = plan_mission(spec).bundle
+    assert bundle is not None
+    return request.param, bundle, checks_for(spec)
+
+
+def _at(bundle: MissionBundle, rng: random.Random, command: int, after: int = 2) -> int:
+    """A random index of a ``command`` item past ``after`` (home, take-off)."""
+    return rng.choice([k for k, it in enumerate(bundle.mission) if it.command == command and k > after])
+
+
+def _with(bundle: MissionBundle, k: int, new: MissionItem) -> MissionBundle:
+    items = list(bundle.mission)
+    items[k] = new
+    return replace(bundle, mission=tuple(items))
+
+
+def _checks(findings: list[Finding], seq: int) -> set[str]:
+    return {f.check for f in findings if f.seq == seq}
+
+
+_DEFECTS = {  # name: (what is done to a waypoint, the check that must report it at that item)
+    "below home": (lambda it: replace(it, z=-5.0), "altitude"),
+    "altitude NaN": (lambda it: replace(it, z=float("nan")), "altitude"),
+    "above the ceiling": (lambda it: replace(it, z=500.0), "altitude"),
+    "null island": (lambda it: replace(it, x=0, y=0), "position"),
+    "latitude 95": (lambda it: replace(it, x=950_000_000), "position"),
+    "unknown command": (lambda it: replace(it, command=31_000), "unsupported-command"),
+    "local frame": (lambda it: replace(it, frame=7), "unsupported-frame"),
+    "30 m off its leg": (lambda it: replace(it, x=it.x + 2_700), "turn"),
+}
+
+
+@pytest.mark.parametrize("defect", sorted(_DEFECTS))
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_broken_waypoint_is_reported_at_its_item(planned, defect, seed):
+    name, bundle, checks = planned
+    rng = random.Random(f"{name}/{defect}/{seed}")
+    change, check = _DEFECTS[defect]
+    k = _at(bundle, rng, Cmd.NAV_WAYPOINT)
+    broken = _with(bundle, k, change(bundle.mission[k]))
+    seq = bundle.mission[k].seq
+    for against in (checks, checks_from_fence(bundle)):  # the mission file's checks and the fence's alone
+        if check == "turn" and against.limits is None:
+            continue  # turns need the vehicle's limits
+        found = validate_bundle(broken, against)  # never raises: a point that is no position is a finding
+        # a waypoint off its leg bends the corners before and after it too
+        near = (
+            set().union(*(_checks(found, s) for s in range(seq - 2, seq + 3)))
+            if check == "turn"
+            else _checks(found, seq)
+        )
+        assert check in near, (k, [str(f) for f in found])
+    assert validate_bundle(bundle, checks) == []
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_bad_speed_is_reported_at_its_item(planned, seed):
+    name, bundle, checks = planned
+    rng = random.Random(f"{name}/speed/{seed}")
+    k = _at(bundle, rng, Cmd.DO_CHANGE_SPEED, after=0)
+    it = bundle.mission[k]
+    for speed, why in ((0.0, "expected > 0"), (99.0, "above the vehicle's"), (0.01, "below the vehicle's minimum")):
+        found = validate_bundle(_with(bundle, k, replace(it, param2=speed)), checks)
+        assert [f.message for f in found if f.check == "speed" and f.seq == it.seq and why in f.message], found
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_bad_jump_and_a_lost_spray_off_are_reported(planned, seed):
+    name, bundle, checks = planned
+    rng = random.Random(f"{name}/jump/{seed}")
+    k = _at(bundle, rng, Cmd.NAV_WAYPOINT)
+    jump = replace(bundle.mission[k], command=int(Cmd.DO_JUMP), param1=len(bundle.mission) + 5, param2=-4)
+    found = validate_bundle(_with(bundle, k, jump), checks)
+    assert [f.message for f in found if f.check == "jump"] == [
+        f"DO_JUMP to item {len(bundle.mission) + 5}, expected another item within 0..{len(bundle.mission) - 1}",
+        "repeat count -4, expected >= -1",
+    ]
+    offs = [k for k, it in enumerate(bundle.mission) if it.command == Cmd.DO_SPRAYER and it.param1 == 0]
+    k = rng.choice(offs)
+    lost = replace(bundle, mission=bundle.mission[:k] + bundle.mission[k + 1 :])
+    assert "spray" in {f.check for f in validate_bundle(lost, checks)}
