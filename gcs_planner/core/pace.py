@@ -198,13 +198,27 @@ def profiles(length_m: np.ndarray, speed_m_s: np.ndarray, limits: PaceLimits, ra
     peak = speed.copy()
     short = np.flatnonzero(2.0 * accel_phase(speed, acc, jerk, ramp).distance_m > length)
     if len(short):
-        lo, hi, want = np.zeros(len(short)), speed[short], length[short]
+        # each distinct (length, speed) bisected once: the legs of every arc of a radius are alike
+        first, back = _distinct(length[short], speed[short])
+        lo, hi, want = np.zeros(len(first)), speed[short][first], length[short][first]
         for _ in range(40):
             mid = 0.5 * (lo + hi)
             ok = 2.0 * accel_phase(mid, acc, jerk, ramp).distance_m <= want
             lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
-        peak[short] = np.maximum(lo, 1e-6)
+        peak[short] = np.maximum(lo, 1e-6)[back]
     return Profiles(length, speed, accel_phase(peak, acc, jerk, ramp))
+
+
+def _distinct(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where each distinct pair (a[i], b[i]) first comes in sorted order, and which of those each
+    pair is: ``first[back]`` picks every pair's equal (np.unique's, without loading numpy.ma)."""
+    order = np.lexsort((b, a))
+    sa, sb = a[order], b[order]
+    new = np.ones(len(order), dtype=bool)
+    new[1:] = (sa[1:] != sa[:-1]) | (sb[1:] != sb[:-1])
+    back = np.empty(len(order), dtype=np.int64)
+    back[order] = np.cumsum(new) - 1
+    return order[new], back
 
 
 @dataclass(frozen=True, slots=True)
