@@ -90,10 +90,27 @@ def _true_runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
 
 
-def _on_runs(flags: np.ndarray, step: float, total: float, min_gap: float) -> list[tuple[float, float]]:
-    """Step flags (one per step) -> (from, to) distances where the pump is on; short gaps bridged."""
+def _runs_at(n: int, idx: np.ndarray, at_idx: np.ndarray, elsewhere: bool) -> tuple[np.ndarray, np.ndarray]:
+    """``_true_runs`` of the mask of ``n`` that is ``at_idx`` at the sorted steps ``idx`` and
+    ``elsewhere`` at every other step, from those steps alone."""
+    if elsewhere:  # the runs between the steps that are off
+        off = idx[~at_idx]
+        start, end = np.concatenate(([0], off + 1)), np.concatenate((off, [n]))
+        keep = start < end
+        return start[keep], end[keep]
+    on = idx[at_idx]
+    if not len(on):
+        return on, on
+    cut = np.flatnonzero(np.diff(on) != 1)
+    return on[np.concatenate(([0], cut + 1))], on[np.concatenate((cut, [len(on) - 1]))] + 1
+
+
+def _on_runs(
+    starts: np.ndarray, ends: np.ndarray, step: float, total: float, min_gap: float
+) -> list[tuple[float, float]]:
+    """The steps' runs with the pump on -> (from, to) distances; short gaps bridged."""
     runs: list[list[float]] = []
-    for i, j in zip(*_true_runs(flags)):
+    for i, j in zip(starts.tolist(), ends.tolist()):
         lo, hi = float(i * step), min(total, float(j * step))
         if runs and lo - runs[-1][1] < max(min_gap, 1e-9):
             runs[-1][1] = hi  # bridge a short gap
@@ -305,7 +322,7 @@ class _Section:
         self._pass_skip = pass_skip
         self._budget: float | None = None  # skip we may add, m^2
         self.done: list[BaseGeometry] = []  # the swaths sprayed so far, pass by pass
-        self.done_bounds: list[tuple[float, float, float, float]] = []
+        self._done_bounds = np.empty((max(len(segments), 1), 4))  # theirs, a row per pass
 
     @property
     def budget(self) -> float:
@@ -332,8 +349,10 @@ class _Section:
         if on_pieces:
             done = swath_unions([on_pieces], [footprints(on_pieces, self.r_p)], self.r_p)[0]
             shapely.prepare(done)  # later passes test their reach against it: an index, built once
+            if len(self.done) == len(self._done_bounds):
+                self._done_bounds = np.vstack((self._done_bounds, np.empty_like(self._done_bounds)))
+            self._done_bounds[len(self.done)] = done.bounds
             self.done.append(done)
-            self.done_bounds.append(done.bounds)
         return runs
 
     def _useful_runs(self, block: list[RouteSegment], total: float) -> list[tuple[float, float]]:
@@ -353,10 +372,12 @@ class _Section:
         arcs = [i for i, seg in enumerate(segs) if isinstance(seg, Arc)]
         if arcs:  # the arcs' swaths held in polygons of a few vertices: a few more may meet
             reach[arcs] = self._hulls[[self._hull_at[id(segs[i])] for i in arcs]]
+        b = self._done_bounds[: len(self.done)]
         near = [
-            g
-            for g, (a, b, c, d) in zip(self.done, self.done_bounds)
-            if a <= box[2] and c >= box[0] and b <= box[3] and d >= box[1]
+            self.done[i]
+            for i in np.flatnonzero(
+                (b[:, 0] <= box[2]) & (b[:, 2] >= box[0]) & (b[:, 1] <= box[3]) & (b[:, 3] >= box[1])
+            )
         ]
         earlier = []
         if near:  # the exact test for all of them in one call
@@ -377,10 +398,12 @@ class _Section:
             # what spraying here wastes: a second layer on target, and spray outside the field
             waste[idx] = (on_target - new) + (full - in_field)
             flags[idx] = new > control.useful_fraction * cell
-        # stretches worth switching off although they would leave a little skip
-        weak = flags & (useful < control.partial_fraction * cell)
+        # stretches worth switching off although they would leave a little skip (the steps off
+        # the edges are wholly on new target: weak only if a share of 1 or more counts as weak)
+        weak_elsewhere = bool(cell < control.partial_fraction * cell)
+        weak_at = flags[idx] & (useful[idx] < control.partial_fraction * cell)
         candidates = []
-        for i, j in zip(*_true_runs(weak)):
+        for i, j in zip(*_runs_at(n, idx, weak_at, weak_elsewhere)):
             cost, gain = float(useful[i:j].sum()), float(waste[i:j].sum())
             if gain > _SLIVER_M2:  # rounding noise saves nothing: no skip for it
                 candidates.append((gain / max(cost, 1e-12), cost, int(i), int(j)))
@@ -388,7 +411,9 @@ class _Section:
             if cost <= self.budget:
                 flags[i:j] = False
                 self._budget = self.budget - cost
-        return _on_runs(flags, step, total, control.min_spray_segment_m)
+        # every step switched off is one of ``idx`` unless weak steps lie elsewhere too
+        on = _true_runs(flags) if weak_elsewhere else _runs_at(n, idx, flags[idx], True)
+        return _on_runs(*on, step, total, control.min_spray_segment_m)
 
     def _weigh(
         self, segs: list[Segment], at: np.ndarray, idx: np.ndarray, geoms: tuple[BaseGeometry, ...]

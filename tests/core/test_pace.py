@@ -102,3 +102,20 @@ def test_straight_through_joints_need_no_waypoint():
     }
     for name, (nxt, want) in cases.items():
         assert straight_through_next([on, nxt]).tolist() == [want, False], name
+
+
+def test_legs_paced_together_are_each_paced_alone():
+    """``profiles`` bisects each distinct (length, speed) once: every leg still gets its own peak
+    to the bit, repeated legs (an arc's polygon) or not."""
+    rng = np.random.default_rng(5)
+    limits = PaceLimits(4.0)
+    lengths = np.concatenate((rng.uniform(0.05, 30.0, 40), np.full(25, 0.7), np.full(10, 1.3)))
+    speeds = np.concatenate((rng.uniform(0.5, 8.0, 40), np.full(25, 4.0), rng.choice([3.0, 5.0], 10)))
+    order = rng.permutation(len(lengths))
+    lengths, speeds = lengths[order], speeds[order]
+    together = profiles(lengths, speeds, limits).phase.peak
+    alone = np.array(
+        [profiles(lengths[k : k + 1], speeds[k : k + 1], limits).phase.peak[0] for k in range(len(lengths))]
+    )
+    assert np.array_equal(together, alone)
+    assert (together < speeds).sum() >= 35  # short legs, where the bisection runs
