@@ -71,7 +71,9 @@ def _plan_modules(path: Path) -> set[str]:
 
 
 def test_plan_of_a_plain_field_loads_none_of_the_rest():
-    assert not _plan_modules(MISSIONS / "paper_sec4.toml") & _NOT_FOR_A_PLAIN_FIELD
+    loaded = _plan_modules(MISSIONS / "paper_sec4.toml")
+    assert not loaded & _NOT_FOR_A_PLAIN_FIELD
+    assert "numpy.ma" not in loaded  # np.unique, np.isin, np.setdiff1d load it: none of them is used
 
 
 def test_plan_of_a_job_in_sorties_loads_the_splitter(tmp_path):

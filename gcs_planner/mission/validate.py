@@ -59,6 +59,14 @@ class Checks:
     skipped: tuple[str, ...] = field(default=())
 
 
+def _among(values: np.ndarray, wanted: Collection[int]) -> np.ndarray:
+    """Whether each of ``values`` is one of the few ``wanted`` (np.isin would load numpy.ma)."""
+    out = np.zeros(len(values), dtype=bool)
+    for w in wanted:
+        out |= values == int(w)
+    return out
+
+
 @dataclass(frozen=True, slots=True)
 class _Columns:
     """The fields of a list of items as arrays: every check looks at all the items at once."""
@@ -78,12 +86,12 @@ class _Columns:
     def of(cls, items: tuple[MissionItem, ...]) -> _Columns:
         w = np.array([it.wire() for it in items], dtype=float).reshape(-1, 13)  # MAVLink's order
         seq, frame, command, mission_type = (w[:, k].astype(np.int64) for k in (0, 1, 2, 12))
-        located = np.isin(command, [c for c in np.unique(command).tolist() if has_location(c)])
+        located = _among(command, [c for c in set(command.tolist()) if has_location(c)])
         return cls(seq, frame, command, w[:, 5], w[:, 6], w[:, 9], w[:, 10], w[:, 11], mission_type, located)
 
     def where(self, commands: Collection[int]) -> np.ndarray:
         """Whether each item's command is one of ``commands``."""
-        return np.isin(self.command, [int(c) for c in commands])
+        return _among(self.command, commands)
 
 
 def validate_bundle(bundle: MissionBundle, checks: Checks) -> list[Finding]:
@@ -144,8 +152,8 @@ def _capacities(b: MissionBundle, p: AutopilotProfile) -> list[Finding]:
 
 def _commands_and_frames(items: tuple[MissionItem, ...], cols: _Columns, p: AutopilotProfile) -> list[Finding]:
     unsupported = ~cols.where(p.commands)
-    terrain = cols.located & np.isin(cols.frame, list(_TERRAIN_FRAMES))
-    bad_frame = cols.located & ~np.isin(cols.frame, list(_NAV_FRAMES | _TERRAIN_FRAMES))
+    terrain = cols.located & _among(cols.frame, _TERRAIN_FRAMES)
+    bad_frame = cols.located & ~_among(cols.frame, _NAV_FRAMES | _TERRAIN_FRAMES)
     out = []
     for i in np.flatnonzero(unsupported | (terrain & (not p.terrain_frame)) | bad_frame).tolist():
         it = items[i]
@@ -162,9 +170,7 @@ def _positions(items: tuple[MissionItem, ...], cols: _Columns, checks: Checks) -
     placed = cols.located | (cols.mission_type == MissionType.FENCE)
     lat, lon = cols.x / 1e7, cols.y / 1e7  # MissionItem.lat_deg, lon_deg
     valid = (-90.0 <= lat) & (lat <= 90.0) & (-180.0 <= lon) & (lon <= 180.0) & ~((cols.x == 0) & (cols.y == 0))
-    climbs = np.isin(cols.frame, list(_ABOVE_GROUND)) & cols.where(
-        (Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF, Cmd.NAV_ARC_WAYPOINT)
-    )
+    climbs = _among(cols.frame, _ABOVE_GROUND) & cols.where((Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF, Cmd.NAV_ARC_WAYPOINT))
     bad_alt = climbs & ~((0.0 < cols.z) & (cols.z <= checks.max_altitude_m))  # NaN too
     out = []
     for i in np.flatnonzero(placed & (~valid | bad_alt)).tolist():
