@@ -42,6 +42,7 @@ __all__ = [
 
 _STEP_S = 0.01  # the flight model's time step: a corner blends on this grid
 _SNAP_M = 0.05  # a pump command this close to where the spray switches goes there
+_NO_ENDS = (math.nan,) * 4  # an arc's, where only lines' ends count
 _GRID = 48  # corner blend candidates tried per corner when the earliest one fails
 
 
@@ -345,7 +346,8 @@ def straight_through_next(pieces: Sequence[RouteSegment]) -> np.ndarray:
     line = np.array([not isinstance(r.segment, Arc) for r in pieces])
     pump = np.array([r.pump for r in pieces])
     speed = np.array([r.speed_m_s for r in pieces])
-    ends = np.array([(*r.segment.start, *r.segment.end) for r in pieces], dtype=float)
+    # only a line and the line after it can go straight through: an arc's ends are not asked for
+    ends = np.array([(*r.segment.start, *r.segment.end) if ok else _NO_ENDS for r, ok in zip(pieces, line.tolist())])
     x0, y0, x1, y1 = ends[:-1].T
     x2, y2 = ends[1:, 2], ends[1:, 3]
     ux, uy = x1 - x0, y1 - y0
@@ -403,7 +405,8 @@ def route_legs(segments: list[RouteSegment], limits: PaceLimits) -> tuple[np.nda
     pts = np.empty((int(per.sum()), 2))
     last = np.cumsum(per) - 1
     pts[last] = ends
-    corner_rows = np.setdiff1d(np.arange(len(pts)), last, assume_unique=True)
+    corner_rows = np.ones(len(pts), dtype=bool)
+    corner_rows[last] = False
     pts[corner_rows] = corners
     speeds = np.repeat(np.array([r.speed_m_s for _, r in kept]), per)
     start_pt = np.array([segments[0].segment.start])
