@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Collection
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -13,7 +12,8 @@ from shapely.geometry import LineString, Polygon
 from ..core.vehicle import VehicleLimits
 from ..geo import LocalFrame
 from .bundle import MissionBundle
-from .items import Cmd, Frame, MissionItem, MissionType, has_location
+from .item_arrays import ItemColumns, among, on_earth
+from .items import Cmd, Frame, MissionItem, MissionType
 from .profiles import AutopilotProfile
 
 __all__ = ["Finding", "Checks", "validate_bundle", "checks_from_fence", "LEG_TOLERANCE_M", "TURN_TOLERANCE"]
@@ -59,49 +59,14 @@ class Checks:
     skipped: tuple[str, ...] = field(default=())
 
 
-def _among(values: np.ndarray, wanted: Collection[int]) -> np.ndarray:
-    """Whether each of ``values`` is one of the few ``wanted`` (np.isin would load numpy.ma)."""
-    out = np.zeros(len(values), dtype=bool)
-    for w in wanted:
-        out |= values == int(w)
-    return out
-
-
-@dataclass(frozen=True, slots=True)
-class _Columns:
-    """The fields of a list of items as arrays: every check looks at all the items at once."""
-
-    seq: np.ndarray
-    frame: np.ndarray
-    command: np.ndarray
-    param1: np.ndarray
-    param2: np.ndarray
-    x: np.ndarray  # degE7, as float64 (exact)
-    y: np.ndarray
-    z: np.ndarray
-    mission_type: np.ndarray
-    located: np.ndarray  # has_position of each
-
-    @classmethod
-    def of(cls, items: tuple[MissionItem, ...]) -> _Columns:
-        w = np.array([it.wire() for it in items], dtype=float).reshape(-1, 13)  # MAVLink's order
-        seq, frame, command, mission_type = (w[:, k].astype(np.int64) for k in (0, 1, 2, 12))
-        located = _among(command, [c for c in set(command.tolist()) if has_location(c)])
-        return cls(seq, frame, command, w[:, 5], w[:, 6], w[:, 9], w[:, 10], w[:, 11], mission_type, located)
-
-    def where(self, commands: Collection[int]) -> np.ndarray:
-        """Whether each item's command is one of ``commands``."""
-        return _among(self.command, commands)
-
-
 def validate_bundle(bundle: MissionBundle, checks: Checks) -> list[Finding]:
     """Every finding, in item order per check."""
     p = bundle.profile
     out: list[Finding] = []
     out += _capacities(bundle, p)
-    mission = _Columns.of(bundle.mission)
+    mission = ItemColumns.of(bundle.mission)
     for items, cols in ((bundle.mission, mission), (bundle.fence, None), (bundle.rally, None)):
-        cols = cols or _Columns.of(items)
+        cols = cols or ItemColumns.of(items)
         out += _commands_and_frames(items, cols, p)
         out += _positions(items, cols, checks)
     flown = _flight_points(bundle, mission, checks.frame)  # one projection for both checks
@@ -150,10 +115,10 @@ def _capacities(b: MissionBundle, p: AutopilotProfile) -> list[Finding]:
     return out
 
 
-def _commands_and_frames(items: tuple[MissionItem, ...], cols: _Columns, p: AutopilotProfile) -> list[Finding]:
+def _commands_and_frames(items: tuple[MissionItem, ...], cols: ItemColumns, p: AutopilotProfile) -> list[Finding]:
     unsupported = ~cols.where(p.commands)
-    terrain = cols.located & _among(cols.frame, _TERRAIN_FRAMES)
-    bad_frame = cols.located & ~_among(cols.frame, _NAV_FRAMES | _TERRAIN_FRAMES)
+    terrain = cols.located & among(cols.frame, _TERRAIN_FRAMES)
+    bad_frame = cols.located & ~among(cols.frame, _NAV_FRAMES | _TERRAIN_FRAMES)
     out = []
     for i in np.flatnonzero(unsupported | (terrain & (not p.terrain_frame)) | bad_frame).tolist():
         it = items[i]
@@ -166,11 +131,10 @@ def _commands_and_frames(items: tuple[MissionItem, ...], cols: _Columns, p: Auto
     return out
 
 
-def _positions(items: tuple[MissionItem, ...], cols: _Columns, checks: Checks) -> list[Finding]:
+def _positions(items: tuple[MissionItem, ...], cols: ItemColumns, checks: Checks) -> list[Finding]:
     placed = cols.located | (cols.mission_type == MissionType.FENCE)
-    lat, lon = cols.x / 1e7, cols.y / 1e7  # MissionItem.lat_deg, lon_deg
-    valid = (-90.0 <= lat) & (lat <= 90.0) & (-180.0 <= lon) & (lon <= 180.0) & ~((cols.x == 0) & (cols.y == 0))
-    climbs = _among(cols.frame, _ABOVE_GROUND) & cols.where((Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF, Cmd.NAV_ARC_WAYPOINT))
+    valid = on_earth(cols.x / 1e7, cols.y / 1e7) & ~((cols.x == 0) & (cols.y == 0))  # MissionItem.lat_deg, lon_deg
+    climbs = among(cols.frame, _ABOVE_GROUND) & cols.where(_CLIMBS)
     bad_alt = climbs & ~((0.0 < cols.z) & (cols.z <= checks.max_altitude_m))  # NaN too
     out = []
     for i in np.flatnonzero(placed & (~valid | bad_alt)).tolist():
@@ -193,26 +157,29 @@ class _Flown:
     items: list[MissionItem]
     xy: np.ndarray
     arc_deg: np.ndarray
+    lost: np.ndarray  # the item is no position (off the earth: the position check reports it)
 
 
-def _flight_points(b: MissionBundle, cols: _Columns, frame: LocalFrame) -> _Flown:
+def _flight_points(b: MissionBundle, cols: ItemColumns, frame: LocalFrame) -> _Flown:
     """The points the mission flies through, home first (RTL flies home)."""
     if not b.mission:
-        return _Flown([], np.empty((0, 2)), np.empty(0))
+        return _Flown([], np.empty((0, 2)), np.empty(0), np.empty(0, dtype=bool))
     start = 1 if b.profile.home_at_seq0 else 0
     at = np.flatnonzero(cols.where(_FLIES))
     at = at[at >= start]
     rtl = cols.command[at] == Cmd.NAV_RETURN_TO_LAUNCH
     # home and every position in one projection call (each point is projected on its own either way)
-    latlon = np.vstack(([(b.home_lat_deg, b.home_lon_deg)], np.column_stack((cols.x, cols.y))[at[~rtl]] / 1e7))
-    local = frame.to_local(latlon)
+    ll = np.column_stack((cols.x, cols.y))[at] / 1e7
+    local = frame.to_local(np.vstack(([(b.home_lat_deg, b.home_lon_deg)], ll[~rtl])))
     xy = np.empty((len(at) + 1, 2))
     xy[0] = local[0]
     xy[1:][~rtl] = local[1:]
     xy[1:][rtl] = local[0]
     arc = np.zeros(len(at) + 1)
     arc[1:] = np.where(cols.command[at] == Cmd.NAV_ARC_WAYPOINT, cols.param1[at], 0.0)
-    return _Flown([b.mission[0]] + [b.mission[i] for i in at.tolist()], xy, arc)
+    lost = np.asarray(~np.isfinite(xy).all(axis=1))
+    lost[1:] |= ~rtl & ~on_earth(ll[:, 0], ll[:, 1])
+    return _Flown([b.mission[0]] + [b.mission[i] for i in at.tolist()], xy, arc, lost)
 
 
 def _leg_line(a: tuple[float, float], b: tuple[float, float], arc_deg: float) -> LineString:
@@ -232,16 +199,19 @@ def _leg_line(a: tuple[float, float], b: tuple[float, float], arc_deg: float) ->
     return LineString(np.column_stack((cx + r * np.cos(angles), cy + r * np.sin(angles))))
 
 
-def _leg_lines(flown: _Flown) -> np.ndarray:
-    """``_leg_line`` of every leg between consecutive flown points: the straight ones built in bulk."""
+def _leg_lines(flown: _Flown) -> tuple[np.ndarray, np.ndarray]:
+    """``_leg_line`` of every leg between consecutive flown points (the straight ones built in
+    bulk), and which legs are lost: to or from an item that is no position, or an arc of no
+    angle (None: GEOS refuses non-finite coordinates in its predicates)."""
     xy, arc = flown.xy, flown.arc_deg[1:]
     a, c = xy[:-1], xy[1:]
-    straight = (arc == 0.0) & np.any(a != c, axis=1)
+    lost = flown.lost[:-1] | flown.lost[1:] | ~np.isfinite(arc)
+    straight = (arc == 0.0) & np.any(a != c, axis=1) & ~lost
     legs = np.empty(len(arc), dtype=object)
     legs[straight] = shapely.linestrings(np.stack((a[straight], c[straight]), axis=1))
-    for k in np.flatnonzero(~straight).tolist():
+    for k in np.flatnonzero(~straight & ~lost).tolist():
         legs[k] = _leg_line(tuple(xy[k].tolist()), tuple(xy[k + 1].tolist()), float(arc[k]))
-    return legs
+    return legs, lost
 
 
 def _legs(checks: Checks, flown: _Flown) -> list[Finding]:
@@ -249,12 +219,7 @@ def _legs(checks: Checks, flown: _Flown) -> list[Finding]:
     of the legs picking the few each zone or polygon can reach."""
     if len(flown.items) < 2:
         return []
-    legs = _leg_lines(flown)
-    # a leg to a point that is no position (reported by the position check) meets nothing, and
-    # leaves the fence: GEOS refuses infinite coordinates in its predicates
-    lost = ~np.isfinite(flown.xy).all(axis=1)
-    lost = lost[:-1] | lost[1:]
-    legs[lost] = None
+    legs, lost = _leg_lines(flown)  # a lost leg meets nothing, and leaves the fence
     items = flown.items[1:]
     ends = shapely.points(flown.xy[1:])
     tree = shapely.STRtree(legs)
@@ -283,7 +248,10 @@ def _legs(checks: Checks, flown: _Flown) -> list[Finding]:
         shapely.prepare(inclusion)
         for k in np.flatnonzero(~shapely.contains(inclusion, legs)):
             far = checks.inclusion.exterior.distance(ends[k])
-            where = "to or from an item that is no position" if lost[k] else f"waypoint {far:.2f} m from its edge"
+            where = f"waypoint {far:.2f} m from its edge"
+            if lost[k]:
+                no_position = flown.lost[k] or flown.lost[k + 1]
+                where = "to or from an item that is no position" if no_position else "an arc of no angle"
             msg = f"leg leaves the inclusion fence ({where})"
             found.append((int(k), len(checks.circles) + len(checks.exclusion_polygons), _f("fence", items[k], msg)))
     return [f for _, _, f in sorted(found, key=lambda x: (x[0], x[1]))]
@@ -314,7 +282,7 @@ def _implied_radii(xy: np.ndarray) -> np.ndarray:
     return radii
 
 
-def _speeds_and_turns(b: MissionBundle, cols: _Columns, checks: Checks, flown: _Flown) -> list[Finding]:
+def _speeds_and_turns(b: MissionBundle, cols: ItemColumns, checks: Checks, flown: _Flown) -> list[Finding]:
     out: list[Finding] = []
     lim = checks.limits
     change = cols.command == Cmd.DO_CHANGE_SPEED
@@ -334,12 +302,13 @@ def _speeds_and_turns(b: MissionBundle, cols: _Columns, checks: Checks, flown: _
     last = np.maximum.accumulate(np.where(change & (cols.param2 > 0), np.arange(len(change)), -1))
     speeds = np.where(last >= 0, cols.param2[np.maximum(last, 0)], lim.speed_m_s)
     speed_at = dict(zip(cols.seq.tolist(), speeds.tolist()))
-    wp = [k for k, it in enumerate(flown.items) if k > 0 and it.command == Cmd.NAV_WAYPOINT]
+    # (an item that is no position is the position check's: no corner to turn)
+    wp = [k for k, it in enumerate(flown.items) if k > 0 and it.command == Cmd.NAV_WAYPOINT and not flown.lost[k]]
     # points a few cm apart are one corner: degE7 rounding would bend their tiny legs
     kept: list[int] = []
-    prev = (math.inf, math.inf)
+    prev = (0.0, 0.0)
     for k, (x, y) in zip(wp, flown.xy[wp].tolist()):
-        if math.hypot(x - prev[0], y - prev[1]) >= 0.05:
+        if not kept or math.hypot(x - prev[0], y - prev[1]) >= 0.05:
             kept.append(k)
             prev = (x, y)
     radii = _implied_radii(flown.xy[kept])
@@ -371,7 +340,7 @@ def _spray_on(it: MissionItem, checks: Checks) -> bool:
     )
 
 
-def _spray_balance(items: tuple[MissionItem, ...], cols: _Columns, checks: Checks) -> list[Finding]:
+def _spray_balance(items: tuple[MissionItem, ...], cols: ItemColumns, checks: Checks) -> list[Finding]:
     out: list[Finding] = []
     on_since: MissionItem | None = None
     for i in np.flatnonzero(cols.where(_SPRAY)).tolist():
@@ -387,7 +356,7 @@ def _spray_balance(items: tuple[MissionItem, ...], cols: _Columns, checks: Check
     return out
 
 
-def _jumps(items: tuple[MissionItem, ...], cols: _Columns) -> list[Finding]:
+def _jumps(items: tuple[MissionItem, ...], cols: ItemColumns) -> list[Finding]:
     out = []
     for i in np.flatnonzero(cols.command == Cmd.DO_JUMP).tolist():
         it = items[i]

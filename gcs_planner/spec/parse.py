@@ -17,10 +17,6 @@ from ..core.search import GeneticSearch
 from ..errors import InputError, InputWarning
 from ..geo import LocalFrame
 from ..mission.convert import SprayOutput
-
-if TYPE_CHECKING:  # a field from a GeoJSON or KML file: its reader loads when one is given
-    from ..formats.field_files import GeoField
-
 from .model import (
     FieldSpec,
     MissionSection,
@@ -34,6 +30,9 @@ from .model import (
 from .plausible import check_origin_near, check_plausible
 from .reader import LatLon, Reader
 from .schema import key, keys_of
+
+if TYPE_CHECKING:  # a field from a GeoJSON or KML file: its reader loads when one is given
+    from ..formats.field_files import GeoField
 
 __all__ = ["load_mission", "parse_mission"]
 

@@ -15,6 +15,8 @@ from gcs_planner.pipeline import checks_for, plan_mission
 from gcs_planner.spec import load_mission
 from tests.conftest import MISSIONS
 
+_EXACT = ("below home", "altitude NaN", "above the ceiling", "local frame")  # nothing else changes
+
 # circle zones (paper), polygon zones as exclusion polygons in the fence (hedgerow), holes (pond)
 _NAMES = ("paper_sec4", "hedgerow", "pond")
 
@@ -67,6 +69,8 @@ def test_a_broken_waypoint_is_reported_at_its_item(planned, defect, seed):
         if check == "turn" and against.limits is None:
             continue  # turns need the vehicle's limits
         found = validate_bundle(broken, against)  # never raises: a point that is no position is a finding
+        if defect in _EXACT:
+            assert {(f.check, f.seq) for f in found} == {(check, seq)}, [str(f) for f in found]
         # a waypoint off its leg bends the corners before and after it too
         near = (
             set().union(*(_checks(found, s) for s in range(seq - 2, seq + 3)))
@@ -103,3 +107,45 @@ def test_a_bad_jump_and_a_lost_spray_off_are_reported(planned, seed):
     k = rng.choice(offs)
     lost = replace(bundle, mission=bundle.mission[:k] + bundle.mission[k + 1 :])
     assert "spray" in {f.check for f in validate_bundle(lost, checks)}
+
+
+def test_an_item_that_is_no_position_is_reported_at_every_waypoint(planned):
+    """Latitude 95 at every waypoint in turn: reported there, its legs leave the fence, and they
+    meet nothing (they used to crash GEOS where their box reached a polygon zone)."""
+    name, bundle, checks = planned
+    fence = checks_from_fence(bundle)
+    for k in [k for k, it in enumerate(bundle.mission) if it.command == Cmd.NAV_WAYPOINT and k > 2][::7]:
+        seq = bundle.mission[k].seq
+        found = validate_bundle(_with(bundle, k, replace(bundle.mission[k], x=950_000_000)), fence)
+        assert {f.check for f in found} == {"position", "fence"}, (k, [str(f) for f in found])
+        assert ("position", seq) in {(f.check, f.seq) for f in found}
+        assert any(f.seq == seq and "to or from an item that is no position" in f.message for f in found)
+
+
+def test_a_fence_vertex_and_a_jump_at_the_boundary_are_caught(planned):
+    name, bundle, checks = planned
+    vertex = replace(bundle.fence[0], x=950_000_000)
+    found = validate_bundle(replace(bundle, fence=(vertex, *bundle.fence[1:])), checks)
+    assert ("position", "fence") in {(f.check, f.mission_type) for f in found}
+    k = len(bundle.mission) - 1
+    jump = replace(bundle.mission[k], command=int(Cmd.DO_JUMP), param1=len(bundle.mission), param2=0)
+    assert [f.check for f in validate_bundle(_with(bundle, k, jump), checks)] == ["jump"]
+
+
+def test_arc_legs_are_checked_as_arcs(tmp_path):
+    """In arc mode the legs to NAV_ARC_WAYPOINT items are the arcs the autopilot flies (their
+    chords cut into the zones they hug: hedgerow's fence checks flag dozens); an arc of no angle
+    is a leg that cannot be drawn."""
+    text = (MISSIONS / "hedgerow.toml").read_text().replace("[mission]\n", '[mission]\narc_mode = "arc"\n', 1)
+    (tmp_path / "arc.toml").write_text(text)
+    bundle = plan_mission(load_mission(tmp_path / "arc.toml")).bundle
+    assert bundle is not None
+    arcs = [k for k, it in enumerate(bundle.mission) if it.command == Cmd.NAV_ARC_WAYPOINT]
+    assert len(arcs) > 10
+    assert validate_bundle(bundle, checks_from_fence(bundle)) == []
+    k = arcs[len(arcs) // 2]
+    found = validate_bundle(
+        _with(bundle, k, replace(bundle.mission[k], param1=float("nan"))), checks_from_fence(bundle)
+    )
+    assert [(f.check, f.seq) for f in found] == [("fence", bundle.mission[k].seq)], [str(f) for f in found]
+    assert "an arc of no angle" in found[0].message
