@@ -139,6 +139,9 @@ def load_plan(text: str, source: str = "<plan>", profile: AutopilotProfile | Non
     home = mission.get("plannedHomePosition")
     if not (isinstance(home, list) and len(home) == 3 and all(isinstance(v, (int, float)) for v in home)):
         raise InputError(source, "mission.plannedHomePosition", f"expected [lat, lon, alt], got {home!r}")
+    if not (-90.0 <= home[0] <= 90.0 and -180.0 <= home[1] <= 180.0):
+        why = f"expected lat within [-90, 90] and lon within [-180, 180], got {home!r}"
+        raise InputError(source, "mission.plannedHomePosition", why)
     items: list[MissionItem] = []
     if profile.home_at_seq0:
         items.append(

@@ -85,5 +85,8 @@ def load_waypoints(text: str, profile: AutopilotProfile, source: str = "<waypoin
     if not rows:
         raise InputError(source, "line 2", "expected a home row")
     home = rows[0]
+    if not (-90.0 <= home.lat_deg <= 90.0 and -180.0 <= home.lon_deg <= 180.0):
+        where = f"lat {home.lat_deg:.7f}, lon {home.lon_deg:.7f}"
+        raise InputError(source, "line 2 (home)", f"{where}: expected lat within [-90, 90] and lon within [-180, 180]")
     mission = rows if profile.home_at_seq0 else [replace(r, seq=r.seq - 1) for r in rows[1:]]
     return MissionBundle(profile, home.x / 1e7, home.y / 1e7, home.z, 0.0, tuple(mission))

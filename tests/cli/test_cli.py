@@ -219,7 +219,7 @@ def test_validate_exit_codes(tmp_path):
     assert bad.returncode == 1
     found = json.loads(bad.stdout)
     assert found["valid"] is False and found["findings"][0]["check"] == "zone"
-    for broken in ("wrong_mission_version", "not_a_plan", "short_params"):
+    for broken in ("wrong_mission_version", "not_a_plan", "short_params", "home_off_the_earth"):
         r = run("validate", str(plans / f"{broken}.plan"))
         assert r.returncode == 2 and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
 

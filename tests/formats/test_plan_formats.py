@@ -6,6 +6,7 @@ from dataclasses import replace
 import pytest
 from pymavlink import mavwp
 
+from gcs_planner.errors import InputError
 from gcs_planner.formats.qgc_plan import dump_plan, load_plan
 from gcs_planner.formats.waypoints import dump_waypoints, load_waypoints
 from gcs_planner.mission.items import Cmd, Frame
@@ -130,3 +131,13 @@ def test_px4_waypoints_get_a_home_row_that_loading_drops():
     back = load_waypoints(text, PROFILES["px4"])
     _same(b.mission, back.mission)
     assert math.isnan(b.mission[0].param4), "PX4 takes NaN yaw as 'keep the heading mode'"
+
+
+def test_a_home_row_off_the_earth_is_refused_naming_the_row():
+    lines = dump_waypoints(_bundle()).splitlines()
+    cols = lines[1].split("\t")
+    cols[8] = "95.0"  # the home row's latitude
+    text = "\n".join([lines[0], "\t".join(cols), *lines[2:]]) + "\n"
+    with pytest.raises(InputError) as err:
+        load_waypoints(text, PROFILES["ardupilot"], "f.waypoints")
+    assert err.value.key == "line 2 (home)" and "expected lat within [-90, 90]" in str(err.value)
