@@ -304,26 +304,43 @@ def _speeds_and_turns(b: MissionBundle, cols: ItemColumns, checks: Checks, flown
     speed_at = dict(zip(cols.seq.tolist(), speeds.tolist()))
     # (an item that is no position is the position check's: no corner to turn)
     wp = [k for k, it in enumerate(flown.items) if k > 0 and it.command == Cmd.NAV_WAYPOINT and not flown.lost[k]]
-    # points a few cm apart are one corner: degE7 rounding would bend their tiny legs
-    kept: list[int] = []
+    arcs = np.cumsum([it.command == Cmd.NAV_ARC_WAYPOINT for it in flown.items])
+    # runs of straight legs (an arc item ends one: the arc is checked on its own below); points a
+    # few cm apart are one corner (degE7 rounding would bend their tiny legs)
+    runs: list[list[int]] = []
     prev = (0.0, 0.0)
     for k, (x, y) in zip(wp, flown.xy[wp].tolist()):
-        if not kept or math.hypot(x - prev[0], y - prev[1]) >= 0.05:
-            kept.append(k)
+        if runs and arcs[k - 1] == arcs[runs[-1][-1]]:
+            if math.hypot(x - prev[0], y - prev[1]) >= 0.05:
+                runs[-1].append(k)
+                prev = (x, y)
+        else:
+            runs.append([k])
             prev = (x, y)
-    radii = _implied_radii(flown.xy[kept])
-    v = np.array([speed_at.get(flown.items[k].seq, lim.speed_m_s) for k in kept[1:-1]])
-    need = np.array([lim.radius_at(s) for s in v.tolist()])
-    for j in np.flatnonzero(radii < need * (1.0 - TURN_TOLERANCE)).tolist():
-        out.append(
-            _f(
-                "turn",
-                flown.items[kept[j + 1]],
-                f"the waypoints turn at radius {radii[j]:.2f} m, at {v[j]:g} m/s the vehicle needs "
-                f"{need[j]:.2f} m (tolerance {100 * TURN_TOLERANCE:.0f} %)",
+    found: list[tuple[int, Finding]] = []
+    tol = f"(tolerance {100 * TURN_TOLERANCE:.0f} %)"
+    for run in runs:
+        radii = _implied_radii(flown.xy[run])
+        v = np.array([speed_at.get(flown.items[k].seq, lim.speed_m_s) for k in run[1:-1]])
+        need = np.array([lim.radius_at(s) for s in v.tolist()])
+        for j in np.flatnonzero(radii < need * (1.0 - TURN_TOLERANCE)).tolist():
+            msg = f"the waypoints turn at radius {radii[j]:.2f} m, at {v[j]:g} m/s the vehicle needs {need[j]:.2f} m"
+            msg += f" {tol}"
+            found.append((run[j + 1], _f("turn", flown.items[run[j + 1]], msg)))
+    for k in np.flatnonzero(np.diff(arcs, prepend=0) > 0).tolist():  # each arc: its radius from its chord
+        it, angle = flown.items[k], math.radians(abs(flown.arc_deg[k]))
+        chord = math.dist(flown.xy[k - 1], flown.xy[k])
+        if flown.lost[k] or flown.lost[k - 1] or not math.isfinite(angle) or angle < 1e-9 or chord < 1e-9:
+            continue  # reported by the position or fence check
+        # degE7 rounding moves each end by up to POSITION_NOISE_M: the benefit of doubt, as for corners
+        r = (chord + 2.0 * POSITION_NOISE_M) / (2.0 * math.sin(angle / 2.0))
+        v_k = speed_at.get(it.seq, lim.speed_m_s)
+        if r < lim.radius_at(v_k) * (1.0 - TURN_TOLERANCE):
+            msg = (
+                f"the arc turns at radius {r:.2f} m, at {v_k:g} m/s the vehicle needs {lim.radius_at(v_k):.2f} m {tol}"
             )
-        )
-    return out
+            found.append((k, _f("turn", it, msg)))
+    return out + [f for _, f in sorted(found, key=lambda kf: kf[0])]
 
 
 def _spray_on(it: MissionItem, checks: Checks) -> bool:

@@ -3,6 +3,7 @@ reported at that item by the check that owns it (and the same mission untouched 
 
 from __future__ import annotations
 
+import math
 import random
 from dataclasses import replace
 
@@ -149,3 +150,24 @@ def test_arc_legs_are_checked_as_arcs(tmp_path):
     )
     assert [(f.check, f.seq) for f in found] == [("fence", bundle.mission[k].seq)], [str(f) for f in found]
     assert "an arc of no angle" in found[0].message
+
+
+@pytest.mark.parametrize("name", ["ditch", "hedgerow", "pond"])
+def test_a_mission_in_arc_mode_passes_its_own_turn_check(name, tmp_path):
+    """The waypoints on either side of a NAV_ARC_WAYPOINT are no corner (the arc between them
+    was: ditch failed with 118 turn findings); each arc's own radius is checked against its speed."""
+    text = (MISSIONS / f"{name}.toml").read_text().replace("[mission]\n", '[mission]\narc_mode = "arc"\n', 1)
+    (tmp_path / f"{name}.toml").write_text(text)
+    for extra in MISSIONS.glob("*.geojson"):
+        (tmp_path / extra.name).write_text(extra.read_text())
+    spec = load_mission(tmp_path / f"{name}.toml")
+    bundle = plan_mission(spec).bundle
+    assert bundle is not None
+    assert validate_bundle(bundle, checks_for(spec)) == []
+    # the same chord swept over a wider angle is a tighter arc: the narrowest arc of 5 degrees or
+    # more, made to sweep 179 (its radius times sin(angle / 2), a tenth of it or less)
+    arcs = [k for k, it in enumerate(bundle.mission) if it.command == Cmd.NAV_ARC_WAYPOINT and abs(it.param1) >= 5.0]
+    k = min(arcs, key=lambda k: abs(bundle.mission[k].param1))
+    tight = replace(bundle.mission[k], param1=math.copysign(179.0, bundle.mission[k].param1))
+    found = validate_bundle(_with(bundle, k, tight), checks_for(spec))
+    assert [f.seq for f in found if f.check == "turn" and "the arc turns at radius" in f.message] == [tight.seq]
