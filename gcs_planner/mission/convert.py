@@ -64,12 +64,8 @@ class MissionSettings:
         return Frame.GLOBAL_TERRAIN_ALT if self.altitude_frame == "terrain" else Frame.GLOBAL_RELATIVE_ALT
 
 
-def _deg_e7(value_deg: float) -> int:
-    return int(round(value_deg * 1e7))
-
-
 def _degs_e7(values_deg: np.ndarray) -> np.ndarray:
-    """``_deg_e7`` of each value (the same rounding: half to even, of the same product)."""
+    """Degrees -> degE7, each rounded half to even (as ``round`` rounds)."""
     out: np.ndarray = np.rint(np.asarray(values_deg, dtype=float) * 1e7).astype(np.int64)
     return out
 
@@ -96,7 +92,7 @@ def route_to_mission(
     yaw = math.nan if profile.nan_yaw else 0.0
     alt = settings.altitude_m
     home_ll = frame.to_geo(np.array([route.home]))[0]
-    hx, hy = _deg_e7(home_ll[0]), _deg_e7(home_ll[1])
+    hx, hy = _degs_e7(home_ll).tolist()
     out: list[MissionItem] = []
     zones = (
         np.array([z.center for z in route.plan.zones], dtype=float).reshape(-1, 2),

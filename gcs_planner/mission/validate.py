@@ -65,8 +65,11 @@ def validate_bundle(bundle: MissionBundle, checks: Checks) -> list[Finding]:
     out: list[Finding] = []
     out += _capacities(bundle, p)
     mission = ItemColumns.of(bundle.mission)
-    for items, cols in ((bundle.mission, mission), (bundle.fence, None), (bundle.rally, None)):
-        cols = cols or ItemColumns.of(items)
+    for items, cols in (
+        (bundle.mission, mission),
+        (bundle.fence, ItemColumns.of(bundle.fence)),
+        (bundle.rally, ItemColumns.of(bundle.rally)),
+    ):
         out += _commands_and_frames(items, cols, p)
         out += _positions(items, cols, checks)
     flown = _flight_points(bundle, mission, checks.frame)  # one projection for both checks
@@ -310,13 +313,13 @@ def _speeds_and_turns(b: MissionBundle, cols: ItemColumns, checks: Checks, flown
     runs: list[list[int]] = []
     prev = (0.0, 0.0)
     for k, (x, y) in zip(wp, flown.xy[wp].tolist()):
-        if runs and arcs[k - 1] == arcs[runs[-1][-1]]:
-            if math.hypot(x - prev[0], y - prev[1]) >= 0.05:
-                runs[-1].append(k)
-                prev = (x, y)
-        else:
+        if not runs or arcs[k - 1] != arcs[runs[-1][-1]]:
             runs.append([k])
-            prev = (x, y)
+        elif math.hypot(x - prev[0], y - prev[1]) >= 0.05:
+            runs[-1].append(k)
+        else:
+            continue
+        prev = (x, y)
     found: list[tuple[int, Finding]] = []
     tol = f"(tolerance {100 * TURN_TOLERANCE:.0f} %)"
     for run in runs:
