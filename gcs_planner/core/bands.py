@@ -28,9 +28,13 @@ _JOIN_RAD = 1e-7  # and heading this close to its end heading
 _AREA_REL = 1e-9  # a band whose area is the footprints' within this share has no overlap
 
 
-def swath_unions(groups: Sequence[Sequence[Segment]], polys: Sequence[np.ndarray], spray_radius_m: float) -> np.ndarray:
+def swath_unions(
+    groups: Sequence[Sequence[Segment]], polys: Sequence[np.ndarray], spray_radius_m: float
+) -> tuple[np.ndarray, np.ndarray]:
     """The union of ``polys[g]`` (the footprints of the pieces ``groups[g]``, a path's pieces in
-    order, as ``coverage.footprints`` builds them) for each group g."""
+    order, as ``coverage.footprints`` builds them) for each group g, and whether the group's
+    footprints overlap nowhere (their union's area is the sum of theirs, on any target too:
+    bands that passed the test, apart from one another)."""
     runs: list[tuple[int, list[int]]] = []  # (group, its pieces' positions in the group)
     for g, segs in enumerate(groups):
         for k, seg in enumerate(segs):
@@ -47,12 +51,15 @@ def swath_unions(groups: Sequence[Sequence[Segment]], polys: Sequence[np.ndarray
             np.abs(shapely.area(bands[many]) - whole) <= _AREA_REL * whole + 1e-12
         )
     parts: list[list[BaseGeometry]] = [[] for _ in groups]
+    disjoint = np.ones(len(groups), dtype=bool)
     for (g, ks), band, good in zip(runs, bands, ok.tolist()):
         parts[g].append(band if good else union_of(polys[g][ks]))
+        disjoint[g] &= good
     out = np.empty(len(groups), dtype=object)
     for g, p in enumerate(parts):
-        out[g] = _join(p)
-    return out
+        out[g], apart = _join(p)
+        disjoint[g] &= apart
+    return out, disjoint
 
 
 def _continues(a: Segment, b: Segment, r: float) -> bool:
@@ -106,11 +113,12 @@ def union_of(polys: Sequence[BaseGeometry] | np.ndarray) -> BaseGeometry:
     return polys[0] if len(polys) == 1 else shapely.union_all(polys)
 
 
-def _join(parts: list[BaseGeometry]) -> BaseGeometry:
-    """The union of a group's runs: as they are when they do not meet (a pass flown in blocks)."""
+def _join(parts: list[BaseGeometry]) -> tuple[BaseGeometry, bool]:
+    """The union of a group's runs: as they are when they do not meet (a pass flown in blocks);
+    and whether they do not."""
     if len(parts) == 1:
-        return parts[0]
+        return parts[0], True
     arr = np.array(parts, dtype=object)
     meet = shapely.intersects(arr[:, None], arr[None, :])
     apart = not np.triu(meet, 1).any() and all(p.geom_type == "Polygon" for p in parts)
-    return shapely.MultiPolygon(parts) if apart else shapely.union_all(arr)
+    return (shapely.MultiPolygon(parts), True) if apart else (shapely.union_all(arr), False)

@@ -276,7 +276,7 @@ class _NewCover:
         for i, (k, _) in enumerate(kept):
             self.by_pass.setdefault(k, []).append(i)
         self.order = list(self.by_pass)
-        self.mines = swath_unions(
+        self.mines, self.disjoint = swath_unions(
             [[self.segments[i] for i in self.by_pass[k]] for k in self.order],
             [self.polys[self.by_pass[k]] for k in self.order],
             spray_radius_m,
@@ -349,6 +349,7 @@ def measure_coverage(
     """
     cover = _NewCover(target, pieces, spray_radius_m)
     polys, by_pass, mines = cover.polys, cover.by_pass, cover.mines
+    disjoint = dict(zip(cover.order, cover.disjoint.tolist()))
     local_target = cover.target
     local_field = local_target if field is target else LocalClip(field)
 
@@ -373,7 +374,8 @@ def measure_coverage(
             (
                 k,
                 float(on_target[j]),
-                float(areas_within(polys[by_pass[k]], t_here).sum()),
+                # footprints that overlap nowhere: their areas on the target add up to their union's
+                float(on_target[j]) if disjoint[k] else float(areas_within(polys[by_pass[k]], t_here).sum()),
                 again,
                 float(out_area[j]),
                 float(out_again[j]),

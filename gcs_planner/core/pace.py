@@ -482,7 +482,11 @@ def pump_commands(
 
     at = np.where(want - at < np.where(on_arc(at), limits.min_spacing_m, _SNAP_M), want, at)
     best, best_miss = at.copy(), np.full(len(at), np.inf)
+    tried: list[np.ndarray] = []
     for _ in range(rounds):
+        if any(np.array_equal(at, before) for before in tried):
+            break  # a placement tried before: the rounds from here repeat what they gave then
+        tried.append(at)
         commands = [(float(d), on) for d, (_, on) in zip(at, switches)]
         cut = stamp_pump(pieces, commands, extra)
         cut_starts = np.concatenate(([0.0], np.cumsum([r.segment.length_m for r in cut])))

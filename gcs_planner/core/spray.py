@@ -319,6 +319,7 @@ class _Section:
         self._hull_at = {id(seg): i for i, seg in enumerate(arcs)}
         self._hulls = _arc_hulls(arcs, r_p + 1.0)  # (the same padding)
         self._thin = footprints(lines, r_p - _THIN_M)
+        self._full = footprints(lines, r_p)  # what a piece sprayed whole puts down
         self._pass_skip = pass_skip
         self._budget: float | None = None  # skip we may add, m^2
         self.done: list[BaseGeometry] = []  # the swaths sprayed so far, pass by pass
@@ -347,7 +348,8 @@ class _Section:
         runs = self._useful_runs(block, total)
         on_pieces = _pieces_between(block, runs)
         if on_pieces:
-            done = swath_unions([on_pieces], [footprints(on_pieces, self.r_p)], self.r_p)[0]
+            swaths = self._swaths(on_pieces, self._full, self.r_p)
+            done = swath_unions([on_pieces], [swaths], self.r_p)[0][0]
             shapely.prepare(done)  # later passes test their reach against it: an index, built once
             if len(self.done) == len(self._done_bounds):
                 self._done_bounds = np.vstack((self._done_bounds, np.empty_like(self._done_bounds)))

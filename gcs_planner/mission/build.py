@@ -27,7 +27,8 @@ def build_bundle(
     """Mission items for ``route``; a fence (flight area in, every zone out once: holes are zones);
     a rally point at home."""
     mission = route_to_mission(route, frame, profile, settings)
-    xy, _ = route.sampled(0.05)
+    # the fence keeps the route out of the zones (holes are zones): with none it needs no route
+    xy = route.sampled(0.05)[0] if route.plan.zones else np.empty((0, 2))
     fence = plan_fence(
         flight_area,
         route.plan.zones,

@@ -57,11 +57,17 @@ def test_band_is_the_union_of_the_footprints(seed, monkeypatch):
         return real_union(geoms, *args, **kwargs)
 
     monkeypatch.setattr(bands.shapely, "union_all", counted)
-    got = swath_unions(paths, polys, R_P)
+    got, disjoint = swath_unions(paths, polys, R_P)
     monkeypatch.undo()
     for g, p in zip(got, polys):
         _same(g, shapely.union_all(p))
     assert 0 < len(unions) < 25  # some paths overlap themselves or fold: those fall back
+    # a path said to overlap nowhere: its footprints' areas add up to the union's (coverage
+    # counts its layers by that); of the others, some do overlap
+    extra = np.array([shapely.area(p).sum() - shapely.union_all(p).area for p in polys])
+    assert disjoint.any() and not disjoint.all()
+    assert np.all(np.abs(extra[disjoint]) <= 1e-9 * np.array([shapely.union_all(p).area for p in polys])[disjoint])
+    assert (extra[~disjoint] > 1e-3).any()
 
 
 def test_a_pass_split_in_blocks_keeps_its_blocks_apart():
@@ -70,14 +76,16 @@ def test_a_pass_split_in_blocks_keeps_its_blocks_apart():
     a = [Line((0.0, 0.0), (10.0, 0.0)), Arc((10.0, 5.0), 5.0, -math.pi / 2.0, 1.0)]
     far = [Line((40.0, 0.0), (60.0, 0.0))]
     near = [Line((12.0, 1.0), (30.0, 1.0))]
-    for group in (a + far, a + near):
-        got = swath_unions([group], [footprints(group, R_P)], R_P)[0]
-        _same(got, shapely.union_all(footprints(group, R_P)))
-    assert swath_unions([a + far], [footprints(a + far, R_P)], R_P)[0].geom_type == "MultiPolygon"
+    for group, apart in ((a + far, True), (a + near, False)):
+        got, disjoint = swath_unions([group], [footprints(group, R_P)], R_P)
+        _same(got[0], shapely.union_all(footprints(group, R_P)))
+        assert disjoint.tolist() == [apart]
+    assert swath_unions([a + far], [footprints(a + far, R_P)], R_P)[0][0].geom_type == "MultiPolygon"
 
 
 def test_pieces_at_an_angle_are_not_one_band():
     """A corner (no tangent joint) is no band: the union is taken, its notch kept."""
     group = [Line((0.0, 0.0), (10.0, 0.0)), Line((10.0, 0.0), (10.0, 10.0))]
-    got = swath_unions([group], [footprints(group, R_P)], R_P)[0]
-    _same(got, shapely.union_all(footprints(group, R_P)))
+    got, disjoint = swath_unions([group], [footprints(group, R_P)], R_P)
+    _same(got[0], shapely.union_all(footprints(group, R_P)))
+    assert not disjoint[0]  # the corner's footprints overlap

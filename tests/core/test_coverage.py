@@ -34,6 +34,23 @@ def test_two_passes_ten_percent_closer_overlap_by_the_strip():
     assert cov.coverage_pct == pytest.approx(100.0) and cov.skip_area_m2 == pytest.approx(0.0, abs=1e-9)
 
 
+def test_a_pass_looping_over_itself_counts_its_own_second_layer():
+    """A pass whose pieces overlap one another (a full loop over its own track) sprays that target
+    twice: its layers are weighed piece by piece; the same pass without the loop has none."""
+    field = Polygon([(-5, -10), (45, -10), (45, 20), (-5, 20)])
+    loop = Arc((20.0, 3.0), 3.0, -math.pi / 2.0, 2.0 * math.pi)
+    straight = [Line((0.0, 0.0), (20.0, 0.0)), Line((20.0, 0.0), (40.0, 0.0))]
+    looped = [straight[0], loop, straight[1]]
+    cov = measure_coverage(field, field, [(0, seg) for seg in looped], 2.0)
+    polys = [footprint(seg, 2.0) for seg in looped]
+    twice = sum(p.area for p in polys) - shapely.union_all(polys).area
+    assert twice > 20.0  # the loop's annulus over the straight swath, and the straight over the loop
+    assert cov.overlap_area_m2 == pytest.approx(twice, abs=1e-6)
+    assert cov.passes[0].overlap_m2 == pytest.approx(twice, abs=1e-6)
+    plain = measure_coverage(field, field, [(0, seg) for seg in straight], 2.0)
+    assert plain.overlap_area_m2 == pytest.approx(0.0, abs=1e-9)
+
+
 def test_arc_swaths_tile_without_gaps():
     arc = Arc((0, 0), 3.0, 0.0, 1.2)
     a1, a2 = Arc((0, 0), 3.0, 0.0, 0.5), Arc((0, 0), 3.0, 0.5, 0.7)

@@ -119,3 +119,39 @@ def test_legs_paced_together_are_each_paced_alone():
     )
     assert np.array_equal(together, alone)
     assert (together < speeds).sum() >= 35  # short legs, where the bisection runs
+
+
+class _NeverEqual:
+    """numpy, except that no two arrays are equal: ``pump_commands`` runs every round."""
+
+    def __getattr__(self, name: str) -> object:
+        return (lambda *_: False) if name == "array_equal" else getattr(np, name)
+
+
+@pytest.mark.parametrize("name", ["paper_sec4", "pond", "hedgerow", "ditch"])
+def test_pump_commands_stop_at_a_placement_tried_before(name, monkeypatch):
+    """The rounds that place the pump commands end when a placement comes back (the ones after
+    it would repeat what it gave): the same commands as every round run, in fewer rounds."""
+    from gcs_planner.core import pace, spray
+
+    stages = Stages(load_mission(ROOT / "missions" / f"{name}.toml"))
+    route, p = stages.route(), stages.problem
+    control = stages.spec.spray_control()
+    calls: list[int] = []
+    real = pace.route_pace
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    def switched() -> tuple[tuple[float, bool, bool], ...]:
+        calls.clear()
+        out = spray.apply_spray_control(route, p.field, stages.target, p.spray_radius_m, control)
+        return tuple((r.segment.length_m, r.spraying, r.pump_on) for r in out.segments)
+
+    monkeypatch.setattr(pace, "route_pace", counted)
+    stopped, stopped_calls = switched(), len(calls)
+    monkeypatch.setattr(pace, "np", _NeverEqual())
+    every, every_calls = switched(), len(calls)
+    assert stopped == every
+    assert every_calls == 5 and stopped_calls < every_calls
