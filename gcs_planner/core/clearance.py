@@ -97,6 +97,19 @@ class ClearanceChecker:
                 return Violation(int(i), clearance)
         return None
 
+    def may_meet_zones(self, segments: Sequence[Segment]) -> np.ndarray:
+        """Whether each of ``segments`` (on its own) has a zone near enough for ``zone_violation``
+        to look at it (a centre within its box grown by the largest radius): one tree query for
+        them all; the others meet no zone."""
+        out = np.zeros(len(segments), dtype=bool)
+        if not self.zones or not segments:
+            return out
+        m = self._max_r
+        box_of = np.array([bounds([seg]) for seg in segments]) + np.array([-m, -m, m, m])
+        tree = shapely.STRtree(shapely.points(self._centers))
+        out[tree.query(shapely.box(*box_of.T), predicate="intersects")[0]] = True
+        return out
+
     def pieces_leaving_area(self, segments: Sequence[Segment]) -> list[int]:
         """Indices of the ``segments`` (each on its own) that ``leaves_area``: the bounding boxes
         all tested in one call, the exact test only for the few not wholly inside."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -594,9 +595,9 @@ def _check_fits(route: Route, problem: Problem) -> None:
     if outside:
         raise _DoesNotFit(f"the {outside[0]} leaves the flight area (field + margin)")
     planned = {pp.pass_.index for pp in route.plan.passes}
-    for r in route.segments:
-        if r.kind == "pass" and r.pass_index in planned:
-            continue  # the detours were checked when they were planned (headland rounds are checked here)
+    # the detours were checked when they were planned (headland rounds are checked here)
+    others = [r for r in route.segments if not (r.kind == "pass" and r.pass_index in planned)]
+    for r in itertools.compress(others, checker.may_meet_zones([r.segment for r in others]).tolist()):
         hit = checker.zone_violation([r.segment])
         if hit is not None and hit.zone_index is not None:
             raise _DoesNotFit(f"a {r.kind} enters zone {problem.zones[hit.zone_index].name!r}")

@@ -34,10 +34,11 @@ class Line:
 
     start: tuple[float, float]
     end: tuple[float, float]
+    # computed once: spray control and the pace ask for it tens of thousands of times
+    length_m: float = field(init=False, repr=False, compare=False)
 
-    @property
-    def length_m(self) -> float:
-        return math.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1])
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "length_m", math.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1]))
 
     @property
     def start_heading_rad(self) -> float:

@@ -135,7 +135,7 @@ def apply_spray_control(
     ``pass_skip_m2``: the skip of pass control on this route when the caller has it already
     (section control's skip budget is a share of it); computed only if a stretch needs it.
     """
-    pieces = [r.sprayed(False, r.pump_on) if r.kind != "pass" else r for r in route.segments]
+    pieces = [r if r.kind == "pass" or not r.spraying else r.sprayed(False, r.pump_on) for r in route.segments]
     # the passes as blocks of consecutive pieces
     blocks: list[tuple[int, int]] = []
     for i, r in enumerate(pieces):
@@ -169,7 +169,8 @@ def apply_spray_control(
     pos = 0.0
     for r in stamped:
         mid = pos + r.segment.length_m / 2
-        out.append(r.sprayed(r.kind == "pass" and _within(physical, on_from, mid), r.pump_on))
+        on = r.kind == "pass" and _within(physical, on_from, mid)
+        out.append(r if r.spraying == on else r.sprayed(on, r.pump_on))  # (an unchanged piece is itself)
         pos += r.segment.length_m
     return replace(route, segments=tuple(out))
 

@@ -47,3 +47,22 @@ def test_zone_violation_matches_a_check_of_every_zone():
         assert (got.zone_index, got.clearance_m) == want if want else got is None
         outcomes.add(got is None)
     assert outcomes == {True, False}, "paths that enter a zone and paths that clear them all"
+
+
+def test_pieces_said_to_meet_no_zone_enter_none():
+    """``may_meet_zones`` leaves out only pieces with no zone centre near them: every piece it
+    leaves out clears every zone, every piece that enters one is kept, and many are left out."""
+    rng = np.random.default_rng(7)
+    kept = left_out = 0
+    for _ in range(30):
+        segs = _path(rng) + _path(rng)
+        zones = [Zone(f"Z{i}", tuple(rng.uniform(0, 40, 2)), float(rng.uniform(0.2, 3.0))) for i in range(4)]
+        checker = ClearanceChecker(zones, box(-100, -100, 100, 100))
+        near = checker.may_meet_zones(segs)
+        for seg, may in zip(segs, near.tolist()):
+            entered = any(seg.distance_to(z.center) < z.radius_m - 1e-9 for z in zones)
+            assert may or not entered
+            kept, left_out = kept + may, left_out + (not may)
+        assert checker.may_meet_zones([]).tolist() == []
+    assert kept and left_out > 50
+    assert ClearanceChecker([], box(0, 0, 1, 1)).may_meet_zones(segs).tolist() == [False] * len(segs)
