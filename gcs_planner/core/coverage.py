@@ -38,6 +38,7 @@ __all__ = [
 ]
 
 _GROUP = 16  # polygons intersected with one local cut of a large geometry
+_AHEAD = 32  # boxes expected next, cut in one go
 _CHUNK = 16  # passes whose coverage overlays run in one shapely call
 _ON_LINE_M = 1e-9  # a straight piece this close to a pass's line runs along it
 _ARC_STEP_RAD = 0.005  # arc boundaries of swaths: within r (1 - cos 0.0025), a few micrometres
@@ -157,6 +158,9 @@ class LocalClip:
         self._shell_bounds = np.array([s.bounds for s in self._shells]).reshape(-1, 4)
         self._plain = geom if not holes and len(parts) == 1 else None
         self._last: tuple[tuple[float, float, float, float], BaseGeometry] | None = None
+        self._ahead: list[tuple[float, float, float, float]] = []  # the boxes ``box`` will be asked for
+        self._next = 0  # the next of them
+        self._ready: dict[tuple[float, float, float, float], BaseGeometry] = {}
 
     @classmethod
     def pair(cls, a: BaseGeometry, b: BaseGeometry) -> tuple[LocalClip, LocalClip]:
@@ -165,22 +169,54 @@ class LocalClip:
         ca = cls(a)
         return ca, ca if b is a else cls(b)
 
+    def expect(self, bounds: Sequence[tuple[float, float, float, float]]) -> None:
+        """The boxes ``box`` will be asked for next, in order: cut ``_AHEAD`` at a time by ``boxes``."""
+        self._ahead, self._next, self._ready = list(bounds), 0, {}
+
     def box(self, xmin: float, ymin: float, xmax: float, ymax: float) -> BaseGeometry:
         """The part of the geometry inside the box (the same box asked again: the same cut; one
         thread's cache: the threads of ``in_pairs`` cut by ``boxes``)."""
         key = (xmin, ymin, xmax, ymax)
-        if self._last is None or self._last[0] != key:
+        if self._last is not None and self._last[0] == key:
+            return self._last[1]
+        if self._next < len(self._ahead) and self._ahead[self._next] == key:
+            if key not in self._ready:
+                soon = self._ahead[self._next : self._next + _AHEAD]
+                self._ready = dict(zip(soon, self.boxes(np.array(soon)).tolist()))
+            self._next += 1
+            self._last = (key, self._ready.pop(key))
+        else:
             self._last = (key, self._box(*key))
         return self._last[1]
 
     def boxes(self, bounds: np.ndarray) -> np.ndarray:
-        """``box`` of each row of ``bounds`` (xmin, ymin, xmax, ymax), the plain geometry's cut to
-        all boxes in one shapely call."""
+        """``box`` of each row of ``bounds`` (xmin, ymin, xmax, ymax), each step for all boxes in
+        one shapely call: the shells in each box, less the holes the tree finds there."""
+        bounds = np.asarray(bounds, dtype=float).reshape(-1, 4)
+        boxes = shapely.box(*bounds.T)
         if self._plain is not None:
-            return np.asarray(shapely.intersection(self._plain, shapely.box(*np.asarray(bounds).reshape(-1, 4).T)))
+            return np.asarray(shapely.intersection(self._plain, boxes))
+        b = self._shell_bounds
+        meet = (
+            (b[None, :, 0] <= bounds[:, None, 2])
+            & (b[None, :, 2] >= bounds[:, None, 0])
+            & (b[None, :, 1] <= bounds[:, None, 3])
+            & (b[None, :, 3] >= bounds[:, None, 1])
+        )
+        box_i, shell_i = np.nonzero(meet)  # by box, then shell: the order ``_box`` unions them in
+        pieces = shapely.intersection(np.array(self._shells, dtype=object)[shell_i], boxes[box_i])
         out = np.empty(len(bounds), dtype=object)
-        for i, (a, b, c, d) in enumerate(bounds.tolist()):
-            out[i] = self._box(a, b, c, d)
+        cut = np.searchsorted(box_i, np.arange(len(bounds) + 1))
+        for i, (lo, hi) in enumerate(zip(cut[:-1].tolist(), cut[1:].tolist())):
+            out[i] = union_of(pieces[lo:hi])
+        if self._tree is not None:
+            src, hit = self._tree.query(boxes)
+            by = np.argsort(src, kind="stable")  # each box's holes in the order a query of it alone gives
+            src, hit = src[by], hit[by]
+            holes = np.empty(len(bounds), dtype=object)  # per box, its holes as one multipolygon (or None)
+            shapely.multipolygons(self._holes[hit], indices=src, out=holes)
+            has = np.flatnonzero((np.bincount(src, minlength=len(bounds)) > 0) & ~shapely.is_empty(out))
+            out[has] = shapely.difference(out[has], holes[has])
         return out
 
     def _box(self, xmin: float, ymin: float, xmax: float, ymax: float) -> BaseGeometry:

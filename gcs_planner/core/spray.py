@@ -156,6 +156,7 @@ def apply_spray_control(
 
         passes = [r.segment for r in pieces if r.kind == "pass"]
         section = _Section(field, target, spray_radius_m, control, pass_skip, passes)
+        section.expect([[r.segment for r in pieces[b0:b1]] for b0, b1 in blocks])
     for b0, b1 in blocks:
         total = float(starts[b1] - starts[b0])
         runs = [(0.0, total)] if section is None else section.runs(pieces[b0:b1], total)
@@ -344,6 +345,20 @@ class _Section:
             out[new] = footprints([segs[i] for i in new], radius_m)
         return out
 
+    def _near(self, segs: Sequence[Segment]) -> tuple[float, float, float, float]:
+        """The box of a pass's neighbourhood, where its work is done: its pieces grown by the
+        padding of ``_padded`` (intersections with the whole field's geometry are slow)."""
+        x0, y0, x1, y1 = bounds(segs)
+        pad = self.r_p + 1.0
+        return (x0 - pad, y0 - pad, x1 + pad, y1 + pad)
+
+    def expect(self, blocks: Sequence[Sequence[Segment]]) -> None:
+        """The passes to come, in order: the target and field cut to their boxes in bulk."""
+        near = [self._near(segs) for segs in blocks]
+        self.target.expect(near)
+        if self.field is not self.target:
+            self.field.expect(near)
+
     def runs(self, block: list[RouteSegment], total: float) -> list[tuple[float, float]]:
         """On-runs (block distances) of one pass; its sprayed swath is remembered for the next."""
         runs = self._useful_runs(block, total)
@@ -364,10 +379,8 @@ class _Section:
         segs = [r.segment for r in block]
         n = max(1, math.ceil(total / control.step_m))
         step = total / n
-        # work on the pass's own neighbourhood: intersections with the whole field's geometry are slow
-        x0, y0, x1, y1 = bounds(segs)
+        box = self._near(segs)
         pad = r_p + 1.0  # the padding of ``_padded``
-        box = (x0 - pad, y0 - pad, x1 + pad, y1 + pad)
         target, field = self.target.box(*box), self.field.box(*box)
         # only neighbouring passes can have sprayed under this one's boom
         # (the pieces' padded swaths each: one of them meets a swath exactly when their union does)

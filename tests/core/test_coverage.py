@@ -359,3 +359,24 @@ def test_section_control_does_not_switch_off_for_rounding_noise(name, monkeypatc
 
     assert control.mode == "section"
     assert on_runs(shaken) == on_runs(plain)
+
+
+@pytest.mark.parametrize("kind", ["plain", "holes", "shells"])
+def test_local_clips_in_bulk_are_the_clips_one_at_a_time(kind):
+    """``LocalClip.boxes`` cuts every box in one go: bit for bit what ``box`` gives each alone
+    (a field, a field with holes, two fields with holes, boxes inside, across and outside)."""
+    rng = np.random.default_rng({"plain": 1, "holes": 2, "shells": 3}[kind])
+    field = Polygon([(0, 0), (100, 0), (110, 80), (-5, 90)])
+    holes = [shapely.Point(c).buffer(r) for c, r in zip(rng.uniform(5, 95, (12, 2)), rng.uniform(0.5, 4, 12))]
+    geom = field if kind == "plain" else field.difference(shapely.union_all(holes))
+    if kind == "shells":
+        geom = geom.difference(Polygon([(40, -10), (55, -10), (60, 100), (45, 100)]))
+        assert geom.geom_type == "MultiPolygon"
+    lo = rng.uniform(-30, 110, (200, 2))
+    bounds = np.column_stack((lo, lo + rng.uniform(0, 50, (200, 2))))
+    got = LocalClip(geom).boxes(bounds)
+    want = [LocalClip(geom).box(*b) for b in bounds.tolist()]
+    assert [g.wkb for g in got] == [w.wkb for w in want]
+    assert 0 < sum(g.is_empty for g in got) < 100  # boxes outside, and most inside
+    holed = shapely.get_num_interior_rings(shapely.get_parts(got)) > 0
+    assert holed.any() == (kind != "plain")  # some boxes hold a whole hole
