@@ -55,6 +55,10 @@ _NOT_FOR_A_PLAIN_FIELD = {
     "gcs_planner.mission.sorties",
     "gcs_planner.mission.sprayer",
     "gcs_planner.formats.field_files",
+    # nor the link commands' parsers (a command line builds its own command's alone)
+    "gcs_planner.cli.link_cmds",
+    "gcs_planner.cli.resume_cmd",
+    "gcs_planner.cli.monitor",
 }
 
 

@@ -17,8 +17,6 @@ from typing import Any
 from ..core.modes import Autopilot, Method, SearchName, SprayMode, Turning
 from ..errors import EXIT_FAIL, GcsPlannerError, InputError, InputWarning
 from ..formats import EXPORTS
-from .link_cmds import add_link_commands
-from .resume_cmd import add_resume_command
 
 __all__ = ["main", "Parser"]
 
@@ -56,9 +54,38 @@ def _choices(modes: type[StrEnum]) -> tuple[str, ...]:
     return tuple(m.value for m in modes)
 
 
-def _parser() -> argparse.ArgumentParser:
+OFFLINE = ("plan", "compare", "export", "validate")  # the commands built here
+LINKED = ("upload", "download", "clear", "sim", "fly", "monitor", "resume")  # link_cmds', monitor's, resume_cmd's
+
+
+class _Unused:
+    """A command's parser that is not built: what its arguments are added to."""
+
+    def add_argument(self, *args: Any, **kwargs: Any) -> None:
+        return None
+
+    def set_defaults(self, **kwargs: Any) -> None:
+        return None
+
+
+class _Only:
+    """The subcommands, building the parser of command ``name`` alone (argparse builds every
+    command's parser up front; parsing a command line needs its own only)."""
+
+    def __init__(self, sub: Any, name: str) -> None:
+        self._sub, self._name = sub, name
+
+    def add_parser(self, name: str, **kwargs: Any) -> Any:
+        return self._sub.add_parser(name, **kwargs) if name == self._name else _Unused()
+
+
+def _parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The command line's parser. When ``argv`` starts with a command's name only that command is
+    built (and the link commands' modules load only for theirs): it parses, helps and errs alike."""
     ap = Parser(prog="gcs-plan", description="Obstacle-avoiding spray-route planner for crop-protection drones.")
-    sub = ap.add_subparsers(dest="command", required=True)
+    whole = ap.add_subparsers(dest="command", required=True)
+    first = next(iter(argv), None) if argv is not None else None
+    sub: Any = _Only(whole, first) if first in OFFLINE + LINKED else whole
     p = sub.add_parser("plan", help="plan a mission file and print a summary")
     p.add_argument("mission", help="mission file (TOML)")
     p.add_argument("--out", metavar="DIR", help="write report.json, mission.plan, mission.waypoints, plan.geojson")
@@ -99,8 +126,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     v.add_argument("--json", action="store_true", help="print the findings as JSON")
     v.set_defaults(run=_Later("validate_cmd", "cmd_validate"))
-    add_link_commands(sub)
-    add_resume_command(sub)
+    if first not in OFFLINE:
+        from .link_cmds import add_link_commands
+        from .resume_cmd import add_resume_command
+
+        add_link_commands(sub)
+        add_resume_command(sub)
     return ap
 
 
@@ -137,7 +168,7 @@ def _report_error(args: argparse.Namespace, message: str, code: int, exc: Except
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``gcs-plan`` console script; returns the exit code."""
     try:
-        args = _parser().parse_args(argv)
+        args = _parser(sys.argv[1:] if argv is None else argv).parse_args(argv)
     except SystemExit as exc:  # argparse has printed its usage line and error (or the help)
         return exc.code if isinstance(exc.code, int) else EXIT_FAIL
     # a command's modules load here, outside the warnings block (the filters numpy sets on import stay)

@@ -293,6 +293,24 @@ def test_every_help_renders(capsys):
         assert "usage: gcs-plan" in out and "option_strings" not in out and "%(" not in out, argv
 
 
+def test_a_command_parsed_alone_is_the_command_of_the_whole_parser():
+    """``gcs-plan NAME ...`` builds NAME's parser alone: every command is one of the names that
+    decide that, and its parser alone helps and parses as in the whole one."""
+    from gcs_planner.cli import LINKED, OFFLINE, _parser
+
+    def commands(argv):
+        return _parser(argv)._subparsers._group_actions[0].choices
+
+    whole = commands([])
+    assert sorted(whole) == sorted(OFFLINE + LINKED)
+    for name in whole:
+        alone = commands([name])
+        assert list(alone) == [name]
+        assert alone[name].format_help() == whole[name].format_help(), name
+    args = ["plan", PAPER, "--turning", "bulb", "--json"]
+    assert vars(_parser(args).parse_args(args)) == vars(_parser([]).parse_args(args))
+
+
 def test_writing_onto_a_directory_names_it_and_leaves_nothing(tmp_path, capsys):
     target = tmp_path / "out.plan"
     target.mkdir()
