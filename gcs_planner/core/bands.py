@@ -86,6 +86,8 @@ def _bands(runs: list[tuple[Sequence[Segment], np.ndarray, list[int]]], r: float
     xy, owner = shapely.get_coordinates(shapely.get_exterior_ring(pieces), return_index=True)
     ends = np.cumsum(np.bincount(owner, minlength=len(pieces)))
     at = 0
+    sides: list[np.ndarray] = []  # every band's ring, side by side
+    sizes: list[int] = []
     for i in many:
         segs, _, ks = runs[i]
         left, right = [], []
@@ -101,10 +103,15 @@ def _bands(runs: list[tuple[Sequence[Segment], np.ndarray, list[int]]], r: float
             left_turn = isinstance(seg, Arc) and seg.sweep_rad > 0.0
             left.append(b if left_turn else a)
             right.append(a if left_turn else b)
-        ring = np.vstack(left + [np.vstack(right)[::-1]])
-        # where pieces meet, their ends are the same point to a few ulps: one vertex, not a zigzag
-        step = np.hypot(*np.diff(ring, axis=0).T)
-        out[i] = shapely.Polygon(ring[np.concatenate(([True], step > _JOIN_M))])
+        band = left + [side[::-1] for side in reversed(right)]  # the right sides backward
+        sides += band
+        sizes.append(sum(len(side) for side in band))
+    ring = np.concatenate(sides)
+    # where pieces meet, their ends are the same point to a few ulps: one vertex, not a zigzag
+    keep = np.concatenate(([True], np.hypot(*np.diff(ring, axis=0).T) > _JOIN_M))
+    keep[np.cumsum(sizes)[:-1]] = True  # (each band's first point: no step from the band before)
+    band_of = np.repeat(np.arange(len(many)), sizes)
+    out[many] = shapely.polygons(shapely.linearrings(ring[keep], indices=band_of[keep]))
     return out
 
 

@@ -445,14 +445,16 @@ class _Section:
         out = np.zeros((4, len(idx)))
         lo, hi = at[4 * idx], at[4 * idx + 4]
         tight = np.zeros(len(idx), dtype=bool)
-        for k, j, _, _ in piece_parts(segs, lo, hi):
+        parts = piece_parts(segs, lo, hi)
+        for k, j, _, _ in parts:
             seg = segs[k]
             if isinstance(seg, Arc) and seg.radius_m < r_p:
                 tight[j] = True
         exact = np.flatnonzero(~tight)
         if len(exact):
             cuts = (None, self.target.boxes, self.field.boxes)  # the target and field: from their clips
-            out[:3, exact] = swath_step_areas(segs, lo[exact], hi[exact], geoms, r_p, cuts)
+            same = None if tight.any() else parts  # the parts of all the steps, or of fewer
+            out[:3, exact] = swath_step_areas(segs, lo[exact], hi[exact], geoms, r_p, cuts, same)
             out[3, exact] = 2 * r_p * (hi[exact] - lo[exact])
         curved = np.flatnonzero(tight)
         if len(curved):

@@ -261,6 +261,7 @@ def swath_step_areas(
     geoms: Sequence[BaseGeometry],
     r_p: float,
     box_cuts: Sequence[BoxCut | None] = (),
+    parts: list[Part] | None = None,
 ) -> np.ndarray:
     """(len(geoms), len(lo)) areas of each of ``geoms`` under the swath (2 r_p, square to the
     track) of the path ``segs`` between the distances lo_j and hi_j (sorted, disjoint).
@@ -269,9 +270,10 @@ def swath_step_areas(
     (one detour) share one cut of each geometry to a box round their outer circles: by
     ``box_cuts[g]`` where given (the same geometry cut to each box of an (n, 4) array of bounds,
     e.g. ``coverage.LocalClip.boxes``, quicker than an overlay of the whole), else by overlay.
+    ``parts``: ``piece_parts(segs, lo, hi)`` when the caller has it already.
     """
     out = np.zeros((len(geoms), len(lo)))
-    parts = piece_parts(segs, lo, hi)
+    parts = piece_parts(segs, lo, hi) if parts is None else parts
     lines = [p for p in parts if not isinstance(segs[p[0]], Arc)]
     detours: list[list[Part]] = []
     for p in parts:
