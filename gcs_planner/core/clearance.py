@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, Polygon, box
+from shapely.geometry import LineString, Polygon
 from shapely.prepared import prep
 
 from .obstacles import Zone
@@ -124,7 +124,7 @@ class ClearanceChecker:
         """True when any part of ``segments`` is outside the flight area."""
         if not segments:
             return False
-        if self._area.contains(box(*bounds(segments))):
+        if self._area.contains(shapely.box(*bounds(segments))):  # (shapely's own, not the class's: quicker)
             return False  # the whole bounding box is inside: no need to look closer
         line = LineString(sample_path(segments, _CONTAIN_TOL_M))
         return not self._area.contains(line)
