@@ -83,9 +83,13 @@ def _parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     """The command line's parser. When ``argv`` starts with a command's name only that command is
     built (and the link commands' modules load only for theirs): it parses, helps and errs alike."""
     ap = Parser(prog="gcs-plan", description="Obstacle-avoiding spray-route planner for crop-protection drones.")
-    whole = ap.add_subparsers(dest="command", required=True)
     first = next(iter(argv), None) if argv is not None else None
-    sub: Any = _Only(whole, first) if first in OFFLINE + LINKED else whole
+    alone = first in OFFLINE + LINKED
+    # built alone, its usage line (an unrecognised argument prints it) still names every command
+    whole = ap.add_subparsers(
+        dest="command", required=True, metavar="{" + ",".join(OFFLINE + LINKED) + "}" if alone else None
+    )
+    sub: Any = _Only(whole, first) if alone else whole
     p = sub.add_parser("plan", help="plan a mission file and print a summary")
     p.add_argument("mission", help="mission file (TOML)")
     p.add_argument("--out", metavar="DIR", help="write report.json, mission.plan, mission.waypoints, plan.geojson")

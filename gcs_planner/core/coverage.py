@@ -177,9 +177,11 @@ class LocalClip:
         """The part of the geometry inside the box (the same box asked again: the same cut; one
         thread's cache: the threads of ``in_pairs`` cut by ``boxes``)."""
         key = (xmin, ymin, xmax, ymax)
+        expected = self._next < len(self._ahead) and self._ahead[self._next] == key
         if self._last is not None and self._last[0] == key:
+            self._next += expected  # (the same box expected twice in a row)
             return self._last[1]
-        if self._next < len(self._ahead) and self._ahead[self._next] == key:
+        if expected:
             if key not in self._ready:
                 soon = self._ahead[self._next : self._next + _AHEAD]
                 self._ready = dict(zip(soon, self.boxes(np.array(soon)).tolist()))

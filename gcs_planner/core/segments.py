@@ -34,7 +34,8 @@ class Line:
 
     start: tuple[float, float]
     end: tuple[float, float]
-    # computed once: spray control and the pace ask for it tens of thousands of times
+    # computed once: spray control and the pace ask for it tens of thousands of times (a field,
+    # so ``dataclasses.fields`` and ``asdict`` list it too; not compared, not an argument)
     length_m: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

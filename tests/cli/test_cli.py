@@ -311,6 +311,28 @@ def test_a_command_parsed_alone_is_the_command_of_the_whole_parser():
     assert vars(_parser(args).parse_args(args)) == vars(_parser([]).parse_args(args))
 
 
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["plan", PAPER, "--bogus"],
+        ["plan", PAPER, "extra"],
+        ["compare", PAPER, "--x"],
+        ["upload", "x.plan", "--port", "udp:1", "--bogus"],
+    ],
+)
+def test_a_command_parsed_alone_errs_as_in_the_whole_parser(argv, capsys):
+    """An unrecognised argument is the top-level parser's error: its usage line names every
+    command, built alone or not."""
+    from gcs_planner.cli import _parser
+
+    errors = []
+    for parser in (_parser(argv), _parser([])):
+        with pytest.raises(SystemExit):
+            parser.parse_args(argv)
+        errors.append(capsys.readouterr().err)
+    assert errors[0] == errors[1] and "{plan,compare,export,validate,upload" in errors[0]
+
+
 def test_writing_onto_a_directory_names_it_and_leaves_nothing(tmp_path, capsys):
     target = tmp_path / "out.plan"
     target.mkdir()

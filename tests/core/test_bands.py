@@ -89,3 +89,15 @@ def test_pieces_at_an_angle_are_not_one_band():
     got, disjoint = swath_unions([group], [footprints(group, R_P)], R_P)
     _same(got[0], shapely.union_all(footprints(group, R_P)))
     assert not disjoint[0]  # the corner's footprints overlap
+
+
+def test_bands_side_by_side_keep_their_first_points():
+    """Two passes side by side, flown the same way from the same line: the first band's last
+    point is the second's first. Each band keeps all its corners (the rings are built together)."""
+    groups = [[Line((x, 0.0), (x, 10.0)), Line((x, 10.0), (x, 20.0))] for x in (0.0, 2 * R_P)]
+    polys = [footprints(g, R_P) for g in groups]
+    got, disjoint = swath_unions(groups, polys, R_P)
+    for g, p in zip(got, polys):
+        _same(g, shapely.union_all(p))
+        assert g.area == pytest.approx(2 * R_P * 20.0)
+    assert disjoint.tolist() == [True, True]

@@ -380,3 +380,19 @@ def test_local_clips_in_bulk_are_the_clips_one_at_a_time(kind):
     assert 0 < sum(g.is_empty for g in got) < 100  # boxes outside, and most inside
     holed = shapely.get_num_interior_rings(shapely.get_parts(got)) > 0
     assert holed.any() == (kind != "plain")  # some boxes hold a whole hole
+
+
+def test_clips_expected_ahead_are_the_clips_asked_for():
+    """``LocalClip.expect`` cuts the boxes to come in bulk: each box asked for gets its own clip,
+    in order, with a box asked twice in a row and one never expected."""
+    geom = Polygon([(0, 0), (100, 0), (100, 80), (0, 80)]).difference(shapely.Point(50, 40).buffer(5))
+    rng = np.random.default_rng(4)
+    lo = rng.uniform(-10, 90, (80, 2))
+    boxes = [tuple(b) for b in np.column_stack((lo, lo + rng.uniform(1, 30, (80, 2)))).tolist()]
+    boxes[10] = boxes[9]
+    clip = LocalClip(geom)
+    clip.expect(boxes)
+    asked = boxes[:40] + [(1.0, 1.0, 2.0, 2.0)] + boxes[40:]
+    got = [clip.box(*b) for b in asked]
+    assert [g.wkb for g in got] == [LocalClip(geom).box(*b).wkb for b in asked]
+    assert clip._next == len(boxes)  # every expected box came from the cuts ahead

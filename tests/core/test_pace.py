@@ -121,13 +121,6 @@ def test_legs_paced_together_are_each_paced_alone():
     assert (together < speeds).sum() >= 35  # short legs, where the bisection runs
 
 
-class _NeverEqual:
-    """numpy, except that no two arrays are equal: ``pump_commands`` runs every round."""
-
-    def __getattr__(self, name: str) -> object:
-        return (lambda *_: False) if name == "array_equal" else getattr(np, name)
-
-
 @pytest.mark.parametrize("name", ["paper_sec4", "pond", "hedgerow", "ditch"])
 def test_pump_commands_stop_at_a_placement_tried_before(name, monkeypatch):
     """The rounds that place the pump commands end when a placement comes back (the ones after
@@ -151,7 +144,7 @@ def test_pump_commands_stop_at_a_placement_tried_before(name, monkeypatch):
 
     monkeypatch.setattr(pace, "route_pace", counted)
     stopped, stopped_calls = switched(), len(calls)
-    monkeypatch.setattr(pace, "np", _NeverEqual())
+    monkeypatch.setattr(pace.np, "array_equal", lambda *_: False)  # no placement comes back: every round
     every, every_calls = switched(), len(calls)
     assert stopped == every
     assert every_calls == 5 and stopped_calls < every_calls

@@ -201,3 +201,21 @@ def test_the_routers_remembered_legs_are_the_legs_a_fresh_router_finds(name):
         assert repr(got) == repr(_Router(problem, rz)._leg(a, b, clear=clear)), (a, b, clear)
         got.clear()  # a caller's copy: the remembered leg stays whole
     assert len(remembering._legs) == len(asks)
+
+
+def test_the_last_check_finds_a_turn_that_enters_a_zone():
+    """The route's last zone check looks at every piece a zone is near (``may_meet_zones``):
+    a zone put on a turn is found, and one beside no piece leaves the route as it is."""
+    from gcs_planner.core.obstacles import Zone
+    from gcs_planner.core.route import _check_fits, _DoesNotFit
+    from gcs_planner.core.segments import points_along
+
+    route, spec = _route("paper_sec4", "paper")
+    problem = spec.problem()
+    turn = next(r.segment for r in route.segments if r.kind == "turn")
+    middle = points_along([turn], np.array([turn.length_m / 2]))[0]
+    on_turn = Zone("on the turn", (float(middle[0]), float(middle[1])), 0.3)
+    far = Zone("far", (-500.0, -500.0), 0.3)
+    _check_fits(route, replace(problem, zones=problem.zones + (far,)))
+    with pytest.raises(_DoesNotFit, match="a turn enters zone 'on the turn'"):
+        _check_fits(route, replace(problem, zones=problem.zones + (on_turn,)))
