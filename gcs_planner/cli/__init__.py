@@ -89,7 +89,7 @@ def _parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     whole = ap.add_subparsers(
         dest="command", required=True, metavar="{" + ",".join(OFFLINE + LINKED) + "}" if alone else None
     )
-    sub: Any = _Only(whole, first) if alone else whole
+    sub: Any = _Only(whole, first) if alone and first is not None else whole
     p = sub.add_parser("plan", help="plan a mission file and print a summary")
     p.add_argument("mission", help="mission file (TOML)")
     p.add_argument("--out", metavar="DIR", help="write report.json, mission.plan, mission.waypoints, plan.geojson")
