@@ -84,12 +84,12 @@ def _parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     built (and the link commands' modules load only for theirs): it parses, helps and errs alike."""
     ap = Parser(prog="gcs-plan", description="Obstacle-avoiding spray-route planner for crop-protection drones.")
     first = next(iter(argv), None) if argv is not None else None
-    alone = first in OFFLINE + LINKED
+    only = first if first in OFFLINE + LINKED else None  # the command built alone, if any
     # built alone, its usage line (an unrecognised argument prints it) still names every command
     whole = ap.add_subparsers(
-        dest="command", required=True, metavar="{" + ",".join(OFFLINE + LINKED) + "}" if alone else None
+        dest="command", required=True, metavar="{" + ",".join(OFFLINE + LINKED) + "}" if only else None
     )
-    sub: Any = _Only(whole, first) if alone and first is not None else whole
+    sub: Any = _Only(whole, only) if only else whole
     p = sub.add_parser("plan", help="plan a mission file and print a summary")
     p.add_argument("mission", help="mission file (TOML)")
     p.add_argument("--out", metavar="DIR", help="write report.json, mission.plan, mission.waypoints, plan.geojson")
@@ -130,7 +130,7 @@ def _parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     )
     v.add_argument("--json", action="store_true", help="print the findings as JSON")
     v.set_defaults(run=_Later("validate_cmd", "cmd_validate"))
-    if first not in OFFLINE:
+    if only not in OFFLINE:
         from .link_cmds import add_link_commands
         from .resume_cmd import add_resume_command
 

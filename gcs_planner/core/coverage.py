@@ -188,7 +188,7 @@ class LocalClip:
             self._next += 1
             self._last = (key, self._ready.pop(key))
         else:
-            self._last = (key, self._box(*key))
+            self._last = (key, self.boxes(np.array([key]))[0])
         return self._last[1]
 
     def boxes(self, bounds: np.ndarray) -> np.ndarray:
@@ -205,7 +205,7 @@ class LocalClip:
             & (b[None, :, 1] <= bounds[:, None, 3])
             & (b[None, :, 3] >= bounds[:, None, 1])
         )
-        box_i, shell_i = np.nonzero(meet)  # by box, then shell: the order ``_box`` unions them in
+        box_i, shell_i = np.nonzero(meet)  # by box, then shell (in the order of the shells)
         pieces = shapely.intersection(np.array(self._shells, dtype=object)[shell_i], boxes[box_i])
         out = np.empty(len(bounds), dtype=object)
         cut = np.searchsorted(box_i, np.arange(len(bounds) + 1))
@@ -215,26 +215,13 @@ class LocalClip:
             src, hit = self._tree.query(boxes)
             by = np.argsort(src, kind="stable")  # each box's holes in the order a query of it alone gives
             src, hit = src[by], hit[by]
-            holes = np.empty(len(bounds), dtype=object)  # per box, its holes as one multipolygon (or None)
+            # per box, its holes as one multipolygon (or None): the holes of valid polygons never
+            # overlap, so no union is needed
+            holes = np.empty(len(bounds), dtype=object)
             shapely.multipolygons(self._holes[hit], indices=src, out=holes)
             has = np.flatnonzero((np.bincount(src, minlength=len(bounds)) > 0) & ~shapely.is_empty(out))
             out[has] = shapely.difference(out[has], holes[has])
         return out
-
-    def _box(self, xmin: float, ymin: float, xmax: float, ymax: float) -> BaseGeometry:
-        box = shapely.box(xmin, ymin, xmax, ymax)
-        if self._plain is not None:
-            return shapely.intersection(self._plain, box)
-        b = self._shell_bounds
-        near = (b[:, 0] <= xmax) & (b[:, 2] >= xmin) & (b[:, 1] <= ymax) & (b[:, 3] >= ymin)
-        pieces = [shapely.intersection(self._shells[i], box) for i in np.flatnonzero(near)]
-        kept = union_of(pieces)
-        if self._tree is not None and not kept.is_empty:
-            hit = self._tree.query(box)
-            if len(hit):
-                # the holes of valid polygons never overlap: one multipolygon, no union needed
-                kept = shapely.difference(kept, shapely.multipolygons(self._holes[hit]))
-        return kept
 
 
 def footprint(seg: Segment, spray_radius_m: float) -> Polygon:
