@@ -284,6 +284,10 @@ class Tracker:
             if self._started is None and (plan is None or ev.seq > plan.first):
                 self._started = now_s
         elif isinstance(ev, ItemReached):
+            # reached: the vehicle is at least there (its MISSION_CURRENT may come later, or be lost);
+            # before any MISSION_CURRENT the mission's size and sortie are unknown: no item yet
+            if self._item is not None:
+                self._item = max(self._item, ev.seq)
             plan = self._plan()
             if plan is not None and ev.seq >= plan.last:
                 self._done = True

@@ -113,6 +113,20 @@ def test_tracker_on_a_fake_stream():
     assert tr.state(30.0).done and tr.state(30.0).sprayed_pct == pytest.approx(100.0)
 
 
+def test_the_last_item_reached_is_the_item_even_when_its_mission_current_is_lost():
+    """MISSION_ITEM_REACHED of the last item ends the mission at that item, whatever MISSION_CURRENT
+    said last (over UDP it may come late or not at all); an earlier reached item never moves it back."""
+    tr = Tracker(job())
+    tr.feed(ItemReached(2), 0.0)
+    assert tr.state(0.0).item is None  # nothing known of the mission yet
+    tr.feed(Current(5, 7), 0.0)
+    tr.feed(ItemReached(3), 0.5)
+    assert tr.state(0.5).item == 5 and not tr.state(0.5).done
+    tr.feed(ItemReached(7), 1.0)
+    s = tr.state(1.0)
+    assert s.done and (s.item, s.items) == (7, 7) and s.sprayed_pct == pytest.approx(100.0)
+
+
 def test_a_split_job_knows_the_sortie_by_its_item_count_and_adds_earlier_sorties():
     j = job(2)  # sortie 1 sprays 100 m, sortie 2 200 m; both have 8 items: the count cannot tell them apart
     tr = Tracker(j)
