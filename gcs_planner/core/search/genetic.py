@@ -18,9 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...errors import PlanningError
 from .base import ClusterChoices, Evaluate, SearchResult
 
 __all__ = ["GeneticSearch"]
+
+_MAX_BITS = 62  # a cluster's bit pattern, offset by the clusters before it, is an int64 key
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,30 +84,50 @@ class GeneticSearch:
 
 
 class _Coding:
-    """Genes <-> cluster options: lookup tables indexed by each cluster's bit pattern."""
+    """Genes <-> cluster options. Each cluster's bit pattern, offset by the cluster's ``base``, is
+    a key; the feasible options' keys are kept sorted with their figures (a tree row of 60 trees
+    has 2^60 patterns and a few dozen feasible ones)."""
 
     def __init__(self, clusters: Sequence[ClusterChoices]) -> None:
         sizes = np.array([c.size for c in clusters], dtype=np.int64)
+        if len(sizes) and (sizes.max() > _MAX_BITS or float(np.sum(2.0**sizes)) >= 2.0**_MAX_BITS):
+            raise PlanningError(
+                f"the genetic search codes each obstacle of a cluster as one bit, at most {_MAX_BITS} "
+                f"in all; this field has a cluster of {int(sizes.max())}: expected search exact or auto",
+                key="[planner] search",
+            )
         self.genes = int(sizes.sum())
         self.starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
         self.sizes = sizes
         self.base = np.concatenate([[0], np.cumsum(2**sizes)[:-1]]).astype(np.int64)
-        total = int((2**sizes).sum())
-        self.extra = np.zeros(total)
-        self.area = np.zeros(total)
-        self.option_of = np.full(total, -1, dtype=np.int64)
+        keys: list[int] = []
+        figures: list[tuple[float, float, int]] = []
         self.feasible_codes: list[np.ndarray] = []
         for c, cluster in enumerate(clusters):
             codes = []
             for k, o in enumerate(cluster.options):
                 cd = sum(1 << j for j, side in enumerate(o.sides) if side == -1)
-                idx = self.base[c] + cd
-                self.extra[idx], self.area[idx], self.option_of[idx] = o.extra_length_m, o.area_m2, k
+                keys.append(int(self.base[c]) + cd)
+                figures.append((o.extra_length_m, o.area_m2, k))
                 codes.append(cd)
             self.feasible_codes.append(np.array(codes, dtype=np.int64))
+        order = np.argsort(np.array(keys, dtype=np.int64), kind="stable")
+        self.keys = np.array(keys, dtype=np.int64)[order]
+        extra, area, option = (np.array(col)[order] for col in zip(*figures)) if figures else ([], [], [])
+        # a last row for the keys no option has: what an empty table entry held
+        self.extra = np.append(np.asarray(extra, dtype=float), 0.0)
+        self.area = np.append(np.asarray(area, dtype=float), 0.0)
+        self.option_of = np.append(np.asarray(option, dtype=np.int64), -1)
         self.weight = np.zeros(self.genes, dtype=np.int64)
         for s, k in zip(self.starts, sizes):
             self.weight[s : s + k] = 2 ** np.arange(k)
+
+    def _rows(self, keys: np.ndarray) -> np.ndarray:
+        """The row of each key among the options' (of two options with one key, the later one, as
+        a table filled in order keeps it; the last row where no option has the key)."""
+        at = np.searchsorted(self.keys, keys, side="right") - 1
+        found = (at >= 0) & (self.keys[np.maximum(at, 0)] == keys) if len(self.keys) else np.zeros(keys.shape, bool)
+        return np.where(found, at, len(self.keys))
 
     def codes(self, pop: np.ndarray) -> np.ndarray:
         return np.add.reduceat(pop.astype(np.int64) * self.weight, self.starts, axis=1)
@@ -121,7 +144,7 @@ class _Coding:
         return pop
 
     def repair(self, pop: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        bad = self.option_of[self.base + self.codes(pop)] < 0
+        bad = self.option_of[self._rows(self.base + self.codes(pop))] < 0
         for c in np.flatnonzero(bad.any(axis=0)):
             rows = np.flatnonzero(bad[:, c])
             feas = self.feasible_codes[c]
@@ -129,9 +152,9 @@ class _Coding:
         return pop
 
     def evaluate(self, pop: np.ndarray, evaluate: Evaluate) -> np.ndarray:
-        idx = self.base + self.codes(pop)
+        idx = self._rows(self.base + self.codes(pop))
         return np.asarray(evaluate(self.extra[idx].sum(axis=1), self.area[idx].sum(axis=1)), dtype=float)
 
     def choice(self, individual: np.ndarray) -> tuple[int, ...]:
-        idx = self.base + self.codes(individual[None, :])[0]
+        idx = self._rows(self.base + self.codes(individual[None, :])[0])
         return tuple(int(k) for k in self.option_of[idx])

@@ -108,3 +108,21 @@ def test_both_searches_give_the_paper_plan(paper_spec):
         assert p.path_length_m == pytest.approx(152.79, abs=0.01)
         assert p.overlap_skip_area_m2 == pytest.approx(17.02, abs=0.01)
         assert p.search == search.name
+
+
+def test_ga_searches_a_cluster_too_large_for_a_table_of_its_patterns():
+    """A tree row is one cluster of many obstacles with a few feasible side choices: the GA keys
+    its patterns (2^60 here) without a table of them all, and finds the best of its few options;
+    past 62 obstacles in all it refuses with a planning error naming the search."""
+    rng = np.random.default_rng(3)
+    size = 60
+    combos = {tuple(int(s) for s in rng.choice((1, -1), size)) for _ in range(40)}
+    options = tuple(Option(c, float(rng.uniform(0, 5)), float(rng.uniform(0, 30))) for c in sorted(combos))
+    clusters = [ClusterChoices(size, options), ClusterChoices(1, (Option((1,), 1.0, 2.0), Option((-1,), 0.5, 3.0)))]
+    evaluate = lambda dl, ds: 0.5 * np.arctan(150 + dl) + 0.5 * np.arctan(ds / 10)  # noqa: E731
+    best = min(_total(clusters, evaluate, c) for c in itertools.product(range(len(options)), range(2)))
+    got = GeneticSearch(generations=60)(clusters, evaluate)
+    assert got.objective == pytest.approx(best, abs=1e-12)
+    too_many = [ClusterChoices(63, (Option((1,) * 63, 0.0, 0.0),))]
+    with pytest.raises(PlanningError, match="genetic search"):
+        GeneticSearch()(too_many, evaluate)
