@@ -34,6 +34,9 @@ __all__ = [
     "target_area",
     "measure_coverage",
     "skip_area",
+    "turned_meet",
+    "pass_frame",
+    "turned_bounds",
     "union_of",
 ]
 
@@ -42,6 +45,7 @@ _AHEAD = 32  # boxes expected next, cut in one go
 _CHUNK = 16  # passes whose coverage overlays run in one shapely call
 _ON_LINE_M = 1e-9  # a straight piece this close to a pass's line runs along it
 _ARC_STEP_RAD = 0.005  # arc boundaries of swaths: within r (1 - cos 0.0025), a few micrometres
+_TOUCH_M = 1e-6  # boxes turned into the passes' frame this close may still touch (rounding of the turn)
 
 R = TypeVar("R")  # what a caller makes of each chunk of passes
 
@@ -307,6 +311,8 @@ class _NewCover:
             spray_radius_m,
         )
         self.tree = shapely.STRtree(self.mines) if len(self.mines) else None
+        frame = pass_frame(self.segments)
+        self.turned = None if frame is None or not len(self.mines) else turned_bounds(self.mines, frame)
         self.target = LocalClip(target)
 
     def each(self) -> Iterator[_Step]:
@@ -334,6 +340,8 @@ class _NewCover:
         if self.tree is not None:
             src, hit = self.tree.query(here)
             keep = hit < src + lo
+            if self.turned is not None:  # boxes in the passes' own frame: a tilted pass's box meets many
+                keep &= turned_meet(self.turned[hit], self.turned[src + lo])
             src, hit = src[keep], hit[keep]
             by = np.lexsort((hit, src))
             src, hit = src[by], hit[by]
@@ -347,6 +355,45 @@ class _NewCover:
             priors = np.array([prior[j] for j in met], dtype=object)
             again[met] = shapely.area(shapely.intersection(mine_t[met], priors))
         return [(self.order[lo + j], here[j], t_here[j], mine_t[j], prior[j], float(again[j])) for j in range(hi - lo)]
+
+
+def turned_meet(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Whether the ``turned_bounds`` rows of ``a`` and ``b`` meet, to within the turn's rounding
+    (geometries that touch exactly may seem a rounding error apart once turned)."""
+    m = _TOUCH_M
+    out: np.ndarray = (
+        (a[:, 0] <= b[:, 2] + m) & (b[:, 0] <= a[:, 2] + m) & (a[:, 1] <= b[:, 3] + m) & (b[:, 1] <= a[:, 3] + m)
+    )
+    return out
+
+
+def pass_frame(segments: Sequence[Segment]) -> tuple[float, float] | None:
+    """The unit vector of the longest straight piece of ``segments`` (the passes' direction), or
+    None where that is the map's own axis (boxes in it are the plain ones) or there is none."""
+    lines = [seg for seg in segments if isinstance(seg, Line)]
+    if not lines:
+        return None
+    longest = max(lines, key=lambda seg: seg.length_m)
+    (x0, y0), (x1, y1) = longest.start, longest.end
+    ux, uy = (x1 - x0) / longest.length_m, (y1 - y0) / longest.length_m
+    return None if min(abs(ux), abs(uy)) < 1e-9 else (ux, uy)
+
+
+def turned_bounds(geoms: np.ndarray, frame: tuple[float, float]) -> np.ndarray:
+    """Each geometry's box in the frame ``frame`` (along, across): geometries whose turned boxes
+    are apart by more than rounding cannot meet, a test that leaves the exact one fewer pairs of
+    tilted parallel passes (whose plain boxes overlap a dozen neighbours') to check."""
+    ux, uy = frame
+    xy, owner = shapely.get_coordinates(geoms, return_index=True)
+    out = np.empty((len(geoms), 4))
+    out[:, :2], out[:, 2:] = np.inf, -np.inf  # an empty geometry meets nothing
+    if len(xy):
+        along, across = xy @ np.array([ux, uy]), xy @ np.array([-uy, ux])
+        has = np.flatnonzero(np.bincount(owner, minlength=len(geoms)))
+        first = np.searchsorted(owner, has)
+        out[has, 0], out[has, 1] = np.minimum.reduceat(along, first), np.minimum.reduceat(across, first)
+        out[has, 2], out[has, 3] = np.maximum.reduceat(along, first), np.maximum.reduceat(across, first)
+    return out
 
 
 def skip_area(target: BaseGeometry, pieces: Sequence[tuple[int, Segment]], spray_radius_m: float) -> float:

@@ -31,7 +31,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from .bands import swath_unions
-from .coverage import LocalClip, areas_within, footprints, skip_area
+from .coverage import LocalClip, areas_within, footprints, pass_frame, skip_area, turned_bounds, turned_meet
 from .modes import SprayMode
 from .pace import PaceLimits, pump_commands
 from .route import Route, RouteSegment
@@ -326,6 +326,8 @@ class _Section:
         self._budget: float | None = None  # skip we may add, m^2
         self.done: list[BaseGeometry] = []  # the swaths sprayed so far, pass by pass
         self._done_bounds = np.empty((max(len(segments), 1), 4))  # theirs, a row per pass
+        self._frame = pass_frame(segments)  # and in the passes' frame, where they are tilted
+        self._done_turned = np.empty_like(self._done_bounds)
 
     @property
     def budget(self) -> float:
@@ -369,7 +371,10 @@ class _Section:
             shapely.prepare(done)  # later passes test their reach against it: an index, built once
             if len(self.done) == len(self._done_bounds):
                 self._done_bounds = np.vstack((self._done_bounds, np.empty_like(self._done_bounds)))
+                self._done_turned = np.vstack((self._done_turned, np.empty_like(self._done_turned)))
             self._done_bounds[len(self.done)] = done.bounds
+            if self._frame is not None:
+                self._done_turned[len(self.done)] = turned_bounds(np.array([done]), self._frame)[0]
             self.done.append(done)
         return runs
 
@@ -389,12 +394,13 @@ class _Section:
         if arcs:  # the arcs' swaths held in polygons of a few vertices: a few more may meet
             reach[arcs] = self._hulls[[self._hull_at[id(segs[i])] for i in arcs]]
         b = self._done_bounds[: len(self.done)]
-        near = [
-            self.done[i]
-            for i in np.flatnonzero(
-                (b[:, 0] <= box[2]) & (b[:, 2] >= box[0]) & (b[:, 1] <= box[3]) & (b[:, 3] >= box[1])
+        close = (b[:, 0] <= box[2]) & (b[:, 2] >= box[0]) & (b[:, 1] <= box[3]) & (b[:, 3] >= box[1])
+        if self._frame is not None and close.any():  # tilted passes: their boxes in the passes' frame
+            t = turned_bounds(reach, self._frame)
+            close &= turned_meet(
+                self._done_turned[: len(self.done)], np.hstack((t[:, :2].min(axis=0), t[:, 2:].max(axis=0)))[None]
             )
-        ]
+        near = [self.done[i] for i in np.flatnonzero(close)]
         earlier = []
         if near:  # the exact test for all of them in one call
             meets = shapely.intersects(np.array(near, dtype=object)[:, None], reach[None, :]).any(axis=1)

@@ -396,3 +396,61 @@ def test_clips_expected_ahead_are_the_clips_asked_for():
     got = [clip.box(*b) for b in asked]
     assert [g.wkb for g in got] == [LocalClip(geom).box(*b).wkb for b in asked]
     assert clip._next == len(boxes)  # every expected box came from the cuts ahead
+
+
+@pytest.mark.parametrize("case", ["twenty_ha", 3, 4])
+def test_passes_ruled_out_by_their_turned_boxes_change_no_figure(case, monkeypatch):
+    """Tilted passes: earlier swaths whose boxes in the passes' frame lie apart are not tested
+    exactly, in section control and in coverage. The route and every figure are the same as
+    with the plain boxes alone, and the turned boxes do rule pairs out."""
+    import warnings
+
+    from gcs_planner.core import coverage
+    from gcs_planner.spec import parse_mission
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the tight turns at speed: what the vehicle does is not tested here
+        spec = (
+            load_mission(MISSIONS / f"{case}.toml")
+            if isinstance(case, str)
+            else parse_mission(_tree_square(case), f"square{case}", MISSIONS)
+        )
+
+    def run():
+        stages = Stages(spec)
+        route, cov = stages.sprayed(stages.route(), "section")
+        pieces = [(r.pass_index or 0, r.segment) for r in route.segments if r.spraying]
+        return route.segments, cov, coverage._NewCover(stages.target, pieces, stages.problem.spray_radius_m)
+
+    segments, cov, cover = run()
+    assert cover.turned is not None
+    n = len(cover.mines)
+    src, hit = cover.tree.query(cover.mines)
+    earlier = hit < src
+    apart = earlier & ~coverage.turned_meet(cover.turned[hit], cover.turned[src])
+    assert apart.any()  # pairs the plain boxes keep
+    assert not shapely.intersects(cover.mines[hit[apart]], cover.mines[src[apart]]).any()
+    monkeypatch.setattr(coverage, "pass_frame", lambda segs: None)
+    monkeypatch.setattr(spray, "pass_frame", lambda segs: None)
+    plain_segments, plain_cov, plain_cover = run()
+    assert plain_cover.turned is None and n == len(plain_cover.mines)
+    assert segments == plain_segments
+    assert cov == plain_cov
+
+
+def test_swaths_side_by_side_meet_in_their_turned_boxes():
+    """Neighbouring swaths of tilted passes share an edge exactly: their turned boxes meet; a
+    millimetre apart they do not."""
+    from gcs_planner.core.coverage import pass_frame, turned_bounds, turned_meet
+
+    h = math.radians(37.0)
+    u, n = np.array([math.cos(h), math.sin(h)]), np.array([-math.sin(h), math.cos(h)])
+    lines = [Line(tuple(k * 4.0 * n), tuple(k * 4.0 * n + 300.0 * u)) for k in range(3)]
+    frame = pass_frame(lines)
+    assert frame == pytest.approx(tuple(u))
+    apart = Line(tuple(8.001 * n + 10.0 * u), tuple(8.001 * n + 200.0 * u))  # its swath 1 mm off the second
+    boxes = turned_bounds(footprints([*lines, apart], 2.0), frame)
+    assert turned_meet(boxes[[0, 1]], boxes[[1, 2]]).all()
+    assert shapely.intersects(footprints(lines[:2], 2.0), footprints(lines[1:], 2.0)).all()
+    assert not turned_meet(boxes[[1]], boxes[[3]]).any()
+    assert pass_frame([Line((0.0, 0.0), (0.0, 50.0))]) is None  # the map's own frame: plain boxes
