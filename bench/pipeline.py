@@ -49,6 +49,7 @@ import pyproj  # noqa: F401  (the mission build's lazy import: loaded before the
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from gcs_planner.core.coverage import SharedFootprints  # noqa: E402
 from gcs_planner.core.spray import apply_spray_control  # noqa: E402
 from gcs_planner.mission.validate import validate_bundle  # noqa: E402
 from gcs_planner.pipeline import Stages, checks_for, coverage_of  # noqa: E402
@@ -131,8 +132,11 @@ def run_case(name: str) -> dict[str, Any]:
     route = timed("route", stages.route)
     p = stages.problem
     control = spec.spray_control()
-    sprayed = timed("spray", apply_spray_control, route, p.field, stages.target, p.spray_radius_m, control)
-    cov = timed("coverage", coverage_of, spec, sprayed, stages.target, p)
+    shared = SharedFootprints()  # the arc swaths spray control builds, shared with coverage as in ``plan``
+    sprayed = timed(
+        "spray", apply_spray_control, route, p.field, stages.target, p.spray_radius_m, control, None, shared
+    )
+    cov = timed("coverage", lambda: coverage_of(spec, sprayed, stages.target, p, shared=shared))
     built = timed("mission", stages.mission, sprayed)
     findings = timed("validate", validate_bundle, built[0], checks_for(spec)) if built else []
     if spec.split_into_sorties:  # the split, and each sortie built and validated

@@ -11,7 +11,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from .core.areas import AreaSummary, area_summary
-from .core.coverage import Coverage, measure_coverage, target_area
+from .core.coverage import Coverage, SharedFootprints, measure_coverage, target_area
 from .core.modes import SprayMode
 from .core.planner import Problem
 from .core.route import Route, plan_route
@@ -61,8 +61,10 @@ def coverage_of(
     problem: Problem | None = None,
     *,
     strips: bool = True,
+    shared: SharedFootprints | None = None,
 ) -> Coverage:
-    """The swath coverage of ``route``'s spraying pieces over the field less zones and holes."""
+    """The swath coverage of ``route``'s spraying pieces over the field less zones and holes
+    (``shared``: arc footprints spray control built)."""
     problem = problem or spec.problem()
     if target is None:
         target = target_area(problem.field, problem.zones, spec.hole_polygons())
@@ -70,7 +72,7 @@ def coverage_of(
     nominal = None
     if strips:
         nominal = {pp.pass_.index: Line(pp.pass_.start, pp.pass_.end) for pp in route.plan.passes}
-    return measure_coverage(problem.field, target, pieces, problem.spray_radius_m, nominal)
+    return measure_coverage(problem.field, target, pieces, problem.spray_radius_m, nominal, shared)
 
 
 @dataclass(frozen=True, slots=True)
@@ -182,8 +184,9 @@ class Stages:
             by_pass = self._sprayed[SprayMode.PASS].peek(planned) if control.mode == "section" else None
             pass_skip = None if by_pass is None else by_pass[1].skip_area_m2  # section's budget is a share of it
             p = self.problem
-            out = apply_spray_control(planned, p.field, self.target, p.spray_radius_m, control, pass_skip)
-            return out, coverage_of(self.spec, out, self.target, p)
+            shared = SharedFootprints()  # the arc swaths spray control builds, for the coverage of its route
+            out = apply_spray_control(planned, p.field, self.target, p.spray_radius_m, control, pass_skip, shared)
+            return out, coverage_of(self.spec, out, self.target, p, shared=shared)
 
         return self._sprayed[control.mode].get(route, switched)
 

@@ -29,6 +29,8 @@ __all__ = [
     "Coverage",
     "footprint",
     "footprints",
+    "SharedFootprints",
+    "own_copy",
     "areas_within",
     "LocalClip",
     "target_area",
@@ -87,8 +89,44 @@ class Coverage:
         return self._geometry()[1]
 
 
-def footprints(segments: Sequence[Segment], spray_radius_m: float) -> np.ndarray:
-    """``footprint`` of each of ``segments``, as an array; the lines' rectangles built in bulk."""
+class SharedFootprints:
+    """Arc footprints built once and shared by the stages that build them again: section control
+    (what each pass sprays), pass control's skip (section control's budget) and coverage.
+
+    An arc's annular sector has thousands of vertices, built in bulk (``footprints``); a line's
+    rectangle costs less than looking it up. Keyed by the arc's value and the radius: equal arcs
+    have the same footprint, to the bit. The polygons are shared: whoever prepares one (an index
+    GEOS builds lazily, not safe across threads) prepares a copy of its own (``own_copy``).
+    """
+
+    def __init__(self) -> None:
+        self._arcs: dict[tuple[Arc, float], BaseGeometry] = {}
+
+    def arcs(self, arcs: Sequence[Arc], spray_radius_m: float) -> list[BaseGeometry]:
+        """The footprint of each of ``arcs`` (of at least the radius), those not built before built now."""
+        keys = [(a, spray_radius_m) for a in arcs]
+        new = [k for k in dict.fromkeys(keys) if k not in self._arcs]
+        if new:
+            self._arcs.update(zip(new, _annular_sectors([a for a, _ in new], spray_radius_m).tolist()))
+        return [self._arcs[k] for k in keys]
+
+    def keep_only(self, segments: Sequence[Segment]) -> None:
+        """Forget every footprint but those of ``segments`` (the ones still to be asked for)."""
+        wanted = set(segments)
+        self._arcs = {k: v for k, v in self._arcs.items() if k[0] in wanted}
+
+
+def own_copy(geom: BaseGeometry) -> BaseGeometry:
+    """An equal geometry that is no other's (WKB keeps every coordinate to the bit)."""
+    out: BaseGeometry = shapely.from_wkb(shapely.to_wkb(geom))
+    return out
+
+
+def footprints(
+    segments: Sequence[Segment], spray_radius_m: float, shared: SharedFootprints | None = None
+) -> np.ndarray:
+    """``footprint`` of each of ``segments``, as an array; the lines' rectangles built in bulk,
+    the arcs' too, or taken from ``shared``."""
     out = np.empty(len(segments), dtype=object)
     lines = [i for i, seg in enumerate(segments) if isinstance(seg, Line)]
     if lines:
@@ -106,10 +144,22 @@ def footprints(segments: Sequence[Segment], spray_radius_m: float) -> np.ndarray
         out[lines] = shapely.polygons(ring)
     wide = [i for i, seg in enumerate(segments) if isinstance(seg, Arc) and seg.radius_m >= spray_radius_m]
     if wide:
-        out[wide] = _annular_sectors([segments[i] for i in wide], spray_radius_m)  # type: ignore[misc]
+        arcs = [segments[i] for i in wide]
+        out[wide] = (
+            _annular_sectors(arcs, spray_radius_m)  # type: ignore[arg-type]
+            if shared is None
+            else _objects(shared.arcs(arcs, spray_radius_m))  # type: ignore[arg-type]
+        )
     for i, seg in enumerate(segments):
         if isinstance(seg, Arc) and seg.radius_m < spray_radius_m:
             out[i] = footprint(seg, spray_radius_m)
+    return out
+
+
+def _objects(items: Sequence[BaseGeometry]) -> np.ndarray:
+    """``items`` as a one-dimensional array of objects."""
+    out = np.empty(len(items), dtype=object)
+    out[:] = items
     return out
 
 
@@ -297,10 +347,16 @@ class _NewCover:
     STRtree finds them), so no step works on the whole field's union at once.
     """
 
-    def __init__(self, target: BaseGeometry, pieces: Sequence[tuple[int, Segment]], spray_radius_m: float) -> None:
+    def __init__(
+        self,
+        target: BaseGeometry,
+        pieces: Sequence[tuple[int, Segment]],
+        spray_radius_m: float,
+        shared: SharedFootprints | None = None,
+    ) -> None:
         kept = [(k, seg) for k, seg in pieces if seg.length_m > 1e-9]
         self.segments = [seg for _, seg in kept]
-        self.polys = footprints(self.segments, spray_radius_m)
+        self.polys = footprints(self.segments, spray_radius_m, shared)
         self.by_pass: dict[int, list[int]] = {}
         for i, (k, _) in enumerate(kept):
             self.by_pass.setdefault(k, []).append(i)
@@ -396,10 +452,15 @@ def turned_bounds(geoms: np.ndarray, frame: tuple[float, float]) -> np.ndarray:
     return out
 
 
-def skip_area(target: BaseGeometry, pieces: Sequence[tuple[int, Segment]], spray_radius_m: float) -> float:
+def skip_area(
+    target: BaseGeometry,
+    pieces: Sequence[tuple[int, Segment]],
+    spray_radius_m: float,
+    shared: SharedFootprints | None = None,
+) -> float:
     """The ``skip_area_m2`` of ``measure_coverage`` alone (the same sums, nothing else)."""
     covered = 0.0
-    for _, _, _, mine_t, _, again in _NewCover(target, pieces, spray_radius_m).each():
+    for _, _, _, mine_t, _, again in _NewCover(target, pieces, spray_radius_m, shared).each():
         covered += mine_t.area - again
     return max(0.0, float(target.area) - covered)
 
@@ -410,16 +471,17 @@ def measure_coverage(
     pieces: Sequence[tuple[int, Segment]],
     spray_radius_m: float,
     strips: dict[int, Line] | None = None,
+    shared: SharedFootprints | None = None,
 ) -> Coverage:
     """Coverage of the spraying ``pieces`` ((pass index, segment), in flight order).
 
     ``strips``: each pass's pre-planned line (its nominal strip is the line buffered by r_p), to
-    tell per pass what it left unsprayed.
+    tell per pass what it left unsprayed. ``shared``: arc footprints other stages built.
 
     Every figure is an exact area of swath polygons, summed pass by pass in flight order (see
     ``_NewCover``).
     """
-    cover = _NewCover(target, pieces, spray_radius_m)
+    cover = _NewCover(target, pieces, spray_radius_m, shared)
     polys, by_pass, mines = cover.polys, cover.by_pass, cover.mines
     disjoint = dict(zip(cover.order, cover.disjoint.tolist()))
     local_target = cover.target

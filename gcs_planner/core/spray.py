@@ -31,7 +31,17 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from .bands import swath_unions
-from .coverage import LocalClip, areas_within, footprints, pass_frame, skip_area, turned_bounds, turned_meet
+from .coverage import (
+    LocalClip,
+    SharedFootprints,
+    areas_within,
+    footprints,
+    own_copy,
+    pass_frame,
+    skip_area,
+    turned_bounds,
+    turned_meet,
+)
 from .modes import SprayMode
 from .pace import PaceLimits, pump_commands
 from .route import Route, RouteSegment
@@ -129,12 +139,15 @@ def apply_spray_control(
     spray_radius_m: float,
     control: SprayControl,
     pass_skip_m2: float | None = None,
+    shared: SharedFootprints | None = None,
 ) -> Route:
     """``route`` with its pieces cut where the spray switches, ``spraying`` and ``pump_on`` set.
 
     ``pass_skip_m2``: the skip of pass control on this route when the caller has it already
     (section control's skip budget is a share of it); computed only if a stretch needs it.
+    ``shared``: arc footprints shared with the coverage that follows (built here if not given).
     """
+    shared = SharedFootprints() if shared is None else shared
     pieces = [r if r.kind == "pass" or not r.spraying else r.sprayed(False, r.pump_on) for r in route.segments]
     # the passes as blocks of consecutive pieces
     blocks: list[tuple[int, int]] = []
@@ -152,10 +165,10 @@ def apply_spray_control(
             if pass_skip_m2 is not None:
                 return pass_skip_m2
             spraying = [(r.pass_index or 0, r.segment) for r in pieces if r.kind == "pass"]
-            return skip_area(target, spraying, spray_radius_m)
+            return skip_area(target, spraying, spray_radius_m, shared)
 
         passes = [r.segment for r in pieces if r.kind == "pass"]
-        section = _Section(field, target, spray_radius_m, control, pass_skip, passes)
+        section = _Section(field, target, spray_radius_m, control, pass_skip, passes, shared)
         section.expect([[r.segment for r in pieces[b0:b1]] for b0, b1 in blocks])
     for b0, b1 in blocks:
         total = float(starts[b1] - starts[b0])
@@ -173,6 +186,7 @@ def apply_spray_control(
         on = r.kind == "pass" and _within(physical, on_from, mid)
         out.append(r if r.spraying == on else r.sprayed(on, r.pump_on))  # (an unchanged piece is itself)
         pos += r.segment.length_m
+    shared.keep_only([r.segment for r in out if r.spraying])  # what coverage asks for next
     return replace(route, segments=tuple(out))
 
 
@@ -309,8 +323,10 @@ class _Section:
         control: SprayControl,
         pass_skip: Callable[[], float],
         segments: Sequence[Segment] = (),
+        shared: SharedFootprints | None = None,
     ) -> None:
         self.field, self.target = LocalClip.pair(field, target)
+        self._shared = shared
         self.r_p, self.control = r_p, control
         # every straight pass piece's padded and thin swath, built in bulk up front (the same
         # polygons; the arcs' sectors, thousands of vertices each, are built pass by pass)
@@ -344,7 +360,7 @@ class _Section:
         out[have] = built[at[have]]
         new = [int(i) for i in np.flatnonzero(~have) if arcs or isinstance(segs[i], Line)]
         if new:
-            out[new] = footprints([segs[i] for i in new], radius_m)
+            out[new] = footprints([segs[i] for i in new], radius_m, self._shared)
         return out
 
     def _near(self, segs: Sequence[Segment]) -> tuple[float, float, float, float]:
@@ -368,6 +384,8 @@ class _Section:
         if on_pieces:
             swaths = self._swaths(on_pieces, self._full, self.r_p)
             done = swath_unions([on_pieces], [swaths], self.r_p)[0][0]
+            if any(done is swath for swath in swaths):  # a footprint shared with other stages
+                done = own_copy(done)
             shapely.prepare(done)  # later passes test their reach against it: an index, built once
             if len(self.done) == len(self._done_bounds):
                 self._done_bounds = np.vstack((self._done_bounds, np.empty_like(self._done_bounds)))

@@ -454,3 +454,55 @@ def test_swaths_side_by_side_meet_in_their_turned_boxes():
     assert shapely.intersects(footprints(lines[:2], 2.0), footprints(lines[1:], 2.0)).all()
     assert not turned_meet(boxes[[1]], boxes[[3]]).any()
     assert pass_frame([Line((0.0, 0.0), (0.0, 50.0))]) is None  # the map's own frame: plain boxes
+
+
+def _random_arcs(seed: int, n: int) -> list[Arc]:
+    rng = np.random.default_rng(seed)
+    return [
+        Arc(
+            (float(rng.uniform(-50, 50)), float(rng.uniform(-50, 50))),
+            float(rng.uniform(2.0, 30.0)),
+            float(rng.uniform(-math.pi, math.pi)),
+            float(rng.choice([-1, 1]) * rng.uniform(0.05, 2 * math.pi)),
+        )
+        for _ in range(n)
+    ]
+
+
+def test_shared_arc_footprints_are_the_footprints_built_once(monkeypatch):
+    """Shared footprints are bit for bit those built without sharing; each arc's is built once,
+    whoever asks, and ``keep_only`` forgets the others."""
+    from gcs_planner.core import coverage
+
+    arcs = _random_arcs(5, 40)
+    segs = [*arcs[:25], Line((0.0, 0.0), (10.0, 3.0)), *arcs[25:]]
+    plain = footprints(segs, 2.0)
+    built: list[int] = []
+    real = coverage._annular_sectors
+    monkeypatch.setattr(coverage, "_annular_sectors", lambda a, r: (built.append(len(a)), real(a, r))[1])
+    shared = coverage.SharedFootprints()
+    first = footprints(segs[:30], 2.0, shared)
+    again = footprints(segs[10:], 2.0, shared)
+    assert built == [29, 11]  # 29 arcs, then the 11 not asked for before
+    for got, want in zip([*first, *again[20:]], plain):
+        np.testing.assert_array_equal(shapely.get_coordinates(got), shapely.get_coordinates(want))
+    assert all(a is b for a, b in zip(first[10:25], again[:15]))  # the same polygons
+    shared.keep_only(arcs[:3])
+    footprints(arcs[:5], 2.0, shared)
+    assert built[-1] == 2
+
+
+def test_section_control_prepares_no_shared_footprint():
+    """A pass sprayed as one arc: what section control remembers of it (and prepares, an index
+    GEOS builds lazily, unsafe across threads) is a copy, not the footprint coverage shares."""
+    from gcs_planner.core import coverage
+    from gcs_planner.core.route import RouteSegment
+
+    arc = Arc((0.0, 0.0), 10.0, 0.0, 2.0)
+    field = Polygon([(-20, -20), (20, -20), (20, 20), (-20, 20)])
+    shared = coverage.SharedFootprints()
+    section = spray._Section(field, field, 2.0, spray.SprayControl(mode="section"), lambda: 0.0, [arc], shared)
+    section.runs([RouteSegment(arc, 3.0, True, "pass", None, 0)], arc.length_m)
+    (mine,) = shared.arcs([arc], 2.0)
+    assert shapely.is_prepared(section.done[-1]) and not shapely.is_prepared(mine)
+    assert shapely.equals_exact(section.done[-1], mine, 0.0)
