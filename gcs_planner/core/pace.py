@@ -189,9 +189,22 @@ class Profiles:
         return s, v, np.where(braking, -a, np.where(cruising, 0.0, a))
 
 
-def profiles(length_m: np.ndarray, speed_m_s: np.ndarray, limits: PaceLimits, ramp_s: float | None = None) -> Profiles:
+Peaks = dict[tuple[float, float], float]  # (leg length, speed) -> the peak a short leg reaches
+
+
+def profiles(
+    length_m: np.ndarray,
+    speed_m_s: np.ndarray,
+    limits: PaceLimits,
+    ramp_s: float | None = None,
+    known: Peaks | None = None,
+) -> Profiles:
     """Each leg's S-curve: the commanded speed where the leg is long enough to reach it, else the
-    highest speed it can still brake from within the leg (``ramp_s``: default the limits' own)."""
+    highest speed it can still brake from within the leg (``ramp_s``: default the limits' own).
+
+    ``known``: the peaks of short legs found before with the same limits and ramp, filled with
+    the new ones (each pair's bisection is its own: the same peak, to the bit, in any company).
+    """
     length = np.maximum(np.asarray(length_m, dtype=float), 1e-9)
     speed = np.asarray(speed_m_s, dtype=float)
     acc, jerk = limits.accel_m_s2, limits.jerk_m_s3
@@ -201,12 +214,19 @@ def profiles(length_m: np.ndarray, speed_m_s: np.ndarray, limits: PaceLimits, ra
     if len(short):
         # each distinct (length, speed) bisected once: the legs of every arc of a radius are alike
         first, back = _distinct(length[short], speed[short])
-        lo, hi, want = np.zeros(len(first)), speed[short][first], length[short][first]
-        for _ in range(40):
+        want, top = length[short][first], speed[short][first]
+        keys = list(zip(want.tolist(), top.tolist()))
+        found = np.array([known.get(k, math.nan) for k in keys]) if known else np.full(len(keys), math.nan)
+        todo = np.flatnonzero(np.isnan(found))
+        lo, hi = np.zeros(len(todo)), top[todo]
+        for _ in range(40 if len(todo) else 0):
             mid = 0.5 * (lo + hi)
-            ok = 2.0 * accel_phase(mid, acc, jerk, ramp).distance_m <= want
+            ok = 2.0 * accel_phase(mid, acc, jerk, ramp).distance_m <= want[todo]
             lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
-        peak[short] = np.maximum(lo, 1e-6)[back]
+        found[todo] = np.maximum(lo, 1e-6)
+        if known is not None:
+            known.update(zip([keys[i] for i in todo.tolist()], found[todo].tolist()))
+        peak[short] = found[back]
     return Profiles(length, speed, accel_phase(peak, acc, jerk, ramp))
 
 
@@ -265,7 +285,12 @@ class Pace:
 
 
 def pace(
-    points: np.ndarray, speed_m_s: np.ndarray, chained: np.ndarray, limits: PaceLimits, vertical_s: float = 0.0
+    points: np.ndarray,
+    speed_m_s: np.ndarray,
+    chained: np.ndarray,
+    limits: PaceLimits,
+    vertical_s: float = 0.0,
+    known: Peaks | None = None,
 ) -> Pace:
     """The pace of legs from ``points[0]`` through ``points[1:]``.
 
@@ -274,6 +299,7 @@ def pace(
     waypoint next), so the corner may blend, and leg k + 1 is planned then, at the speed in force
     for leg k. A leg under a micrometre takes no time and breaks the chain on both sides, as in
     ArduCopter (no leg to fly: the next one is planned from rest once it is reached).
+    ``known``: short legs' peaks found before (``profiles``).
     """
     pts = np.asarray(points, dtype=float)
     d = np.diff(pts, axis=0)
@@ -281,7 +307,7 @@ def pace(
     n = len(length)
     real = length > 1e-6
     chained = np.asarray(chained, dtype=bool) & real[:-1] & real[1:]
-    prof = profiles(length, planned_speeds(speed_m_s, chained), limits)
+    prof = profiles(length, planned_speeds(speed_m_s, chained), limits, known=known)
     end = np.where(real, prof.end_s, 0.0)
     unit = d / np.maximum(length, 1e-12)[:, None]
     blend = np.zeros(max(n - 1, 0))  # how long before leg k's end leg k + 1 starts (0: from rest)
@@ -422,12 +448,13 @@ def planned_speeds(commanded_m_s: np.ndarray, chained: np.ndarray) -> np.ndarray
     return out
 
 
-def route_pace(segments: list[RouteSegment], limits: PaceLimits) -> tuple[Pace, np.ndarray]:
+def route_pace(segments: list[RouteSegment], limits: PaceLimits, known: Peaks | None = None) -> tuple[Pace, np.ndarray]:
     """The pace of a route's pieces as the converter's mission flies them (take-off and landing
-    included in ``flight_time_s``), and the index of the piece each leg ends in."""
+    included in ``flight_time_s``), and the index of the piece each leg ends in (``known``:
+    short legs' peaks found before, ``profiles``)."""
     pts, cmd, owner = route_legs(segments, limits)
     chained = np.ones(max(len(cmd) - 1, 0), dtype=bool)
-    return pace(pts, cmd, chained, limits, limits.vertical_s), owner
+    return pace(pts, cmd, chained, limits, limits.vertical_s, known), owner
 
 
 def flown_time_s(segments: Sequence[RouteSegment], limits: PaceLimits) -> float:
@@ -466,7 +493,8 @@ def pump_commands(
     low = np.concatenate(([0.0], want[:-1]))  # a command never goes before the switch before it
     extra = [d for d, _ in switches]
     starts = np.concatenate(([0.0], np.cumsum([r.segment.length_m for r in pieces])))
-    p, owner = route_pace(pieces, limits)
+    known: Peaks = {}  # every round's legs are mostly the legs of the round before
+    p, owner = route_pace(pieces, limits, known)
     legs, route = _route_at_legs(p, owner, starts)
     grid = _times(p)
     t_want = np.interp(np.interp(want, route, legs), p.distance_at(grid), grid)
@@ -490,7 +518,7 @@ def pump_commands(
         commands = [(float(d), on) for d, (_, on) in zip(at, switches)]
         cut = stamp_pump(pieces, commands, extra)
         cut_starts = np.concatenate(([0.0], np.cumsum([r.segment.length_m for r in cut])))
-        p, owner = route_pace(cut, limits)
+        p, owner = route_pace(cut, limits, known)
         legs, route = _route_at_legs(p, owner, cut_starts)
         # the waypoint at each command: the last leg of the piece ending there
         ends = cut_starts[owner + 1]

@@ -121,6 +121,27 @@ def test_legs_paced_together_are_each_paced_alone():
     assert (together < speeds).sum() >= 35  # short legs, where the bisection runs
 
 
+def test_peaks_found_before_are_the_peaks_bisected_now(monkeypatch):
+    """Short legs' peaks kept across calls (pump commands pace the route again every round) are
+    the ones a bisection gives, to the bit; a call whose short legs are all known bisects none."""
+    from gcs_planner.core import pace
+
+    rng = np.random.default_rng(8)
+    limits = PaceLimits(4.0)
+    lengths, speeds = rng.uniform(0.05, 30.0, 60), rng.uniform(0.5, 8.0, 60)
+    known: dict[tuple[float, float], float] = {}
+    first = profiles(lengths[:40], speeds[:40], limits, known=known).phase.peak
+    short = int((first < speeds[:40]).sum())
+    assert short >= 20 and len(known) == short
+    both = profiles(lengths, speeds, limits, known=known).phase.peak
+    assert np.array_equal(both, profiles(lengths, speeds, limits).phase.peak)
+    calls = []
+    real = pace.accel_phase
+    monkeypatch.setattr(pace, "accel_phase", lambda *a: (calls.append(1), real(*a))[1])
+    assert np.array_equal(profiles(lengths[::-1], speeds[::-1], limits, known=known).phase.peak, both[::-1])
+    assert len(calls) == 2  # the test for short legs and the profiles: no bisection
+
+
 @pytest.mark.parametrize("name", ["paper_sec4", "pond", "hedgerow", "ditch"])
 def test_pump_commands_stop_at_a_placement_tried_before(name, monkeypatch):
     """The rounds that place the pump commands end when a placement comes back (the ones after
