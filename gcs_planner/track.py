@@ -14,7 +14,7 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from .core.coverage import footprint, footprints, target_area
+from .core.coverage import footprint, footprints, target_area, union_of
 from .core.obstacles import Zone
 from .core.segments import Line
 from .core.sorties import SortieJob
@@ -106,7 +106,8 @@ def boom_swath(xy: np.ndarray, spraying: np.ndarray, spray_radius_m: float) -> B
     bad = ~shapely.is_valid(quads)
     if bad.any():  # the boom's inner end went backwards (a turn tighter than r_p): the swept triangles
         quads[bad] = shapely.make_valid(quads[bad])
-    return shapely.union_all(quads[shapely.area(quads) > 0])
+    kept = quads[shapely.area(quads) > 0]
+    return union_of(kept) if len(kept) else Polygon()
 
 
 def sortie_runs(track: Track) -> list[slice]:
@@ -165,7 +166,7 @@ def flown_cover(track: Track, spec: Any) -> FlownCover:
     for run in sortie_runs(track) or [slice(0, len(xy))]:
         swath = boom_swath(xy[run], track.spraying[run], problem.spray_radius_m)
         flights.append(shapely.intersection(swath, target) if not swath.is_empty else Polygon())
-    union = shapely.union_all(flights) if flights else Polygon()
+    union = union_of(flights) if flights else Polygon()
     covered = float(union.area)
     return FlownCover(float(target.area), covered, tuple(flights), float(sum(f.area for f in flights)) - covered)
 
@@ -213,7 +214,7 @@ def planned_swaths(job: SortieJob, spray_radius_m: float) -> list[BaseGeometry]:
     out = []
     for s in job.sorties:
         pieces = [r.segment for r in s.route.segments if r.spraying and r.segment.length_m > 1e-9]
-        out.append(shapely.union_all(footprints(pieces, spray_radius_m)) if pieces else Polygon())
+        out.append(union_of(footprints(pieces, spray_radius_m)) if pieces else Polygon())
     return out
 
 
@@ -227,7 +228,7 @@ def seam_cover(
     """At each seam (``job_seams``), the pass's strip within ``reach_m`` of the breakpoint on the
     target: the area none of ``swaths`` (one per flight, in order) covers, and the area both the
     flight ending there and the next one cover."""
-    everything = shapely.union_all(list(swaths)) if len(swaths) else Polygon()
+    everything = union_of(list(swaths)) if len(swaths) else Polygon()
     out = []
     for k, (x, y), (ux, uy) in seams:
         line = Line((x - reach_m * ux, y - reach_m * uy), (x + reach_m * ux, y + reach_m * uy))

@@ -11,7 +11,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from .cells import END_SLACK_M, along_sweep
-from .coverage import Coverage, footprints
+from .coverage import Coverage, footprints, union_of
 from .obstacles import Zone, zone_shape
 from .passes import pass_axes
 from .segments import Segment
@@ -119,7 +119,7 @@ def area_summary(
             tree = shapely.STRtree(polys)
             hit = tree.query(region, predicate="intersects")
             if len(hit):
-                near_skip = float(shapely.difference(region, shapely.union_all(polys[hit])).area)
+                near_skip = float(shapely.difference(region, union_of(polys[hit])).area)
     return AreaSummary(
         field_m2=field_m2,
         obstacles_m2=_union_area(raw, field),
@@ -146,5 +146,5 @@ def _union_area(polys: np.ndarray, field: Polygon) -> float:
     touching, alone = np.flatnonzero(meets), np.flatnonzero(~meets)
     total = float(shapely.area(shapely.intersection(polys[alone], field)).sum())
     if len(touching):
-        total += float(shapely.union_all(polys[touching]).intersection(field).area)
+        total += float(union_of(polys[touching]).intersection(field).area)
     return total

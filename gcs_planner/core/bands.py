@@ -26,6 +26,9 @@ __all__ = ["swath_unions", "union_of"]
 _JOIN_M = 1e-7  # pieces continue one another: the next starts this close to where one ends
 _JOIN_RAD = 1e-7  # and heading this close to its end heading
 _AREA_REL = 1e-9  # a band whose area is the footprints' within this share has no overlap
+_SNAP_M = 1e-9  # the grid a union is taken again on where GEOS's own lost a part
+_CHECK_M = 1.0  # a union is checked to reach the parts' edges at points this far apart
+_REACH_M = 1e-7  # and to within this (a correct union's edges are the parts' to a few ulps)
 
 
 def swath_unions(
@@ -116,8 +119,35 @@ def _bands(runs: list[tuple[Sequence[Segment], np.ndarray, list[int]]], r: float
 
 
 def union_of(polys: Sequence[BaseGeometry] | np.ndarray) -> BaseGeometry:
-    """The union of ``polys``; one polygon is its own (GEOS would rebuild it)."""
-    return polys[0] if len(polys) == 1 else shapely.union_all(polys)
+    """The union of ``polys``; one polygon is its own (GEOS would rebuild it).
+
+    GEOS (3.13 and 3.14 alike) can drop polygons, or parts of them, from the union of swaths that
+    touch end to end (libgeos/geos#1344): 18 of 14,031 random paths of tests/core/test_bands.py's
+    kind lost up to a quarter of their area. So the union must reach every vertex of ``polys``,
+    a point every metre along their edges and a point inside each; where it does not, it is
+    taken again on a nanometre grid, whose snap rounding is robust. (A loss wholly inside a part,
+    away from those points, would pass; GEOS's losses seen here all reach a part's edge.)
+    """
+    if len(polys) == 1:
+        return polys[0]
+    out: BaseGeometry = shapely.union_all(polys)
+    return out if _reaches_each(out, polys) else shapely.union_all(polys, grid_size=_SNAP_M)
+
+
+def _reaches_each(union: BaseGeometry, polys: Sequence[BaseGeometry] | np.ndarray) -> bool:
+    """Whether ``union`` reaches, to within rounding, the vertices of ``polys`` (those with an
+    area), points ``_CHECK_M`` apart along their edges and a point inside each."""
+    parts = np.asarray(polys, dtype=object)
+    parts = parts[shapely.area(parts) > 0.0]
+    if not len(parts):
+        return True
+    edges = shapely.get_coordinates(shapely.segmentize(parts, _CHECK_M))
+    points = np.concatenate((shapely.points(edges), shapely.point_on_surface(parts)))
+    shapely.prepare(union)  # an index for the many points, dropped after: others may share the union
+    try:
+        return bool(shapely.dwithin(union, points, _REACH_M).all())
+    finally:
+        shapely.destroy_prepared(union)
 
 
 def _join(parts: list[BaseGeometry]) -> tuple[BaseGeometry, bool]:
@@ -128,4 +158,4 @@ def _join(parts: list[BaseGeometry]) -> tuple[BaseGeometry, bool]:
     arr = np.array(parts, dtype=object)
     meet = shapely.intersects(arr[:, None], arr[None, :])
     apart = not np.triu(meet, 1).any() and all(p.geom_type == "Polygon" for p in parts)
-    return (shapely.MultiPolygon(parts), True) if apart else (shapely.union_all(arr), False)
+    return (shapely.MultiPolygon(parts), True) if apart else (union_of(arr), False)

@@ -532,7 +532,7 @@ def measure_coverage(
     passes = [PassCoverage(k, sprayed, ov, out, skips.get(k, 0.0)) for k, sprayed, ov, out in per_pass]
 
     def pictures() -> tuple[BaseGeometry, BaseGeometry]:
-        union = shapely.union_all(mines) if len(mines) else Polygon()
+        union = union_of(mines) if len(mines) else Polygon()
         return target.difference(union), _multi_covered(list(mines)).intersection(target)
 
     return Coverage(
@@ -632,4 +632,4 @@ def _multi_covered(polys: list[BaseGeometry]) -> BaseGeometry:
                 inter = p.intersection(polys[j])
                 if not inter.is_empty:
                     parts.append(inter)
-    return shapely.union_all(parts) if parts else Polygon()
+    return union_of(parts) if parts else Polygon()

@@ -101,3 +101,42 @@ def test_bands_side_by_side_keep_their_first_points():
         _same(g, shapely.union_all(p))
         assert g.area == pytest.approx(2 * R_P * 20.0)
     assert disjoint.tolist() == [True, True]
+
+
+def _paths_of(seed: int) -> list:
+    rng = np.random.default_rng(seed)
+    kinds = [((R_P, 3.3, 8.0, 25.0), 0.2), ((R_P, 3.3, 8.0, 25.0), 0.2), ((R_P, 6.0), 0.95), ((1.0, R_P, 6.0), 0.3)]
+    return [_path(rng, int(rng.integers(1, 9)), *kinds[k % 4]) for k in range(40)]
+
+
+def test_union_of_a_paths_swaths_keeps_every_part():
+    """GEOS's union of swaths touching end to end can lose whole pieces (libgeos/geos#1344; these
+    seeds held such paths with GEOS 3.13 and 3.14): ``union_of`` always has the area of the
+    union on a nanometre grid, and where GEOS's own union is right it is that union itself."""
+    for seed in (9, 30, 38, 43, 49, 51):
+        for path in _paths_of(seed):
+            polys = footprints(path, R_P)
+            if len(polys) < 2:
+                continue
+            got, plain = bands.union_of(polys), shapely.union_all(polys)
+            snapped = shapely.union_all(polys, grid_size=1e-9).area
+            assert got.area == pytest.approx(snapped, rel=1e-9)
+            assert float(shapely.area(shapely.difference(polys, got)).sum()) < 1e-6
+            if abs(plain.area - snapped) <= 1e-9 * snapped:
+                assert shapely.to_wkb(got) == shapely.to_wkb(plain)
+
+
+def test_union_of_takes_the_union_again_where_a_part_is_lost(monkeypatch):
+    """A union that misses a piece of one part across its width (as GEOS's does above) is taken
+    again on the grid."""
+    path = [Line((0.0, 0.0), (10.0, 0.0)), Line((10.0, 0.0), (25.0, 0.0)), Line((25.0, 0.0), (31.0, 0.0))]
+    polys = footprints(path, R_P)
+    real = shapely.union_all
+
+    def losing(geoms, grid_size=None, **kw):
+        whole = real(geoms, grid_size=grid_size, **kw)
+        return whole if grid_size else whole.difference(shapely.box(12.0, -3.0, 14.5, 3.0))  # across the second
+
+    monkeypatch.setattr(bands.shapely, "union_all", losing)
+    got = bands.union_of(polys)
+    assert got.area == pytest.approx(31.0 * 2 * R_P, rel=1e-9)
