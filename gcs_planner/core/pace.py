@@ -361,16 +361,17 @@ def _may_turn(prof: Profiles, unit: np.ndarray, k: np.ndarray, u: np.ndarray, li
     return ok
 
 
-def straight_through_next(pieces: Sequence[RouteSegment]) -> np.ndarray:
+def straight_through_next(pieces: Sequence[RouteSegment], pump: Sequence[bool] | None = None) -> np.ndarray:
     """For each piece, whether the next one goes on along its line at the same speed with the same
     pump command (the last: no), for all pieces at once: their joint needs no waypoint (one would
-    make the vehicle brake towards it: every leg is rest to rest)."""
+    make the vehicle brake towards it: every leg is rest to rest). ``pump``: the pieces' pump
+    commands where they are not the pieces' own."""
     n = len(pieces)
     out = np.zeros(n, dtype=bool)
     if n < 2:
         return out
     line = np.array([not isinstance(r.segment, Arc) for r in pieces])
-    pump = np.array([r.pump for r in pieces])
+    pump_on = np.array([r.pump for r in pieces] if pump is None else pump)
     speed = np.array([r.speed_m_s for r in pieces])
     # only a line and the line after it can go straight through: an arc's ends are not asked for
     ends = np.array([(*r.segment.start, *r.segment.end) if ok else _NO_ENDS for r, ok in zip(pieces, line.tolist())])
@@ -384,7 +385,7 @@ def straight_through_next(pieces: Sequence[RouteSegment]) -> np.ndarray:
     out[:-1] = (
         line[:-1]
         & line[1:]
-        & (pump[:-1] == pump[1:])
+        & (pump_on[:-1] == pump_on[1:])
         & same_speed
         & (norm > 0)
         & on_line
@@ -393,14 +394,16 @@ def straight_through_next(pieces: Sequence[RouteSegment]) -> np.ndarray:
     return out
 
 
-def route_legs(segments: list[RouteSegment], limits: PaceLimits) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def route_legs(
+    segments: list[RouteSegment], limits: PaceLimits, pump: Sequence[bool] | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The waypoints the converter makes of ``segments`` (a line: its end unless the next piece goes
     straight through; an arc: the corners of the circumscribed polygon and its end, as
     ``mission.densify`` without the zone touch points), each leg's commanded speed, and the index
     of the segment each leg ends in."""
     tol, spacing = limits.chord_tol_m, limits.min_spacing_m
     real = [(i, r) for i, r in enumerate(segments) if r.segment.length_m > 1e-9]
-    through = straight_through_next([r for _, r in real])
+    through = straight_through_next([r for _, r in real], None if pump is None else [pump[i] for i, _ in real])
     kept = [ir for ir, skip in zip(real, through.tolist()) if not skip]
     if not kept:
         return np.array([segments[0].segment.start]) if segments else np.empty((0, 2)), np.empty(0), np.empty(0, int)
@@ -448,11 +451,14 @@ def planned_speeds(commanded_m_s: np.ndarray, chained: np.ndarray) -> np.ndarray
     return out
 
 
-def route_pace(segments: list[RouteSegment], limits: PaceLimits, known: Peaks | None = None) -> tuple[Pace, np.ndarray]:
+def route_pace(
+    segments: list[RouteSegment], limits: PaceLimits, known: Peaks | None = None, pump: Sequence[bool] | None = None
+) -> tuple[Pace, np.ndarray]:
     """The pace of a route's pieces as the converter's mission flies them (take-off and landing
     included in ``flight_time_s``), and the index of the piece each leg ends in (``known``:
-    short legs' peaks found before, ``profiles``)."""
-    pts, cmd, owner = route_legs(segments, limits)
+    short legs' peaks found before, ``profiles``; ``pump``: the pieces' pump commands where they
+    are not their own)."""
+    pts, cmd, owner = route_legs(segments, limits, pump)
     chained = np.ones(max(len(cmd) - 1, 0), dtype=bool)
     return pace(pts, cmd, chained, limits, limits.vertical_s, known), owner
 
@@ -484,7 +490,7 @@ def pump_commands(
     and each moved by what its spray still misses, ``rounds`` times; each keeps the placement
     whose spray missed least.
     """
-    from .spray import stamp_pump  # spray control places its commands here
+    from .spray import pump_states  # spray control places its commands here
 
     switches = sorted([(a, True) for a, _ in runs] + [(b, False) for _, b in runs])
     if latency_s <= 0.0 or not switches:
@@ -516,9 +522,9 @@ def pump_commands(
             break  # a placement tried before: the rounds from here repeat what they gave then
         tried.append(at)
         commands = [(float(d), on) for d, (_, on) in zip(at, switches)]
-        cut = stamp_pump(pieces, commands, extra)
+        cut, states = pump_states(pieces, commands, extra)
         cut_starts = np.concatenate(([0.0], np.cumsum([r.segment.length_m for r in cut])))
-        p, owner = route_pace(cut, limits, known)
+        p, owner = route_pace(cut, limits, known, states)
         legs, route = _route_at_legs(p, owner, cut_starts)
         # the waypoint at each command: the last leg of the piece ending there
         ends = cut_starts[owner + 1]

@@ -195,6 +195,15 @@ def stamp_pump(
 ) -> list[RouteSegment]:
     """``pieces`` cut where the pump commands ((route distance, on), sorted) and ``extra_cuts``
     fall, each piece carrying the pump state in force over it (``pump_on``)."""
+    cut, on = pump_states(pieces, commands, extra_cuts)
+    return [r if r.pump_on is state else r.sprayed(r.spraying, state) for r, state in zip(cut, on)]
+
+
+def pump_states(
+    pieces: list[RouteSegment], commands: list[tuple[float, bool]], extra_cuts: Sequence[float] = ()
+) -> tuple[list[RouteSegment], list[bool]]:
+    """``stamp_pump``'s pieces, their pump states beside them instead of in them (the pace of
+    each round of pump placement needs only the states: no copy of every piece)."""
     total = sum(r.segment.length_m for r in pieces)
     cuts = sorted({round(d, 9) for d, _ in commands} | {round(d, 9) for d in extra_cuts})
     cut = _split_at(pieces, [c for c in cuts if 0.0 < c < total])
@@ -203,8 +212,8 @@ def stamp_pump(
     # the commands in force at each middle: those taken in order up to the first one beyond it
     reach = np.maximum.accumulate(np.array([d for d, _ in commands])) if commands else np.empty(0)
     taken = np.searchsorted(reach, mids, side="right")
-    on = np.array([False] + [o for _, o in commands])[taken]
-    return [r if r.pump_on is state else r.sprayed(r.spraying, state) for r, state in zip(cut, on.tolist())]
+    on: list[bool] = np.array([False] + [o for _, o in commands])[taken].tolist()
+    return cut, on
 
 
 def _within(runs: list[tuple[float, float]], run_starts: list[float], d: float) -> bool:

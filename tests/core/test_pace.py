@@ -121,6 +121,29 @@ def test_legs_paced_together_are_each_paced_alone():
     assert (together < speeds).sum() >= 35  # short legs, where the bisection runs
 
 
+@pytest.mark.parametrize("name", ["paper_sec4", "hedgerow"])
+def test_the_pace_of_pump_states_beside_the_pieces_is_the_pace_of_the_stamped_pieces(name):
+    """A round of pump placement paces the cut pieces with their pump states beside them (no
+    copy of each piece): the same legs and times, to the bit, as the pieces stamped with them."""
+    from gcs_planner.core.spray import pump_states, stamp_pump
+
+    stages = Stages(load_mission(ROOT / "missions" / f"{name}.toml"))
+    route, _ = stages.sprayed(stages.route(), "section")
+    pieces = [r.sprayed(r.spraying, None) for r in route.segments]
+    starts = np.concatenate(([0.0], np.cumsum([r.segment.length_m for r in pieces])))
+    commands = [(float(starts[k] + 0.4 * pieces[k].segment.length_m), k % 2 == 0) for k in range(3, len(pieces), 7)]
+    stamped = stamp_pump(pieces, commands, [float(starts[5])])
+    cut, states = pump_states(pieces, commands, [float(starts[5])])
+    assert [r.segment for r in stamped] == [r.segment for r in cut] and [r.pump for r in stamped] == states
+    limits = PaceLimits(4.0)
+    a, owner_a = route_pace(stamped, limits)
+    b, owner_b = route_pace(cut, limits, pump=states)
+    assert np.array_equal(owner_a, owner_b) and np.array_equal(a.start_s, b.start_s)
+    assert np.array_equal(a.reached_s, b.reached_s) and a.flight_time_s == b.flight_time_s
+    c, _ = route_pace(cut, limits)  # the cut pieces' own (unset) states: other legs
+    assert len(c.start_s) != len(a.start_s) or not np.array_equal(c.start_s, a.start_s)
+
+
 def test_peaks_found_before_are_the_peaks_bisected_now(monkeypatch):
     """Short legs' peaks kept across calls (pump commands pace the route again every round) are
     the ones a bisection gives, to the bit; a call whose short legs are all known bisects none."""
