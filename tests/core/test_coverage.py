@@ -284,22 +284,26 @@ def _tree_square(seed: int) -> dict:
     }
 
 
-@pytest.mark.parametrize("case", ["twenty_ha", "farmyard", 1, 2])
-def test_each_pass_skip_is_its_strip_less_every_swath(case):
-    """Per pass: its nominal strip on the target less the union of every spraying swath, by one
-    plain overlay, equals the figure the pieces-and-parts search gives."""
+def _mission_or_square(case: str | int):
+    """A bundled mission by name, or ``_tree_square`` of a seed."""
     import warnings
 
-    from gcs_planner.pipeline import coverage_of
     from gcs_planner.spec import parse_mission
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the tight turns at speed: what the vehicle does is not tested here
-        spec = (
-            load_mission(MISSIONS / f"{case}.toml")
-            if isinstance(case, str)
-            else parse_mission(_tree_square(case), f"square{case}", MISSIONS)
-        )
+        if isinstance(case, str):
+            return load_mission(MISSIONS / f"{case}.toml")
+        return parse_mission(_tree_square(case), f"square{case}", MISSIONS)
+
+
+@pytest.mark.parametrize("case", ["twenty_ha", "farmyard", 1, 2])
+def test_each_pass_skip_is_its_strip_less_every_swath(case):
+    """Per pass: its nominal strip on the target less the union of every spraying swath, by one
+    plain overlay, equals the figure the pieces-and-parts search gives."""
+    from gcs_planner.pipeline import coverage_of
+
+    spec = _mission_or_square(case)
     stages = Stages(spec)
     route, cov = stages.sprayed(stages.route(), "section")
     r_p = stages.problem.spray_radius_m
@@ -403,18 +407,9 @@ def test_passes_ruled_out_by_their_turned_boxes_change_no_figure(case, monkeypat
     """Tilted passes: earlier swaths whose boxes in the passes' frame lie apart are not tested
     exactly, in section control and in coverage. The route and every figure are the same as
     with the plain boxes alone, and the turned boxes do rule pairs out."""
-    import warnings
-
     from gcs_planner.core import coverage
-    from gcs_planner.spec import parse_mission
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the tight turns at speed: what the vehicle does is not tested here
-        spec = (
-            load_mission(MISSIONS / f"{case}.toml")
-            if isinstance(case, str)
-            else parse_mission(_tree_square(case), f"square{case}", MISSIONS)
-        )
+    spec = _mission_or_square(case)
 
     def run():
         stages = Stages(spec)
