@@ -34,6 +34,7 @@ import shapely
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from gcs_planner.core.bands import union_of  # noqa: E402
 from gcs_planner.geo import LocalFrame  # noqa: E402
 from gcs_planner.mavlink.sim.flight import FlightModel, fly_mission  # noqa: E402
 from gcs_planner.pipeline import Stages  # noqa: E402
@@ -154,7 +155,7 @@ def main() -> int:
         rows[k]["offline_min"] = t / 60.0
         rows[k]["offline_l"] = litres
         swaths.append(shapely.intersection(boom_swath(xy, spraying, r_p), stages.target))
-    union = shapely.union_all(swaths)
+    union = union_of(swaths)
     offline_pct = 100.0 * union.area / stages.target.area
     twice = sum(s.area for s in swaths) - union.area
     seams = job_seams(job)

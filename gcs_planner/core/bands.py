@@ -121,12 +121,11 @@ def _bands(runs: list[tuple[Sequence[Segment], np.ndarray, list[int]]], r: float
 def union_of(polys: Sequence[BaseGeometry] | np.ndarray) -> BaseGeometry:
     """The union of ``polys``; one polygon is its own (GEOS would rebuild it).
 
-    GEOS (3.13 and 3.14 alike) can drop polygons, or parts of them, from the union of swaths that
-    touch end to end (libgeos/geos#1344): 18 of 14,031 random paths of tests/core/test_bands.py's
-    kind lost up to a quarter of their area. So the union must reach every vertex of ``polys``,
-    a point every metre along their edges and a point inside each; where it does not, it is
-    taken again on a nanometre grid, whose snap rounding is robust. (A loss wholly inside a part,
-    away from those points, would pass; GEOS's losses seen here all reach a part's edge.)
+    GEOS can drop polygons, or parts of them, from the union of swaths that touch end to end
+    (libgeos/geos#1344). So the union must reach every vertex of ``polys``, a point every metre
+    along their edges and a point inside each; where it does not, it is taken again on a
+    nanometre grid, whose snap rounding is robust. (A loss wholly inside a part, away from those
+    points, would pass; the losses seen all reach a part's edge.)
     """
     if len(polys) == 1:
         return polys[0]
@@ -142,10 +141,12 @@ def _reaches_each(union: BaseGeometry, polys: Sequence[BaseGeometry] | np.ndarra
     if not len(parts):
         return True
     edges = shapely.get_coordinates(shapely.segmentize(parts, _CHECK_M))
-    points = np.concatenate((shapely.points(edges), shapely.point_on_surface(parts)))
+    xy = np.vstack((edges, shapely.get_coordinates(shapely.point_on_surface(parts))))
     shapely.prepare(union)  # an index for the many points, dropped after: others may share the union
     try:
-        return bool(shapely.dwithin(union, points, _REACH_M).all())
+        # most points meet it exactly; the distance (slow against a collection) only for the rest
+        off = xy[~shapely.intersects_xy(union, xy[:, 0], xy[:, 1])]
+        return bool(shapely.dwithin(union, shapely.points(off), _REACH_M).all())
     finally:
         shapely.destroy_prepared(union)
 

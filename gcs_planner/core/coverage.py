@@ -37,6 +37,7 @@ __all__ = [
     "measure_coverage",
     "skip_area",
     "turned_meet",
+    "boxes_meet",
     "pass_frame",
     "turned_bounds",
     "union_of",
@@ -99,6 +100,8 @@ class SharedFootprints:
     GEOS builds lazily, not safe across threads) prepares a copy of its own (``own_copy``).
     """
 
+    __slots__ = ("_arcs",)
+
     def __init__(self) -> None:
         self._arcs: dict[tuple[Arc, float], BaseGeometry] = {}
 
@@ -144,22 +147,12 @@ def footprints(
         out[lines] = shapely.polygons(ring)
     wide = [i for i, seg in enumerate(segments) if isinstance(seg, Arc) and seg.radius_m >= spray_radius_m]
     if wide:
-        arcs = [segments[i] for i in wide]
-        out[wide] = (
-            _annular_sectors(arcs, spray_radius_m)  # type: ignore[arg-type]
-            if shared is None
-            else _objects(shared.arcs(arcs, spray_radius_m))  # type: ignore[arg-type]
-        )
+        arcs: list[Arc] = [segments[i] for i in wide]  # type: ignore[misc]
+        built = _annular_sectors(arcs, spray_radius_m) if shared is None else shared.arcs(arcs, spray_radius_m)
+        out[wide] = built
     for i, seg in enumerate(segments):
         if isinstance(seg, Arc) and seg.radius_m < spray_radius_m:
             out[i] = footprint(seg, spray_radius_m)
-    return out
-
-
-def _objects(items: Sequence[BaseGeometry]) -> np.ndarray:
-    """``items`` as a one-dimensional array of objects."""
-    out = np.empty(len(items), dtype=object)
-    out[:] = items
     return out
 
 
@@ -306,7 +299,7 @@ def footprint(seg: Segment, spray_radius_m: float) -> Polygon:
     if seg.radius_m == r:
         return sector
     beyond = Polygon(np.vstack([ring(r - seg.radius_m, a + math.pi), [(cx, cy)]]))
-    return sector.union(beyond)
+    return union_of([sector, beyond])
 
 
 def target_area(field: Polygon, zones: Sequence[Zone], holes: Sequence[Polygon] = ()) -> BaseGeometry:
@@ -413,14 +406,19 @@ class _NewCover:
         return [(self.order[lo + j], here[j], t_here[j], mine_t[j], prior[j], float(again[j])) for j in range(hi - lo)]
 
 
-def turned_meet(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Whether the ``turned_bounds`` rows of ``a`` and ``b`` meet, to within the turn's rounding
-    (geometries that touch exactly may seem a rounding error apart once turned)."""
-    m = _TOUCH_M
+def boxes_meet(a: np.ndarray, b: np.ndarray, margin_m: float = 0.0) -> np.ndarray:
+    """Whether the boxes (xmin, ymin, xmax, ymax) of the rows of ``a`` and ``b`` meet, within ``margin_m``."""
+    m = margin_m
     out: np.ndarray = (
         (a[:, 0] <= b[:, 2] + m) & (b[:, 0] <= a[:, 2] + m) & (a[:, 1] <= b[:, 3] + m) & (b[:, 1] <= a[:, 3] + m)
     )
     return out
+
+
+def turned_meet(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Whether the ``turned_bounds`` rows of ``a`` and ``b`` meet, to within the turn's rounding
+    (geometries that touch exactly may seem a rounding error apart once turned)."""
+    return boxes_meet(a, b, _TOUCH_M)
 
 
 def pass_frame(segments: Sequence[Segment]) -> tuple[float, float] | None:
@@ -430,6 +428,8 @@ def pass_frame(segments: Sequence[Segment]) -> tuple[float, float] | None:
     if not lines:
         return None
     longest = max(lines, key=lambda seg: seg.length_m)
+    if longest.length_m <= 0.0:
+        return None
     (x0, y0), (x1, y1) = longest.start, longest.end
     ux, uy = (x1 - x0) / longest.length_m, (y1 - y0) / longest.length_m
     return None if min(abs(ux), abs(uy)) < 1e-9 else (ux, uy)

@@ -189,7 +189,8 @@ class Profiles:
         return s, v, np.where(braking, -a, np.where(cruising, 0.0, a))
 
 
-Peaks = dict[tuple[float, float], float]  # (leg length, speed) -> the peak a short leg reaches
+# (leg length, speed) -> the peak a short leg reaches; one dict for one set of limits and ramp
+Peaks = dict[tuple[float, float], float]
 
 
 def profiles(

@@ -35,6 +35,7 @@ from .coverage import (
     LocalClip,
     SharedFootprints,
     areas_within,
+    boxes_meet,
     footprints,
     own_copy,
     pass_frame,
@@ -421,7 +422,7 @@ class _Section:
         if arcs:  # the arcs' swaths held in polygons of a few vertices: a few more may meet
             reach[arcs] = self._hulls[[self._hull_at[id(segs[i])] for i in arcs]]
         b = self._done_bounds[: len(self.done)]
-        close = (b[:, 0] <= box[2]) & (b[:, 2] >= box[0]) & (b[:, 1] <= box[3]) & (b[:, 3] >= box[1])
+        close = boxes_meet(b, np.array([box]))
         if self._frame is not None and close.any():  # tilted passes: their boxes in the passes' frame
             t = turned_bounds(reach, self._frame)
             close &= turned_meet(

@@ -122,6 +122,7 @@ def test_union_of_a_paths_swaths_keeps_every_part():
             snapped = shapely.union_all(polys, grid_size=1e-9).area
             assert got.area == pytest.approx(snapped, rel=1e-9)
             assert float(shapely.area(shapely.difference(polys, got)).sum()) < 1e-6
+            assert not shapely.is_prepared(got)  # coverage's threads share it: GEOS builds indexes lazily
             if abs(plain.area - snapped) <= 1e-9 * snapped:
                 assert shapely.to_wkb(got) == shapely.to_wkb(plain)
 

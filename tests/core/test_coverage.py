@@ -501,3 +501,32 @@ def test_section_control_prepares_no_shared_footprint():
     (mine,) = shared.arcs([arc], 2.0)
     assert shapely.is_prepared(section.done[-1]) and not shapely.is_prepared(mine)
     assert shapely.equals_exact(section.done[-1], mine, 0.0)
+
+
+def test_a_vertex_on_a_tilted_edge_meets_it_in_the_turned_boxes():
+    """Polygons that GEOS says meet (a vertex on the other's tilted edge) meet in their turned
+    boxes too: turned, such a pair can seem a rounding error apart (up to 1e-13 m within 1 km),
+    which the margin covers and no margin would not."""
+    from gcs_planner.core.coverage import boxes_meet, pass_frame, turned_bounds, turned_meet
+
+    rng = np.random.default_rng(21)
+    a_boxes, b_boxes = [], []
+    for _ in range(3000):
+        h = float(rng.uniform(0.0, 2.0 * math.pi))
+        start = rng.uniform(-1000.0, 1000.0, 2)
+        line = Line(tuple(start), tuple(start + rng.uniform(5.0, 300.0) * np.array([math.cos(h), math.sin(h)])))
+        a = footprints([line], 2.0)[0]
+        p0, p1 = np.asarray(a.exterior.coords[0]), np.asarray(a.exterior.coords[1])  # its left side
+        q = p0 + rng.uniform(0.01, 0.99) * (p1 - p0)
+        out = np.array([-math.sin(h), math.cos(h)])  # away from the swath
+        b = Polygon([tuple(q), tuple(q + 3.0 * out + (p1 - p0) * 0.01), tuple(q + 3.0 * out - (p1 - p0) * 0.01)])
+        if not a.intersects(b):
+            continue
+        frame = pass_frame([line])
+        turned = turned_bounds(np.array([a, b], dtype=object), frame)
+        a_boxes.append(turned[0])
+        b_boxes.append(turned[1])
+    a_arr, b_arr = np.array(a_boxes), np.array(b_boxes)
+    assert len(a_arr) > 1000
+    assert turned_meet(a_arr, b_arr).all()
+    assert not boxes_meet(a_arr, b_arr).all()  # some would be apart without the margin

@@ -152,6 +152,7 @@ def test_peaks_found_before_are_the_peaks_bisected_now(monkeypatch):
     rng = np.random.default_rng(8)
     limits = PaceLimits(4.0)
     lengths, speeds = rng.uniform(0.05, 30.0, 60), rng.uniform(0.5, 8.0, 60)
+    lengths[40:50], speeds[40:50] = lengths[:10], speeds[:10] + 0.5  # the same legs at other speeds
     known: dict[tuple[float, float], float] = {}
     first = profiles(lengths[:40], speeds[:40], limits, known=known).phase.peak
     short = int((first < speeds[:40]).sum())
