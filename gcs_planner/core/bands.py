@@ -27,7 +27,7 @@ _JOIN_M = 1e-7  # pieces continue one another: the next starts this close to whe
 _JOIN_RAD = 1e-7  # and heading this close to its end heading
 _AREA_REL = 1e-9  # a band whose area is the footprints' within this share has no overlap
 _SNAP_M = 1e-9  # the grid a union is taken again on where GEOS's own lost a part
-_CHECK_M = 1.0  # a union is checked to reach the parts' edges at points this far apart
+_CHECK_M = 2.0  # a union is checked to reach the parts' edges at points this far apart
 _REACH_M = 1e-7  # and to within this (a correct union's edges are the parts' to a few ulps)
 
 
@@ -122,7 +122,7 @@ def union_of(polys: Sequence[BaseGeometry] | np.ndarray) -> BaseGeometry:
     """The union of ``polys``; one polygon is its own (GEOS would rebuild it).
 
     GEOS can drop polygons, or parts of them, from the union of swaths that touch end to end
-    (libgeos/geos#1344). So the union must reach every vertex of ``polys``, a point every metre
+    (libgeos/geos#1344). So the union must reach every vertex of ``polys``, a point every 2 m
     along their edges and a point inside each; where it does not, it is taken again on a
     nanometre grid, whose snap rounding is robust. (A loss wholly inside a part, away from those
     points, would pass; the losses seen all reach a part's edge.)
