@@ -31,6 +31,7 @@ this project's kind (issue 12): the column ``f2c`` is whole / 0.257 s for that f
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import os
@@ -136,7 +137,8 @@ def run_case(name: str) -> dict[str, Any]:
     sprayed = timed(
         "spray", apply_spray_control, route, p.field, stages.target, p.spray_radius_m, control, None, shared
     )
-    cov = timed("coverage", lambda: coverage_of(spec, sprayed, stages.target, p, shared=shared))
+    cov = timed("coverage", functools.partial(coverage_of, shared=shared), spec, sprayed, stages.target, p)
+    del shared  # ``plan`` drops the shared swaths with its coverage, before the mission
     built = timed("mission", stages.mission, sprayed)
     findings = timed("validate", validate_bundle, built[0], checks_for(spec)) if built else []
     if spec.split_into_sorties:  # the split, and each sortie built and validated
