@@ -148,6 +148,7 @@ def apply_spray_control(
     (section control's skip budget is a share of it); computed only if a stretch needs it.
     ``shared``: arc footprints shared with the coverage that follows (built here if not given).
     """
+    passed_in = shared is not None
     shared = SharedFootprints() if shared is None else shared
     pieces = [r if r.kind == "pass" or not r.spraying else r.sprayed(False, r.pump_on) for r in route.segments]
     # the passes as blocks of consecutive pieces
@@ -187,7 +188,8 @@ def apply_spray_control(
         on = r.kind == "pass" and _within(physical, on_from, mid)
         out.append(r if r.spraying == on else r.sprayed(on, r.pump_on))  # (an unchanged piece is itself)
         pos += r.segment.length_m
-    shared.keep_only([r.segment for r in out if r.spraying])  # what coverage asks for next
+    if passed_in:
+        shared.keep_only([r.segment for r in out if r.spraying])  # what the caller's coverage asks for next
     return replace(route, segments=tuple(out))
 
 
@@ -351,9 +353,9 @@ class _Section:
         self._pass_skip = pass_skip
         self._budget: float | None = None  # skip we may add, m^2
         self.done: list[BaseGeometry] = []  # the swaths sprayed so far, pass by pass
-        self._done_bounds = np.empty((max(len(segments), 1), 4))  # theirs, a row per pass
-        self._frame = pass_frame(segments)  # and in the passes' frame, where they are tilted
-        self._done_turned = np.empty_like(self._done_bounds)
+        self._frame = pass_frame(segments)  # the passes' direction, where they are tilted
+        # their boxes, a row per pass: plain (columns 0-3) and in the passes' frame (4-7)
+        self._done_boxes = np.empty((max(len(segments), 1), 8))
 
     @property
     def budget(self) -> float:
@@ -397,12 +399,11 @@ class _Section:
             if any(done is swath for swath in swaths):  # a footprint shared with other stages
                 done = own_copy(done)
             shapely.prepare(done)  # later passes test their reach against it: an index, built once
-            if len(self.done) == len(self._done_bounds):
-                self._done_bounds = np.vstack((self._done_bounds, np.empty_like(self._done_bounds)))
-                self._done_turned = np.vstack((self._done_turned, np.empty_like(self._done_turned)))
-            self._done_bounds[len(self.done)] = done.bounds
+            if len(self.done) == len(self._done_boxes):
+                self._done_boxes = np.vstack((self._done_boxes, np.empty_like(self._done_boxes)))
+            self._done_boxes[len(self.done), :4] = done.bounds
             if self._frame is not None:
-                self._done_turned[len(self.done)] = turned_bounds(np.array([done]), self._frame)[0]
+                self._done_boxes[len(self.done), 4:] = turned_bounds(np.array([done]), self._frame)[0]
             self.done.append(done)
         return runs
 
@@ -421,13 +422,11 @@ class _Section:
         arcs = [i for i, seg in enumerate(segs) if isinstance(seg, Arc)]
         if arcs:  # the arcs' swaths held in polygons of a few vertices: a few more may meet
             reach[arcs] = self._hulls[[self._hull_at[id(segs[i])] for i in arcs]]
-        b = self._done_bounds[: len(self.done)]
-        close = boxes_meet(b, np.array([box]))
+        b = self._done_boxes[: len(self.done)]
+        close = boxes_meet(b[:, :4], np.array([box]))
         if self._frame is not None and close.any():  # tilted passes: their boxes in the passes' frame
             t = turned_bounds(reach, self._frame)
-            close &= turned_meet(
-                self._done_turned[: len(self.done)], np.hstack((t[:, :2].min(axis=0), t[:, 2:].max(axis=0)))[None]
-            )
+            close &= turned_meet(b[:, 4:], np.hstack((t[:, :2].min(axis=0), t[:, 2:].max(axis=0)))[None])
         near = [self.done[i] for i in np.flatnonzero(close)]
         earlier = []
         if near:  # the exact test for all of them in one call
