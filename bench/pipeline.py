@@ -52,6 +52,7 @@ sys.path.insert(0, str(ROOT))
 
 from gcs_planner.core.coverage import SharedFootprints  # noqa: E402
 from gcs_planner.core.spray import apply_spray_control  # noqa: E402
+from gcs_planner.heap import release_freed_memory  # noqa: E402
 from gcs_planner.mission.validate import validate_bundle  # noqa: E402
 from gcs_planner.pipeline import Stages, checks_for, coverage_of  # noqa: E402
 from gcs_planner.spec import parse_mission  # noqa: E402
@@ -134,11 +135,27 @@ def run_case(name: str) -> dict[str, Any]:
     p = stages.problem
     control = spec.spray_control()
     shared = SharedFootprints()  # the arc swaths spray control builds, shared with coverage as in ``plan``
+
+    def then_release(fn: Any, *args: Any, **kw: Any) -> Any:
+        out = fn(*args, **kw)
+        release_freed_memory()  # as ``plan`` does after spray control and after coverage
+        return out
+
     sprayed = timed(
-        "spray", apply_spray_control, route, p.field, stages.target, p.spray_radius_m, control, None, shared
+        "spray",
+        then_release,
+        apply_spray_control,
+        route,
+        p.field,
+        stages.target,
+        p.spray_radius_m,
+        control,
+        None,
+        shared,
     )
     cov = timed("coverage", functools.partial(coverage_of, shared=shared), spec, sprayed, stages.target, p)
     del shared  # ``plan`` drops the shared swaths with its coverage, before the mission
+    timed("release", release_freed_memory)
     built = timed("mission", stages.mission, sprayed)
     findings = timed("validate", validate_bundle, built[0], checks_for(spec)) if built else []
     if spec.split_into_sorties:  # the split, and each sortie built and validated

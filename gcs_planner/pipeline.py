@@ -18,6 +18,7 @@ from .core.route import Route, plan_route
 from .core.segments import Line
 from .core.spray import apply_spray_control
 from .errors import InputError, PlanningError
+from .heap import release_freed_memory
 from .mission.build import build_bundle
 from .mission.bundle import MissionBundle
 from .mission.convert import route_to_mission
@@ -186,7 +187,11 @@ class Stages:
             p = self.problem
             shared = SharedFootprints()  # the arc swaths spray control builds, for the coverage of its route
             out = apply_spray_control(planned, p.field, self.target, p.spray_radius_m, control, pass_skip, shared)
-            return out, coverage_of(self.spec, out, self.target, p, shared=shared)
+            release_freed_memory()  # else the coverage's memory comes on top of what spray control freed
+            coverage = coverage_of(self.spec, out, self.target, p, shared=shared)
+            del shared  # (its swaths freed before the trim, not after it)
+            release_freed_memory()
+            return out, coverage
 
         return self._sprayed[control.mode].get(route, switched)
 

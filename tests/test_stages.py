@@ -146,3 +146,17 @@ def test_section_control_takes_its_skip_budget_from_pass_controls_coverage_when_
     assert shared.sprayed(route, "section") == by_section and len(sums) == 1
     assert by_pass[1].skip_area_m2 == pytest.approx(sums[0], rel=1e-9)
     assert shared.sprayed(route, "pass") is by_pass
+
+
+def test_section_controls_freed_memory_goes_back_before_coverage_and_after_it(monkeypatch):
+    """Spray control on many trees frees more than it keeps; coverage's memory would pile on it."""
+    events: list[str] = []
+    for name in ("apply_spray_control", "coverage_of"):
+        real = getattr(pipeline, name)
+        monkeypatch.setattr(
+            pipeline, name, lambda *a, _real=real, _name=name, **k: (events.append(_name), _real(*a, **k))[1]
+        )
+    monkeypatch.setattr(pipeline, "release_freed_memory", lambda: events.append("release"))
+    stages = Stages(load_mission(ROOT / "missions" / "paper_sec4.toml"))
+    stages.sprayed(stages.route(), "section")
+    assert events == ["apply_spray_control", "release", "coverage_of", "release"]
