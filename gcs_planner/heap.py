@@ -18,10 +18,12 @@ __all__ = ["release_freed_memory"]
 @functools.cache
 def _malloc_trim() -> Callable[[int], int] | None:
     try:
-        trim: Callable[[int], int] = ctypes.CDLL(None).malloc_trim
-    except (OSError, AttributeError):  # no C library to load, or one without malloc_trim
+        trim = ctypes.CDLL(None).malloc_trim
+    except (OSError, AttributeError, TypeError):  # no C library to load (Windows: a TypeError), or no malloc_trim
         return None
-    return trim
+    trim.argtypes, trim.restype = [ctypes.c_size_t], ctypes.c_int  # int malloc_trim(size_t pad)
+    out: Callable[[int], int] = trim
+    return out
 
 
 def release_freed_memory() -> bool:

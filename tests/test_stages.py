@@ -157,6 +157,13 @@ def test_section_controls_freed_memory_goes_back_before_coverage_and_after_it(mo
             pipeline, name, lambda *a, _real=real, _name=name, **k: (events.append(_name), _real(*a, **k))[1]
         )
     monkeypatch.setattr(pipeline, "release_freed_memory", lambda: events.append("release"))
+
+    class Shared(pipeline.SharedFootprints):  # the arc swaths shared by spray control and coverage
+        def __del__(self) -> None:
+            events.append("shared freed")
+
+    monkeypatch.setattr(pipeline, "SharedFootprints", Shared)
     stages = Stages(load_mission(ROOT / "missions" / "paper_sec4.toml"))
     stages.sprayed(stages.route(), "section")
-    assert events == ["apply_spray_control", "release", "coverage_of", "release"]
+    # the shared swaths freed before the second trim, not after it
+    assert events == ["apply_spray_control", "release", "coverage_of", "shared freed", "release"]
