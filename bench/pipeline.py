@@ -11,7 +11,8 @@ spray control, coverage, ``release`` (the freed memory handed back after each of
 field without obstacles, timed in the same process: ``ratio`` is whole / that route. Peak memory
 is the process's peak resident set (ru_maxrss: interpreter, numpy, shapely and GEOS included).
 Times are wall clock (perf_counter); ``cpu`` is the whole's process CPU time (process_time), the
-steadier figure on a machine shared with other work. ``--repeat N`` keeps each time's minimum.
+steadier figure on a machine shared with other work. ``--repeat N`` keeps each time's minimum
+and the peak memory's maximum.
 Growth exponents come from the bare squares (20 ha, 1 km², 5 km², same vehicle) and from the
 1 km² square with 250 and 1,000 trees: log(t2 / t1) / log(x2 / x1).
 
@@ -213,12 +214,14 @@ def run_commands(roots: dict[str, Path], repeat: int, split: str) -> dict[str, d
 
 
 def _fastest(runs: list[dict[str, Any]]) -> dict[str, Any]:
-    """One row from repeated runs of a case: each time (stage, whole, bare route) its minimum."""
+    """One row from repeated runs of a case: each time (stage, whole, bare route) its minimum, the
+    peak memory its maximum."""
     row = dict(runs[0])
     for key in ("stages_s", "stages_cpu_s"):
         row[key] = {s: min(r[key][s] for r in runs) for s in runs[0][key]}
     for key in ("whole_s", "whole_cpu_s", "bare_route_s"):
         row[key] = min(r[key] for r in runs)
+    row["peak_rss_mb"] = max(r["peak_rss_mb"] for r in runs)  # memory: the worst run
     row["ratio"] = row["whole_s"] / row["bare_route_s"]
     row["f2c"] = row["whole_s"] / F2C_BARE_KM2_S if row["case"] == "km" else None
     row["runs"] = len(runs)
