@@ -61,7 +61,7 @@ def planned_job(spec: MissionSpec, sortie: int | None = None) -> tuple[MissionBu
     from .pipeline import Stages, checks_for
 
     stages = Stages(spec)
-    planned = stages.plan()
+    planned = stages.plan(coverage=False)
     bundle = stages.sortie(sortie).bundle if sortie is not None else planned.bundle
     if bundle is None:
         raise InputError(spec.source, "[mission] origin", "missing (needed to build the mission items)")

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Generic, TypeVar
 
 import numpy as np
@@ -45,14 +46,19 @@ __all__ = [
 
 @dataclass(frozen=True, slots=True)
 class Planned:
-    """A planned mission: the route with its spray switching, its true coverage, and the MAVLink
-    bundle when the file gives an origin."""
+    """A planned mission: the route with its spray switching, the MAVLink bundle when the file
+    gives an origin, and its true coverage (measured when first asked, if not before)."""
 
     spec: MissionSpec
     route: Route
-    coverage: Coverage
     bundle: MissionBundle | None
     fence: FencePlan | None
+    measured: Callable[[], Coverage] = field(repr=False, compare=False)  # ``Stages.coverage`` of the route
+
+    @property
+    def coverage(self) -> Coverage:
+        """The route's true coverage (``Stages.coverage``: once per route)."""
+        return self.measured()
 
 
 def coverage_of(
@@ -118,8 +124,8 @@ class _PerRoute(Generic[_T]):
 class Stages:
     """The stages of one mission file, each computed once and shared by whoever asks again.
 
-    Route (per method, search and turning), spray switching and coverage (per route and control
-    mode), the mission bundle and the split into sorties (per sprayed route) and each sortie's
+    Route (per method, search and turning), spray switching (per route and control mode), the
+    coverage, the mission bundle and the split into sorties (per sprayed route) and each sortie's
     mission; a command runs only the stages it asks for.
     """
 
@@ -128,7 +134,10 @@ class Stages:
         self.problem = spec.problem()
         self._target: BaseGeometry | None = None
         self._routes: dict[tuple[str, str | None, str], Route] = {}
-        self._sprayed: dict[str, _PerRoute[tuple[Route, Coverage]]] = {mode: _PerRoute() for mode in SprayMode}
+        self._switched: dict[str, _PerRoute[Route]] = {mode: _PerRoute() for mode in SprayMode}
+        self._coverages: _PerRoute[Coverage] = _PerRoute()  # per sprayed route
+        # the arc swaths spray control built for the route it gave last, while its coverage may be asked next
+        self._swaths: tuple[Route, SharedFootprints] | None = None
         self._bundles: _PerRoute[tuple[MissionBundle, FencePlan] | None] = _PerRoute()
         self._jobs: _PerRoute[SortieJob | None] = _PerRoute()
         self._sortie: dict[int, SortieMission] = {}
@@ -178,22 +187,46 @@ class Stages:
         return self._routes[key]
 
     def sprayed(self, route: Route, spray_control: str | None = None) -> tuple[Route, Coverage]:
-        """``route`` with its spray switching, and its true coverage."""
+        """``route`` with its spray switching, and its true coverage (measured with the arc swaths
+        spray control built, where both are new)."""
+        out = self._switch(route, spray_control, keep_swaths=True)
+        return out, self.coverage(out)
+
+    def switched(self, route: Route, spray_control: str | None = None) -> Route:
+        """``route`` with its spray switching; its coverage only when asked (``coverage``)."""
+        return self._switch(route, spray_control, keep_swaths=False)
+
+    def _switch(self, route: Route, spray_control: str | None, keep_swaths: bool) -> Route:
         control = self.spec.spray_control(spray_control)
 
-        def switched(planned: Route) -> tuple[Route, Coverage]:
-            by_pass = self._sprayed[SprayMode.PASS].peek(planned) if control.mode == "section" else None
-            pass_skip = None if by_pass is None else by_pass[1].skip_area_m2  # section's budget is a share of it
+        def switched(planned: Route) -> Route:
+            pass_skip = None  # section's budget is a share of pass control's skip, where that is known
+            if control.mode == "section":
+                by_pass = self._switched[SprayMode.PASS].peek(planned)
+                known = None if by_pass is None else self._coverages.peek(by_pass)
+                pass_skip = None if known is None else known.skip_area_m2
             p = self.problem
-            shared = SharedFootprints()  # the arc swaths spray control builds, for the coverage of its route
+            shared = SharedFootprints() if keep_swaths else None  # the arc swaths, for the coverage asked next
             out = apply_spray_control(planned, p.field, self.target, p.spray_radius_m, control, pass_skip, shared)
-            release_freed_memory()  # else the coverage's memory comes on top of what spray control freed
-            coverage = coverage_of(self.spec, out, self.target, p, shared=shared)
-            del shared  # (its swaths freed before the trim, not after it)
-            release_freed_memory()
-            return out, coverage
+            self._swaths = None if shared is None else (out, shared)
+            del shared
+            release_freed_memory()  # else the next stage's memory comes on top of what spray control freed
+            return out
 
-        return self._sprayed[control.mode].get(route, switched)
+        return self._switched[control.mode].get(route, switched)
+
+    def coverage(self, route: Route) -> Coverage:
+        """The true coverage of a sprayed ``route`` (``switched``), measured once."""
+        return self._coverages.get(route, self._measure)
+
+    def _measure(self, route: Route) -> Coverage:
+        held, self._swaths = self._swaths, None
+        shared = held[1] if held is not None and held[0] is route else None
+        del held
+        out = coverage_of(self.spec, route, self.target, self.problem, shared=shared)
+        del shared  # (its swaths freed before the trim, not after it)
+        release_freed_memory()
+        return out
 
     def mission(self, route: Route) -> tuple[MissionBundle, FencePlan] | None:
         """The MAVLink bundle flying the sprayed ``route``; None when the file gives no origin."""
@@ -223,13 +256,19 @@ class Stages:
         search: str | None = None,
         turning: str | None = None,
         spray_control: str | None = None,
+        *,
+        coverage: bool = True,
     ) -> Planned:
-        """Route, spray switching, coverage and (with an origin) the mission bundle."""
-        route, coverage = self.sprayed(self.route(method, search, turning), spray_control)
+        """Route, spray switching, coverage and (with an origin) the mission bundle.
+
+        ``coverage``: measure it now, before the mission (it shares spray control's arc swaths);
+        else only if ``Planned.coverage`` is asked (a command that writes or checks the mission
+        alone never measures it)."""
+        planned = self.route(method, search, turning)
+        route = self.sprayed(planned, spray_control)[0] if coverage else self.switched(planned, spray_control)
         built = self.mission(route)
-        if built is None:
-            return Planned(self.spec, route, coverage, None, None)
-        return Planned(self.spec, route, coverage, *built)
+        bundle, fence = (None, None) if built is None else built
+        return Planned(self.spec, route, bundle, fence, functools.partial(self.coverage, route))
 
     def sorties(self, route: Route) -> SortieJob | None:
         """The sprayed ``route`` split into sorties by tank, endurance and items; None when the
@@ -270,7 +309,7 @@ class Stages:
 
     def sortie(self, number: int) -> SortieMission:
         """Sortie ``number`` (from 1) of the planned job, built and validated; InputError when none."""
-        job = self.sorties(self.plan().route)
+        job = self.sorties(self.plan(coverage=False).route)
         if job is None:
             raise InputError(self.spec.source, "[vehicle] tank_l", "missing (--sortie needs tank_l or flight_time_min)")
         if not 1 <= number <= len(job.sorties):
@@ -296,7 +335,7 @@ class Stages:
         from .mission.sorties import sprayed_at_item
 
         spec = self.spec
-        planned = self.plan()
+        planned = self.plan(coverage=False)
         job = self.sorties(planned.route)
         if job is not None and sortie is None:
             raise InputError(
@@ -388,9 +427,11 @@ def plan_mission(
     search: str | None = None,
     turning: str | None = None,
     spray_control: str | None = None,
+    coverage: bool = True,
 ) -> Planned:
-    """Plan ``spec``; a plan that cannot be made is the mission file's fault (InputError, exit 2)."""
-    return Stages(spec).plan(method, search, turning, spray_control)
+    """Plan ``spec``; a plan that cannot be made is the mission file's fault (InputError, exit 2).
+    ``coverage``: as ``Stages.plan``'s."""
+    return Stages(spec).plan(method, search, turning, spray_control, coverage=coverage)
 
 
 def sprayer_for(spec: MissionSpec, route: Route) -> SprayerParams | None:

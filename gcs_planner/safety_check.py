@@ -67,7 +67,7 @@ def check_random(rf: RandomField, headland_passes: int = 0) -> Outcome:
             with warnings.catch_warnings():  # implausible-input warnings: the corpus means them
                 warnings.simplefilter("ignore")
                 spec = load_mission(path)
-            planned = plan_mission(spec)
+            planned = plan_mission(spec, coverage=False)
         except GcsPlannerError as exc:
             return Outcome(seed, rf.kind, rf.layout, rf.obstacles, "refused", math.inf, math.inf, str(exc))
     zones = spec.problem().zones

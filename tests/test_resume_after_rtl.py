@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 import shapely
 
+from gcs_planner import pipeline
 from gcs_planner.geo import LocalFrame
 from gcs_planner.mavlink.sim.flight import FlightModel, fly_mission
 from gcs_planner.pipeline import Stages
@@ -175,7 +176,7 @@ class _Stream:
         return self.msgs.pop(0) if self.msgs else None
 
 
-def test_monitor_records_a_track_that_resume_reads(tmp_path, capsys):
+def test_monitor_records_a_track_that_resume_reads(tmp_path, capsys, monkeypatch):
     """``monitor --track``'s recorder on a fake telemetry stream: spraying while the vehicle flies a
     leg the mission sprays, off from the RTL on; ``resume --track`` restarts at its last sprayed fix."""
     import io
@@ -218,7 +219,10 @@ def test_monitor_records_a_track_that_resume_reads(tmp_path, capsys):
     track = tmp_path / "track.csv"
     rec.write(str(track))
     assert [r[5] for r in rec.rows] == [True, True, True, True, False, False]
+    measured, real = [], pipeline.coverage_of  # resume writes a mission: it measures no coverage
+    monkeypatch.setattr(pipeline, "coverage_of", lambda *a, **k: measured.append(a) or real(*a, **k))
     assert main(["resume", str(mission), "--track", str(track), "--json"]) == 0
+    assert measured == []
     report = json.loads(capsys.readouterr().out)
     stop = report["track_stop"]
     assert (stop["x_m"], stop["y_m"]) == pytest.approx((7.5, 21.3), abs=0.01) and stop["off_route_m"] < 0.01

@@ -145,7 +145,8 @@ def test_section_control_takes_its_skip_budget_from_pass_controls_coverage_when_
     by_pass = shared.sprayed(route, "pass")
     assert shared.sprayed(route, "section") == by_section and len(sums) == 1
     assert by_pass[1].skip_area_m2 == pytest.approx(sums[0], rel=1e-9)
-    assert shared.sprayed(route, "pass") is by_pass
+    again = shared.sprayed(route, "pass")
+    assert again[0] is by_pass[0] and again[1] is by_pass[1]  # found once
 
 
 def test_section_controls_freed_memory_goes_back_before_coverage_and_after_it(monkeypatch):
@@ -167,3 +168,47 @@ def test_section_controls_freed_memory_goes_back_before_coverage_and_after_it(mo
     stages.sprayed(stages.route(), "section")
     # the shared swaths freed before the second trim, not after it
     assert events == ["apply_spray_control", "release", "coverage_of", "shared freed", "release"]
+
+
+@pytest.fixture
+def measured(monkeypatch):
+    """The routes whose coverage was measured, in order."""
+    routes: list[object] = []
+    real = pipeline.coverage_of
+
+    def coverage_of(spec, route, *args, **kwargs):
+        routes.append(route)
+        return real(spec, route, *args, **kwargs)
+
+    monkeypatch.setattr(pipeline, "coverage_of", coverage_of)
+    return routes
+
+
+@pytest.mark.parametrize("command", ["resume", "export", "validate", "plan"])
+def test_a_command_measures_coverage_only_if_it_reports_it(job, measured, tmp_path, capsys, command):
+    """Writing or checking a mission needs no coverage (on 1,000 trees it is 15 % of the plan);
+    ``plan`` reports it, measured once."""
+    item = mid_item(Stages(load_mission(str(job))), 2)
+    measured.clear()
+    assert main(_commands(job, item, tmp_path)[command]) == 0
+    capsys.readouterr()
+    assert len(measured) == (1 if command == "plan" else 0)
+
+
+@pytest.mark.parametrize("fmt", ["plan", "waypoints", "geojson"])
+def test_export_and_validate_of_a_plain_mission_measure_no_coverage(measured, tmp_path, capsys, fmt):
+    mission = str(ROOT / "missions" / "paper_sec4.toml")
+    assert main(["export", mission, "--format", fmt, "-o", str(tmp_path / f"m.{fmt}")]) == 0
+    assert main(["validate", mission]) == 0
+    capsys.readouterr()
+    assert measured == []
+
+
+def test_coverage_asked_later_is_the_coverage_measured_at_once(measured):
+    """Measured after the mission, without spray control's arc swaths: the same figures."""
+    spec = load_mission(ROOT / "missions" / "farmyard.toml")
+    eager = Stages(spec).plan()
+    later = Stages(spec).plan(coverage=False)
+    assert len(measured) == 1
+    assert later.coverage == eager.coverage and later.route == eager.route
+    assert later.coverage is later.coverage and len(measured) == 2  # once per route

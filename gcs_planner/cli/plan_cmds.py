@@ -87,7 +87,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
     optimal = None
     if args.check_optimal and method == "improved":
-        exact = plan_mission(spec, method=method, search="exact", turning=planned.route.strategy)
+        exact = plan_mission(spec, method=method, search="exact", turning=planned.route.strategy, coverage=False)
         optimal = planned.route.plan.objective <= exact.route.plan.objective + 1e-12
     report = PlanReport(
         source=spec.source,
@@ -279,7 +279,7 @@ def cmd_export(args: argparse.Namespace) -> int:
         write_text_atomic(args.output, (dump_plan if args.format == "plan" else dump_waypoints)(m.bundle))
         print(f"wrote {args.output} ({m.name}, {len(m.bundle.mission)} mission items)")
         return 0
-    planned = plan_mission(spec)
+    planned = plan_mission(spec, coverage=False)  # the mission alone: no coverage measured
     files = _mission_files(planned, (args.format,))
     if not files or planned.bundle is None:
         raise InputError(spec.source, "[mission] origin", "missing (needed to export a mission in lat/lon)")

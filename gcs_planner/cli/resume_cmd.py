@@ -156,7 +156,7 @@ def track_runs(path: str, stages: Any, sortie: int | None) -> tuple[Any, float]:
         raise InputError(path, "rows", "expected the flown track's points, got none")
     xy = frame.to_local(track.latlon)
     flights = sortie_runs(track) or [slice(0, len(xy))]
-    job = stages.sorties(stages.plan().route)
+    job = stages.sorties(stages.plan(coverage=False).route)
     if job is not None and sortie is None:
         n = len(job.sorties)
         raise InputError(spec.source, "--sortie", f"missing (the job is {n} sorties: which one was flown?)")
@@ -186,7 +186,7 @@ def _flown_here(args: argparse.Namespace, stages: Any, link: Any, vehicle: Any) 
     from .link_cmds import _timing
 
     held, as_float = download_items(link, vehicle, MissionType.MISSION, _timing(args))
-    planned = stages.plan()
+    planned = stages.plan(coverage=False)
     job = stages.sorties(planned.route)
     if job is None:
         candidates = [(None, planned.bundle)]

@@ -27,7 +27,7 @@ def _validate_sorties(args: argparse.Namespace, spec: MissionSpec) -> int:
     from ..spec import load_mission
 
     stages = Stages(spec)
-    planned = stages.plan()
+    planned = stages.plan(coverage=False)
     job = stages.sorties(planned.route)
     if planned.bundle is None or job is None:
         raise InputError(spec.source, "[mission] origin", "missing (needed to build the mission items)")
