@@ -35,13 +35,16 @@ def add_monitor_command(sub: Any, link_args: Any) -> None:
     m.set_defaults(run=cmd_monitor)
 
 
-def planned_flights(spec: MissionSpec) -> tuple[list[tuple[str, MissionBundle, float]], bool, Any]:
+def planned_flights(
+    spec: MissionSpec, coverage: bool = True
+) -> tuple[list[tuple[str, MissionBundle, float]], bool, Any]:
     """Each mission to fly in turn ((name, bundle, planned seconds)), whether the job is split into
-    sorties, and the plan; InputError without an origin."""
+    sorties, and the plan (``coverage``: measured now, as ``Stages.plan``'s); InputError without
+    an origin."""
     from ..pipeline import Stages
 
     stages = Stages(spec)
-    planned = stages.plan()
+    planned = stages.plan(coverage=coverage)
     if planned.bundle is None:
         raise InputError(spec.source, "[mission] origin", "missing (needed to build the mission items)")
     job = stages.sorties(planned.route)
@@ -87,7 +90,7 @@ def cmd_monitor(args: argparse.Namespace) -> int:
     sortie = None
     if args.mission:
         spec = load_mission(args.mission)
-        flights, split, _ = planned_flights(spec)
+        flights, split, _ = planned_flights(spec, coverage=False)  # the plan's figures are not shown
         job = job_plan(spec, [b for _, b, _ in flights], split)
         if args.sortie is not None:
             if not split or not 1 <= args.sortie <= len(flights):

@@ -300,11 +300,16 @@ def test_planning_stages_are_told_on_a_terminal_only():
     assert ProgressOutput.auto(tty, True).mode == "json"
 
 
-def test_monitor_sortie_needs_its_mission_file_and_a_sortie_that_exists(split_job, capsys):
+def test_monitor_sortie_needs_its_mission_file_and_a_sortie_that_exists(split_job, capsys, monkeypatch):
+    from gcs_planner import pipeline
+
+    measured, real = [], pipeline.coverage_of  # monitor shows the flight, not the plan's coverage
+    monkeypatch.setattr(pipeline, "coverage_of", lambda *a, **k: measured.append(a) or real(*a, **k))
     assert main(["monitor", "--port", "udpout:127.0.0.1:9", "--sortie", "2"]) == 2
     assert "--sortie" in capsys.readouterr().err
     assert main(["monitor", str(split_job), "--port", "udpout:127.0.0.1:9", "--sortie", "3"]) == 2
     assert "expected 1 to 2, got 3" in capsys.readouterr().err
+    assert measured == []
 
 
 def test_the_last_state_is_not_written_twice_when_piped():
