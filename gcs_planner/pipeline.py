@@ -53,7 +53,8 @@ class Planned:
     route: Route
     bundle: MissionBundle | None
     fence: FencePlan | None
-    measured: Callable[[], Coverage] = field(repr=False, compare=False)  # ``Stages.coverage`` of the route
+    # ``Stages.coverage`` of the route (it keeps those stages, their target and routes, alive)
+    measured: Callable[[], Coverage] = field(repr=False, compare=False)
 
     @property
     def coverage(self) -> Coverage:
@@ -208,8 +209,7 @@ class Stages:
             p = self.problem
             shared = SharedFootprints() if keep_swaths else None  # the arc swaths, for the coverage asked next
             out = apply_spray_control(planned, p.field, self.target, p.spray_radius_m, control, pass_skip, shared)
-            self._swaths = None if shared is None else (out, shared)
-            del shared
+            self._swaths = None if shared is None else (out, shared)  # held for ``coverage``, asked next
             release_freed_memory()  # else the next stage's memory comes on top of what spray control freed
             return out
 

@@ -20,6 +20,16 @@ def test_random_field_is_planned_safely_or_refused_cleanly(seed):
     assert_planned_safely_or_refused_cleanly(check_field(seed))
 
 
+def test_the_safety_check_measures_no_coverage(monkeypatch):
+    """It checks the route and the mission against the zones: coverage would be work for nothing."""
+    from gcs_planner import pipeline
+
+    measured, real = [], pipeline.coverage_of
+    monkeypatch.setattr(pipeline, "coverage_of", lambda *a, **k: measured.append(a) or real(*a, **k))
+    assert_planned_safely_or_refused_cleanly(check_field(3))
+    assert measured == []
+
+
 def test_the_corpus_covers_every_kind_and_layout():
     fields = [random_field(s) for s in SEEDS]
     assert {f.kind for f in fields} == set(KINDS)

@@ -136,8 +136,13 @@ def test_out_that_is_a_file_is_refused(tmp_path):
     assert Path(f).read_text() == "x"
 
 
-def test_ga_search_with_optimality_check(capsys):
+def test_ga_search_with_optimality_check(capsys, monkeypatch):
+    from gcs_planner import pipeline
+
+    measured, real = [], pipeline.coverage_of  # the exact plan is compared by its objective alone
+    monkeypatch.setattr(pipeline, "coverage_of", lambda *a, **k: measured.append(a) or real(*a, **k))
     assert main(["plan", PAPER, "--search", "ga", "--check-optimal", "--json"]) == 0
+    assert len(measured) == 1  # the plan's own coverage, not the exact plan's
     report = json.loads(capsys.readouterr().out)
     assert report["search"] == "ga" and report["optimal"] is True
     assert report["evaluations"] == 100 + 200 * 98  # initial population, then 98 children a generation

@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 
+from gcs_planner import pipeline
 from gcs_planner.cli import _parser, main
 from gcs_planner.cli.resume_cmd import resume_on_vehicle
 from gcs_planner.core.segments import Line
@@ -112,14 +113,17 @@ def test_online_resume_finds_the_sortie_flown_and_where_it_stopped_and_uploads(j
     assert [(i.command, i.x, i.y) for i in held[1:]] == [(i.command, i.x, i.y) for i in expected[1:]]
 
 
-def test_online_resume_prefers_the_latest_item_reached(job, stages, capsys):
+def test_online_resume_prefers_the_latest_item_reached(job, stages, capsys, monkeypatch):
     n = mid_item(stages, 2)
     lb, _, vehicle = _vehicle_that_stopped_at(None)
     _holding(lb, vehicle, stages.sortie(2).bundle)
     _reached_from_now(lb, n)
     args = _parser().parse_args(["resume", str(job), "--sortie", "2", "--port", "loopback", "--json"])
-    assert resume_on_vehicle(args, stages, lb, vehicle) == 0
+    measured, real = [], pipeline.coverage_of  # resume writes a mission: it measures no coverage
+    monkeypatch.setattr(pipeline, "coverage_of", lambda *a, **k: measured.append(a) or real(*a, **k))
+    assert resume_on_vehicle(args, Stages(load_mission(str(job))), lb, vehicle) == 0  # stages of its own
     assert json.loads(capsys.readouterr().out)["from_item"] == n
+    assert measured == []
 
 
 def test_a_vehicle_holding_another_mission_is_refused(job, stages):
