@@ -9,7 +9,9 @@ ArduPilot's and PX4's answers to lost and duplicated messages (libraries/GCS_MAV
 MissionItemProtocol.cpp, src/modules/mavlink/mavlink_mission.cpp) are read as the protocol means
 them: an INVALID_SEQUENCE for a duplicated item does not end ArduPilot's transfer (it asks again), an
 error answering a resent final item says nothing about the upload (``uncertain``: the read-back
-decides), and ERROR / DENIED / OPERATION_CANCELLED end only this attempt (``retriable``).
+decides), a DENIED once the vehicle has asked for our items answers a message of ours from outside
+the transfer (ArduPilot's answer to a late read-back request: the upload goes on), and ERROR /
+DENIED / OPERATION_CANCELLED end only this attempt (``retriable``).
 """
 
 from __future__ import annotations
@@ -193,6 +195,11 @@ class Upload(_Transfer):
             return
         if ack.result == MissionResult.INVALID_SEQUENCE:
             return  # ArduPilot's answer to a duplicated item: its transfer goes on, it will ask again
+        if ack.result == MissionResult.DENIED and self.requested and not self.final_sent:
+            # the vehicle is taking our items, so the transfer it is busy with is ours: ArduPilot
+            # answers DENIED to a message of ours from outside it (a read-back request of an attempt
+            # before, late on a slow link) and goes on asking for the next item
+            return
         last = self.last_sent
         about = "" if last is None else f"item {last} ({command_name(self.items[last].command)})"
         if self.final_sent and ack.result in RETRIABLE:

@@ -157,6 +157,19 @@ def test_denied_meant_for_another_ground_station_does_not_end_our_upload():
     assert denied and all(rx.target == (254, 190) for rx in denied), "the DENIED went to the other GCS"
 
 
+def test_our_own_late_read_back_request_answered_denied_does_not_end_our_upload():
+    """A read-back request of ours from an attempt before, queued on a slow link, reaches ArduPilot
+    while it takes our next upload: it answers us DENIED, but the transfer it is taking is ours (it
+    asked us for items), so the upload goes on (under load the simulator's real-socket test saw
+    three attempts lost this way)."""
+    late = Scripted((255, 190), [(0.02 * k, RequestList(0), (1, 1)) for k in range(1, 200)])
+    lb, found = connect(vehicle(), others=[late])
+    report = upload_verified(lb, found, mission(200), 0, PROFILES["ardupilot"], timing=T)
+    assert report.verified and report.attempts == 1
+    denied = [rx for rx in late.heard if isinstance(rx.msg, Ack) and rx.msg.result == MissionResult.DENIED]
+    assert denied and all(rx.target == (255, 190) for rx in denied), "ArduPilot answered us DENIED"
+
+
 def test_companion_computer_downloading_mid_upload_is_not_an_answer_to_us():
     companion = Scripted((1, 191), [(0.05 * k, RequestList(0), (1, 1)) for k in range(1, 80)])
     lb, found = connect(vehicle(), others=[companion])

@@ -89,7 +89,8 @@ def test_upload_ack_arrives_too_early():
 def test_upload_nack_of_each_kind_is_a_specific_error(code):
     up = Upload(items(2), 0, T)
     up.start(0.0)
-    up.receive(Request(0, 0), 0.05)
+    if code != Result.DENIED:  # (a DENIED once the vehicle asks for our items: the test below)
+        up.receive(Request(0, 0), 0.05)
     up.receive(Ack(code, 0), 0.1)
     assert isinstance(up.error, MissionRejected) and up.error.ack_code == code
     assert f"MISSION_ACK {code}" in str(up.error) and "rejected" in str(up.error)
@@ -97,6 +98,20 @@ def test_upload_nack_of_each_kind_is_a_specific_error(code):
     assert up.retriable == (code in (1, 14, 15))
     if not up.retriable:
         assert "item 0 (MAV_CMD_NAV_WAYPOINT (16))" in str(up.error)
+
+
+def test_upload_denied_once_the_vehicle_asks_for_our_items_is_not_the_end():
+    # ArduPilot answers DENIED to a late read-back request of ours while it takes our items
+    its = items(3)
+    up = Upload(its, 0, T)
+    up.start(0.0)
+    up.receive(Request(0, 0), 0.1)
+    up.receive(Ack(Result.DENIED, 0), 0.15)
+    assert not up.done
+    assert up.receive(Request(1, 0), 0.2) == [ItemInt(its[1])]
+    up.receive(Request(2, 0), 0.25)
+    up.receive(Ack(Result.DENIED, 0), 0.3)  # after the final item: only the read-back can tell
+    assert up.done and up.retriable and up.uncertain
 
 
 def test_upload_invalid_sequence_mid_transfer_is_not_the_end():
