@@ -100,29 +100,21 @@ def test_upload_nack_of_each_kind_is_a_specific_error(code):
         assert "item 0 (MAV_CMD_NAV_WAYPOINT (16))" in str(up.error)
 
 
-def test_upload_denied_once_the_vehicle_asks_for_our_items_is_not_the_end():
-    # ArduPilot answers DENIED to a late read-back request of ours while it takes our items
+@pytest.mark.parametrize("result", [Result.INVALID_SEQUENCE, Result.DENIED])
+def test_upload_mid_transfer_answers_that_are_not_the_end(result):
+    """ArduPilot answers a duplicated item INVALID_SEQUENCE, and a late read-back request of ours
+    DENIED, while it takes our items: it carries on asking, and so does the upload."""
     its = items(3)
     up = Upload(its, 0, T)
     up.start(0.0)
     up.receive(Request(0, 0), 0.1)
-    up.receive(Ack(Result.DENIED, 0), 0.15)
+    up.receive(Ack(result, 0), 0.15)
     assert not up.done
     assert up.receive(Request(1, 0), 0.2) == [ItemInt(its[1])]
     up.receive(Request(2, 0), 0.25)
-    up.receive(Ack(Result.DENIED, 0), 0.3)  # after the final item: only the read-back can tell
-    assert up.done and up.retriable and up.uncertain
-
-
-def test_upload_invalid_sequence_mid_transfer_is_not_the_end():
-    # ArduPilot answers a duplicated item with INVALID_SEQUENCE and carries on asking
-    its = items(3)
-    up = Upload(its, 0, T)
-    up.start(0.0)
-    up.receive(Request(0, 0), 0.1)
-    up.receive(Ack(Result.INVALID_SEQUENCE, 0), 0.15)
-    assert not up.done
-    assert up.receive(Request(1, 0), 0.2) == [ItemInt(its[1])]
+    if result == Result.DENIED:  # after the final item: only the read-back can tell
+        up.receive(Ack(result, 0), 0.3)
+        assert up.done and up.retriable and up.uncertain
 
 
 def test_upload_error_after_the_resent_final_item_is_uncertain_not_a_refusal():
