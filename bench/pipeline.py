@@ -5,8 +5,9 @@ Run: python bench/pipeline.py [--cases paper,20ha,km,km1000,5km2,cli] [--repeat 
 Each case runs in its own process (so that its peak memory is its own) and times, once the
 mission file is parsed and every module imported (pyproj too, which ``plan`` imports on first
 use: 0.06-0.08 s that the ``cli`` rows and the CLI's ``planning_time_s`` include): the route,
-spray control, coverage, ``release`` (the freed memory handed back after each of those two, as
-``plan`` does), the mission build (items, fence, rally) and validation, and the whole
+spray control and coverage (each with its hand-back of the memory it freed, run by
+``pipeline.Stages`` as ``plan`` runs them), the mission build (items, fence, rally) and
+validation, and the whole
 (route to validation). Beside them the route of the same
 field without obstacles, timed in the same process: ``ratio`` is whole / that route. Peak memory
 is the process's peak resident set (ru_maxrss: interpreter, numpy, shapely and GEOS included).
@@ -52,15 +53,12 @@ import pyproj  # noqa: F401  (the mission build's lazy import: loaded before the
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from gcs_planner.core.coverage import SharedFootprints  # noqa: E402
-from gcs_planner.core.spray import apply_spray_control  # noqa: E402
-from gcs_planner.heap import release_freed_memory  # noqa: E402
 from gcs_planner.mission.validate import validate_bundle  # noqa: E402
-from gcs_planner.pipeline import Stages, checks_for, coverage_of  # noqa: E402
+from gcs_planner.pipeline import Stages, checks_for  # noqa: E402
 from gcs_planner.spec import parse_mission  # noqa: E402
 
 F2C_BARE_KM2_S = 0.257  # Fields2Cover 2.1, bare 1 km² boustrophedon + Dubins U-turns (issue 12)
-STAGES = ("route", "spray", "coverage", "release", "mission", "validate", "sorties")
+STAGES = ("route", "spray", "coverage", "mission", "validate", "sorties")
 
 
 def square(size_m: float, trees: int = 0, seed: int = 12) -> dict[str, Any]:
@@ -126,25 +124,20 @@ def run_case(name: str) -> dict[str, Any]:
     cpu: dict[str, float] = {}
 
     def timed(key: str, fn: Any, *args: Any) -> Any:
-        """``fn(*args)``, its time added to ``key``'s."""
         t0, c0 = time.perf_counter(), time.process_time()
         out = fn(*args)
-        t[key], cpu[key] = t.get(key, 0.0) + time.perf_counter() - t0, cpu.get(key, 0.0) + time.process_time() - c0
+        t[key], cpu[key] = time.perf_counter() - t0, time.process_time() - c0
         return out
 
     t_all, c_all = time.perf_counter(), time.process_time()
     stages = Stages(spec)
     route = timed("route", stages.route)
     p = stages.problem
-    control = spec.spray_control()
-    shared = SharedFootprints()  # the arc swaths spray control builds, shared with coverage as in ``plan``
-    sprayed = timed(
-        "spray", apply_spray_control, route, p.field, stages.target, p.spray_radius_m, control, None, shared
-    )
-    timed("release", release_freed_memory)  # as ``plan`` hands back what spray control freed
-    cov = timed("coverage", functools.partial(coverage_of, shared=shared), spec, sprayed, stages.target, p)
-    del shared  # ``plan`` drops the shared swaths with its coverage, before the mission
-    timed("release", release_freed_memory)  # and what coverage freed
+    _ = stages.target  # the field less the zones: in the whole, not in spray control's column
+    # the stages as ``plan`` runs them: spray control keeps its arc swaths for the coverage, each
+    # hands back the memory it freed
+    sprayed = timed("spray", functools.partial(stages.switched, coverage_next=True), route)
+    cov = timed("coverage", stages.coverage, sprayed)
     built = timed("mission", stages.mission, sprayed)
     findings = timed("validate", validate_bundle, built[0], checks_for(spec)) if built else []
     if spec.split_into_sorties:  # the split, and each sortie built and validated

@@ -3,7 +3,7 @@
 glibc's malloc keeps the pages of freed blocks inside its heaps; only a heap's top goes back
 when a block is freed. After section control on 1,000 trees, more than half of the process's
 resident memory is freed geometry of this kind, and the next stage's memory is added on top.
-``malloc_trim`` gives those pages back. Without glibc (macOS, musl) this does nothing.
+``malloc_trim`` gives those pages back. Without glibc (macOS, musl, Windows) this does nothing.
 """
 
 from __future__ import annotations

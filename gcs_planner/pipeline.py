@@ -190,30 +190,28 @@ class Stages:
     def sprayed(self, route: Route, spray_control: str | None = None) -> tuple[Route, Coverage]:
         """``route`` with its spray switching, and its true coverage (measured with the arc swaths
         spray control built, where both are new)."""
-        out = self._switch(route, spray_control, keep_swaths=True)
+        out = self.switched(route, spray_control, coverage_next=True)
         return out, self.coverage(out)
 
-    def switched(self, route: Route, spray_control: str | None = None) -> Route:
-        """``route`` with its spray switching; its coverage only when asked (``coverage``)."""
-        return self._switch(route, spray_control, keep_swaths=False)
-
-    def _switch(self, route: Route, spray_control: str | None, keep_swaths: bool) -> Route:
+    def switched(self, route: Route, spray_control: str | None = None, *, coverage_next: bool = False) -> Route:
+        """``route`` with its spray switching; its coverage only when asked (``coverage``).
+        ``coverage_next``: it is asked next, so the arc swaths spray control builds are kept for it."""
         control = self.spec.spray_control(spray_control)
 
-        def switched(planned: Route) -> Route:
+        def switch(planned: Route) -> Route:
             pass_skip = None  # section's budget is a share of pass control's skip, where that is known
             if control.mode == "section":
                 by_pass = self._switched[SprayMode.PASS].peek(planned)
                 known = None if by_pass is None else self._coverages.peek(by_pass)
                 pass_skip = None if known is None else known.skip_area_m2
             p = self.problem
-            shared = SharedFootprints() if keep_swaths else None  # the arc swaths, for the coverage asked next
+            shared = SharedFootprints() if coverage_next else None
             out = apply_spray_control(planned, p.field, self.target, p.spray_radius_m, control, pass_skip, shared)
             self._swaths = None if shared is None else (out, shared)  # held for ``coverage``, asked next
             release_freed_memory()  # else the next stage's memory comes on top of what spray control freed
             return out
 
-        return self._switched[control.mode].get(route, switched)
+        return self._switched[control.mode].get(route, switch)
 
     def coverage(self, route: Route) -> Coverage:
         """The true coverage of a sprayed ``route`` (``switched``), measured once."""
