@@ -1,4 +1,4 @@
-"""Work items that do not need each other's results, two at a time in two threads.
+"""Work items that do not need each other's results, in two threads.
 
 shapely's overlays and numpy's array operations release the GIL, so on a machine with two
 cores a second thread runs them while the first goes on (coverage's chunks of passes).
@@ -6,63 +6,96 @@ cores a second thread runs them while the first goes on (coverage's chunks of pa
 
 from __future__ import annotations
 
-import functools
 import threading
 from collections.abc import Callable, Iterable, Iterator
 from typing import Generic, TypeVar
 
-__all__ = ["in_pairs"]
+__all__ = ["in_two_threads"]
 
 T = TypeVar("T")
 A = TypeVar("A")
 
+_AHEAD = 4  # items begun beyond the one the caller waits for, at most (results held at once)
 
-class _Pending(Generic[T]):
-    """A call running in a thread of its own: ``result()`` waits for it, then gives its result
-    or raises what it raised."""
 
-    def __init__(self, fn: Callable[[], T]) -> None:
-        self._fn = fn
-        self._value: T | None = None
-        self._error: BaseException | None = None
-        # a daemon: Ctrl-C (which the main thread takes) ends the process without waiting for it
-        self._thread = threading.Thread(target=self._run, name="gcs-plan pair", daemon=True)
-        self._thread.start()
+class _Work(Generic[A, T]):
+    """The items, each handed to whichever of the two threads is free first, and their results."""
 
-    def _run(self) -> None:
+    def __init__(self, fn: Callable[[A], T], items: list[A]) -> None:
+        self.fn, self.items = fn, items
+        self.lock = threading.Condition()
+        self.results: dict[int, tuple[T | None, BaseException | None]] = {}
+        self.begun = 0  # items handed out so far
+        self.wanted = 0  # the item the caller waits for
+        self.stopped = False
+
+    def take(self) -> int | None:
+        """The next item, if it may begin now (call under ``lock``)."""
+        if self.stopped or self.begun >= len(self.items) or self.begun > self.wanted + _AHEAD:
+            return None
+        self.begun += 1
+        return self.begun - 1
+
+    def work(self, i: int) -> None:
+        """Item ``i``'s result, or what it raised, kept for the caller."""
         try:
-            self._value = self._fn()
-        except BaseException as exc:  # handed to the thread that asks for the result
-            self._error = exc
+            out: tuple[T | None, BaseException | None] = (self.fn(self.items[i]), None)
+        except BaseException as exc:  # handed to the caller in the item's turn
+            out = (None, exc)
+        with self.lock:
+            self.results[i] = out
+            self.lock.notify_all()
 
-    def wait(self) -> None:
-        self._thread.join()
+    def helper(self) -> None:
+        """The second thread: the next item whenever it is free, until none is left or the caller stops."""
+        while True:
+            with self.lock:
+                i = self.take()
+                while i is None:
+                    if self.stopped or self.begun >= len(self.items):
+                        return
+                    self.lock.wait()
+                    i = self.take()
+            self.work(i)
 
-    def result(self) -> T:
-        self.wait()
-        if self._error is not None:
-            raise self._error
-        return self._value  # type: ignore[return-value]
+    def result(self, k: int) -> tuple[T | None, BaseException | None]:
+        """Item ``k``'s outcome; while the other thread works on it, this one takes the next items."""
+        while True:
+            with self.lock:
+                self.wanted = k
+                self.lock.notify_all()  # the helper may begin further items now
+                if k in self.results:
+                    return self.results.pop(k)
+                i = self.take()
+                if i is None:
+                    self.lock.wait()
+                    continue
+            self.work(i)
 
 
-_NONE: object = object()
-
-
-def in_pairs(fn: Callable[[A], T], items: Iterable[A]) -> Iterator[T]:
-    """``fn`` of each of ``items``, in their order, two at a time: the second of each pair in a
-    thread of its own while this one works on the first (only two results are alive at once).
+def in_two_threads(fn: Callable[[A], T], items: Iterable[A]) -> Iterator[T]:
+    """``fn`` of each of ``items``, in their order, worked by this thread and one other: each
+    takes the next item as soon as it is free, so a slow item holds neither thread up (at most
+    ``_AHEAD`` items are begun beyond the one the caller waits for).
 
     Whatever ``fn`` touches in both threads must be read only: a geometry it prepares, or any
-    other cache it fills, must be its own item's."""
-    it = iter(items)
-    for first in it:
-        second = next(it, _NONE)
-        later = None if second is _NONE else _Pending(functools.partial(fn, second))  # type: ignore[arg-type]
-        try:
-            yield fn(first)
-        except (Exception, GeneratorExit):  # the first failed, or the caller stopped: no stray worker
-            if later is not None:
-                later.wait()
-            raise
-        if later is not None:
-            yield later.result()
+    other cache it fills, must be its own item's. An error reaches the caller in its item's turn;
+    when the caller stops (done, failed or closed), the other thread finishes its item and ends."""
+    work: _Work[A, T] = _Work(fn, list(items))
+    if len(work.items) < 2:
+        yield from map(fn, work.items)
+        return
+    # a daemon: Ctrl-C (which the main thread takes) ends the process without waiting for it
+    other = threading.Thread(target=work.helper, name="gcs-plan helper", daemon=True)
+    other.start()
+    try:
+        for k in range(len(work.items)):
+            value, error = work.result(k)
+            if error is not None:
+                raise error
+            yield value  # type: ignore[misc]
+    finally:
+        with work.lock:
+            work.stopped = True
+            work.lock.notify_all()
+        other.join()

@@ -19,7 +19,7 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from .background import in_pairs
+from .background import in_two_threads
 from .bands import swath_unions, union_of
 from .obstacles import Zone, zone_shape
 from .segments import Arc, Line, Segment, points_along
@@ -46,6 +46,8 @@ __all__ = [
 _GROUP = 16  # polygons intersected with one local cut of a large geometry
 _AHEAD = 32  # boxes expected next, cut in one go
 _CHUNK = 16  # passes whose coverage overlays run in one shapely call
+_SHARES = 8  # and at most about this share of all the passes' overlay work
+_LIGHT = 1000  # vertices a chunk may always hold (bare passes' rectangles: a chunk of _CHUNK)
 _ON_LINE_M = 1e-9  # a straight piece this close to a pass's line runs along it
 _ARC_STEP_RAD = 0.005  # arc boundaries of swaths: within r (1 - cos 0.0025), a few micrometres
 _TOUCH_M = 1e-6  # boxes turned into the passes' frame this close may still touch (rounding of the turn)
@@ -222,7 +224,7 @@ class LocalClip:
 
     def box(self, xmin: float, ymin: float, xmax: float, ymax: float) -> BaseGeometry:
         """The part of the geometry inside the box (the same box asked again: the same cut; one
-        thread's cache: the threads of ``in_pairs`` cut by ``boxes``)."""
+        thread's cache: the threads of ``in_two_threads`` cut by ``boxes``)."""
         key = (xmin, ymin, xmax, ymax)
         expected = self._next < len(self._ahead) and self._ahead[self._next] == key
         if self._last is not None and self._last[0] == key:
@@ -374,13 +376,36 @@ class _NewCover:
         """``each``, ``_CHUNK`` passes at a time: each overlay runs for all of them in one shapely
         call (the passes do not depend on each other here) and gives what it gives pass by pass;
         the chunks keep only a few passes' pieces of geometry alive at once. ``then``: what to
-        make of each chunk, done with it (two chunks at a time, each in its own thread)."""
-        return in_pairs(lambda lo: then(self._chunk(lo)), range(0, len(self.order), _CHUNK))
+        make of each chunk, done with it (in two threads, ``in_two_threads``)."""
+        return in_two_threads(lambda span: then(self._chunk(*span)), self._spans())
 
-    def _chunk(self, lo: int) -> list[_Step]:
-        """The steps of the ``_CHUNK`` passes from the ``lo``-th."""
+    def _spans(self) -> list[tuple[int, int]]:
+        """The chunks, (first pass, one past the last): ``_CHUNK`` passes, fewer where their
+        overlays are heavy. A pass weighs the vertices of its swath and of the earlier ones its
+        box meets (a detour's arcs, thousands, against a bare pass's 4); a chunk weighs at most
+        1 / ``_SHARES`` of all (or ``_LIGHT``), so that a few passes round a tree among bare ones
+        are not one chunk that the other thread waits for."""
+        n = len(self.order)
+        weight = shapely.get_num_coordinates(self.mines).astype(float)
+        if self.tree is not None:
+            src, hit = self.tree.query(self.mines)
+            keep = hit < src
+            if self.turned is not None:
+                keep &= turned_meet(self.turned[hit], self.turned[src])
+            weight += np.bincount(src[keep], weights=weight[hit[keep]], minlength=n)
+        limit = max(_LIGHT, float(weight.sum()) / _SHARES)
+        spans: list[tuple[int, int]] = []
+        lo, held = 0, 0.0
+        for i, w in enumerate(weight.tolist()):
+            if i > lo and (i - lo == _CHUNK or held + w > limit):
+                spans.append((lo, i))
+                lo, held = i, 0.0
+            held += w
+        return spans + [(lo, n)] if n else spans
+
+    def _chunk(self, lo: int, hi: int) -> list[_Step]:
+        """The steps of the passes from the ``lo``-th to the ``hi``-th (one past the last)."""
         mines = self.mines
-        hi = min(lo + _CHUNK, len(self.order))
         here = mines[lo:hi]
         t_here = self.target.boxes(shapely.bounds(here))
         mine_t = shapely.intersection(here, t_here)
@@ -590,7 +615,7 @@ def _strip_skips(
                 parts[part[sel]] = shapely.difference(parts[part[sel]], pieces[near[sel]])
         return owner + lo, shapely.area(parts)
 
-    for gap, area in in_pairs(uncovered, range(0, len(rects), _CHUNK * 4)):  # summed in order
+    for gap, area in in_two_threads(uncovered, range(0, len(rects), _CHUNK * 4)):  # summed in order
         for g, a in zip(gap.tolist(), area.tolist()):
             out[gap_pass[g]] += a
     return out
