@@ -10,7 +10,9 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Point
 
-__all__ = ["FenceCircle", "merge_circles"]
+__all__ = ["FenceCircle", "RouteReach", "merge_circles"]
+
+_REACH_MARGIN_M = 1e-6  # beyond rounding: a circle this much wider than the reach holds the route
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,6 +64,66 @@ class _VertexGrid:
         return held
 
 
+class RouteReach:
+    """Upper bounds of the distance to the polyline ``route_xy`` from the points of a box.
+
+    The distance is taken at a grid of points ``g`` apart over the box (at most about
+    ``max_points``, one nearest-segment query each); at any point of the box it is at most the
+    distance at the nearest grid point plus the way to it, since a distance changes no faster
+    than the point moves.
+    """
+
+    def __init__(self, route_xy: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_points: int = 4096) -> None:
+        span = np.maximum(hi - lo, 0.0)
+        self.g = max(1e-3, math.sqrt(max(float(span[0] * span[1]), 1e-12) / max_points), float(max(span)) / max_points)
+        self.lo = lo
+        self.shape = (np.ceil(span / self.g).astype(int) + 1)[::-1]  # rows (y), columns (x)
+        ys, xs = (lo[1] + self.g * np.arange(self.shape[0]), lo[0] + self.g * np.arange(self.shape[1]))
+        gx, gy = np.meshgrid(xs, ys)
+        segments = shapely.linestrings(np.stack([route_xy[:-1], route_xy[1:]], axis=1))
+        _, dist = shapely.STRtree(segments).query_nearest(
+            shapely.points(gx.ravel(), gy.ravel()), return_distance=True, all_matches=False
+        )
+        self.dist = dist.reshape(self.shape)
+
+    @property
+    def most(self) -> float:
+        """A bound for every point of the box."""
+        return float(self.dist.max()) + self.g / math.sqrt(2.0)
+
+    def at(self, xy: np.ndarray) -> np.ndarray:
+        """A bound for each of the points ``xy`` (rows) of the box."""
+        cell = np.clip(np.rint((xy - self.lo) / self.g).astype(int), 0, self.shape[::-1] - 1)
+        node = self.lo + self.g * cell
+        out: np.ndarray = self.dist[cell[:, 1], cell[:, 0]] + np.hypot(*(xy - node).T)
+        return out
+
+
+def _candidate_pairs(xy: np.ndarray, r: np.ndarray, route_xy: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs (i < j) of circles whose covering circle may stay clear of the route: those
+    whose covering radius is within the route's reach from its centre (``RouteReach``); the
+    route comes closer than the radius to the centre of any other. Found by a tree query of the
+    centres, not among all n (n - 1) / 2 pairs: where the route sweeps the field every few metres,
+    a circle has a handful of candidates (without a route, every pair is one)."""
+    n = len(xy)
+    if route_xy is None or len(route_xy) < 2 or n < 2:
+        i, j = np.triu_indices(n, 1)
+        return i, j
+    reach = RouteReach(route_xy, xy.min(axis=0), xy.max(axis=0))
+    # a covering radius (d + r_i + r_j) / 2 within reach puts the centres within twice the reach
+    far = 2.0 * (reach.most + _REACH_MARGIN_M)
+    a, b = shapely.STRtree(shapely.points(xy)).query(shapely.points(xy), predicate="dwithin", distance=far)
+    keep = a < b
+    a, b = a[keep], b[keep]
+    d = np.hypot(xy[b, 0] - xy[a, 0], xy[b, 1] - xy[a, 1])
+    cover = np.maximum(np.maximum(r[a], r[b]), (d + r[a] + r[b]) / 2.0)
+    # the covering circle's centre: on the line between the two (at either, if one holds the other)
+    t = np.clip((cover - r[a]) / np.where(d > 0.0, d, 1.0), 0.0, 1.0)[:, None]
+    centre = xy[a] + t * (xy[b] - xy[a])
+    near = cover <= reach.at(centre) + _REACH_MARGIN_M
+    return a[near], b[near]
+
+
 def merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int) -> list[FenceCircle]:
     """Merge the pair with the smallest covering circle that stays clear of the route, until at
     most ``budget`` circles are left or no pair can merge.
@@ -79,7 +141,7 @@ def merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int)
     alive: dict[int, FenceCircle] = dict(enumerate(circles))  # rank (list position order) -> circle
     xy = np.array([c.center for c in circles])
     r = np.array([c.radius_m for c in circles])
-    i, j = np.triu_indices(len(circles), 1)
+    i, j = _candidate_pairs(xy, r, route_xy if route is not None else None)
     d = np.hypot(xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1])
     cover = np.maximum(np.maximum(r[i], r[j]), (d + r[i] + r[j]) / 2.0)
     order = np.lexsort((j, i, cover))

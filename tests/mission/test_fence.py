@@ -4,11 +4,12 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 from shapely.geometry import LineString, Point, Polygon
 
 from gcs_planner.core.obstacles import Zone
 from gcs_planner.mission.fence import plan_fence
-from gcs_planner.mission.fence_circles import FenceCircle, merge_circles
+from gcs_planner.mission.fence_circles import FenceCircle, RouteReach, merge_circles
 
 
 def _zones(n, seed=2):
@@ -114,4 +115,58 @@ def test_merging_along_a_densely_sampled_route_matches_the_scan():
     want = _merge_by_scan(zones, route, 12)
     got = merge_circles([FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones], route, 12)
     assert 12 < len(want) < 40
+    assert [(c.zones, c.radius_m) for c in got] == [(c.zones, pytest.approx(c.radius_m, abs=1e-12)) for c in want]
+
+
+def _lawnmower(x0, x1, y0, y1, spacing):
+    """A route sweeping the box x0-x1 by y0-y1 in passes ``spacing`` apart, densely sampled."""
+    corners = []
+    for k, x in enumerate(np.arange(x0, x1 + 1e-9, spacing)):
+        corners += [(float(x), y0), (float(x), y1)] if k % 2 == 0 else [(float(x), y1), (float(x), y0)]
+    return _dense(corners, 0.5)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_route_reach_is_never_below_the_distance_to_the_route(seed):
+    rng = np.random.default_rng(seed)
+    route = _lawnmower(0.0, 80.0, 0.0, 60.0, float(rng.uniform(3.0, 9.0)))
+    lo, hi = np.array([-20.0, -10.0]), np.array([110.0, 70.0])  # beyond the swept box too
+    reach = RouteReach(route, lo, hi, max_points=400)
+    pts = rng.uniform(lo, hi, (20_000, 2))
+    dist = shapely.distance(shapely.points(pts), LineString(route))
+    at = reach.at(pts)
+    assert np.all(dist <= at) and dist.max() <= reach.most
+    assert np.all(at <= dist + reach.g * math.sqrt(2.0)), "and not far above it"
+    assert reach.most <= dist.max() + 2.5 * reach.g  # (its grid reaches up to g beyond the box)
+
+
+def test_the_route_reach_holds_where_the_farthest_point_lies_between_its_grid_points():
+    # two passes 42 m apart: the farthest points of the box between them are 21 m from both,
+    # and the grid (4 m apart) has none there
+    route = np.array([[-1000.0, 0.0], [1000.0, 0.0], [1000.0, 42.0], [-1000.0, 42.0]])
+    reach = RouteReach(route, np.array([0.0, 0.0]), np.array([100.0, 40.0]), max_points=250)
+    assert reach.g == pytest.approx(4.0)
+    assert reach.most >= 21.0 and reach.at(np.array([[37.0, 21.0]]))[0] >= 21.0
+
+
+@pytest.mark.parametrize("seed", [5, 6])
+def test_merging_among_many_zones_on_a_swept_field_matches_the_scan_from_few_candidates(seed):
+    """Zones over a field the route sweeps every 4 m (no pair there can merge: any covering
+    circle holds a pass) and over a strip it leaves unswept (they merge there): the merge looks
+    at a few pairs per zone, not every pair, and picks what the scan of every pair picks."""
+    from gcs_planner.mission import fence_circles
+
+    rng = np.random.default_rng(seed)
+    swept = [(float(rng.uniform(0, 100)), float(rng.uniform(0, 100))) for _ in range(36)]
+    unswept = [(float(rng.uniform(0, 100)), float(rng.uniform(112, 140))) for _ in range(24)]
+    zones = tuple(Zone(f"Z{i}", c, float(rng.uniform(0.3, 1.0))) for i, c in enumerate(swept + unswept))
+    route = _lawnmower(0.0, 100.0, 0.0, 104.0, 4.0)
+    circles = [FenceCircle(z.center, z.radius_m, (z.name,)) for z in zones]
+    i, _ = fence_circles._candidate_pairs(
+        np.array([c.center for c in circles]), np.array([c.radius_m for c in circles]), route
+    )
+    assert len(i) < 0.5 * len(zones) * (len(zones) - 1) / 2
+    want = _merge_by_scan(zones, route, 42)
+    got = merge_circles(circles, route, 42)
+    assert 42 <= len(want) < 60, "the unswept strip's zones merge"
     assert [(c.zones, c.radius_m) for c in got] == [(c.zones, pytest.approx(c.radius_m, abs=1e-12)) for c in want]
