@@ -15,7 +15,7 @@ Times are wall clock (perf_counter); ``cpu`` is the whole's process CPU time (pr
 steadier figure on a machine shared with other work. ``--repeat N`` keeps each time's minimum
 and the peak memory's maximum.
 Growth exponents come from the bare squares (20 ha, 1 km², 5 km², same vehicle) and from the
-1 km² square with 250 and 1,000 trees: log(t2 / t1) / log(x2 / x1).
+1 km² square with 250, 1,000 and 2,000 trees: log(t2 / t1) / log(x2 / x1).
 
 ``cli`` times commands as a user runs them, process start and imports included:
 ``gcs-plan plan missions/paper_sec4.toml``, ``gcs-plan compare missions/twenty_ha.toml``, and on
@@ -111,6 +111,7 @@ CASES: dict[str, tuple[str, Any]] = {
     "km": ("1 km square, bare", lambda: square(1000.0)),
     "km250": ("1 km square, 250 trees", lambda: square(1000.0, 250)),
     "km1000": ("1 km square, 1,000 trees", lambda: square(1000.0, 1000)),
+    "km2000": ("1 km square, 2,000 trees", lambda: square(1000.0, 2000)),
     "5km2": ("2.2 km square, bare", lambda: square(2200.0)),
 }
 
@@ -230,12 +231,13 @@ def _exponent(rows: dict[str, dict[str, Any]], a: str, b: str, x: str, y: str = 
 
 
 def _growth(rows: dict[str, dict[str, Any]], y: str = "whole_s") -> dict[str, float | None]:
-    """Growth exponents of ``y`` with area (bare squares) and with trees (1 km², 250 -> 1,000)."""
+    """Growth exponents of ``y`` with area (bare squares) and with trees (1 km², 250 -> 1,000 -> 2,000)."""
     return {
         "area_20ha_to_1km2": _exponent(rows, "sq20ha", "km", "area_m2", y),
         "area_1km2_to_5km2": _exponent(rows, "km", "5km2", "area_m2", y),
         "area_20ha_to_5km2": _exponent(rows, "sq20ha", "5km2", "area_m2", y),
         "obstacles_250_to_1000": _exponent(rows, "km250", "km1000", "obstacles", y),
+        "obstacles_1000_to_2000": _exponent(rows, "km1000", "km2000", "obstacles", y),
     }
 
 
