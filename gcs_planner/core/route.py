@@ -5,7 +5,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -67,6 +67,10 @@ class Route:
     limits: VehicleLimits
     notes: tuple[str, ...] = ()  # what the route leaves out that was asked for (headland rounds)
     circled: tuple[str, ...] = ()  # polygon zones detoured by their enclosing circle: no route with them cut out
+    # ``sampled`` per chord tolerance: the fence, the report and the GeoJSON export ask for the same
+    _samples: dict[float, tuple[np.ndarray, np.ndarray]] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
 
     @property
     def total_length_m(self) -> float:
@@ -95,7 +99,13 @@ class Route:
         return t + (segs[0].speed_m_s + segs[-1].speed_m_s) / (2 * self.limits.max_accel_m_s2)
 
     def sampled(self, chord_tol_m: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
-        """(N, 2) points along the route within ``chord_tol_m`` of it, and the speed at each."""
+        """(N, 2) points along the route within ``chord_tol_m`` of it, and the speed at each
+        (found once per tolerance; read only)."""
+        if chord_tol_m not in self._samples:
+            self._samples[chord_tol_m] = self._sample(chord_tol_m)
+        return self._samples[chord_tol_m]
+
+    def _sample(self, chord_tol_m: float) -> tuple[np.ndarray, np.ndarray]:
         pts, speeds = [], []
         for r in self.segments:
             s = r.segment.sample(chord_tol_m)
@@ -104,7 +114,9 @@ class Route:
         last = self.segments[-1]
         pts.append(np.array([last.segment.end]))
         speeds.append(np.array([last.speed_m_s]))
-        return np.concatenate(pts), np.concatenate(speeds)
+        xy, speed = np.concatenate(pts), np.concatenate(speeds)
+        xy.flags.writeable = speed.flags.writeable = False  # shared by every caller
+        return xy, speed
 
 
 def plan_route(

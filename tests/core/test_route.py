@@ -219,3 +219,27 @@ def test_the_last_check_finds_a_turn_that_enters_a_zone():
     _check_fits(route, replace(problem, zones=problem.zones + (far,)))
     with pytest.raises(_DoesNotFit, match="a turn enters zone 'on the turn'"):
         _check_fits(route, replace(problem, zones=problem.zones + (on_turn,)))
+
+
+def test_a_route_is_sampled_once_per_tolerance_and_its_samples_are_read_only(monkeypatch):
+    """The fence, the report and the GeoJSON export ask for the same samples: found once, the
+    same points as a fresh sampling, and not writable (every caller shares them); a route made
+    from it by ``replace`` samples its own."""
+    route, _ = _route("twenty_ha", "auto")
+    fresh = type(route)(
+        **{f: getattr(route, f) for f in ("strategy", "plan", "segments", "pass_order", "home", "limits")}
+    )
+    calls = []
+    sample = Arc.sample
+    monkeypatch.setattr(Arc, "sample", lambda self, tol: calls.append(tol) or sample(self, tol))
+    xy, speed = route.sampled(0.05)
+    n = len(calls)
+    again = route.sampled(0.05)
+    assert n > 0 and len(calls) == n and again[0] is xy and again[1] is speed
+    assert route.sampled(0.02)[0] is not xy and len(calls) > n  # another tolerance: sampled anew
+    want_xy, want_speed = fresh.sampled(0.05)
+    assert np.array_equal(xy, want_xy) and np.array_equal(speed, want_speed)
+    assert not xy.flags.writeable and not speed.flags.writeable
+    with pytest.raises(ValueError):
+        xy[0, 0] = 0.0
+    assert replace(route, notes=("x",))._samples == {}
