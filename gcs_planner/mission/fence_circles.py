@@ -8,11 +8,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, Point
+from shapely.geometry import LineString
 
 __all__ = ["FenceCircle", "RouteReach", "merge_circles"]
 
 _REACH_MARGIN_M = 1e-6  # beyond rounding: a circle this much wider than the reach holds the route
+_ALL_PAIRS = 50_000  # pairs of circles that are all looked at (fewer than the reach's grid costs)
 
 
 @dataclass(frozen=True, slots=True)
@@ -104,9 +105,10 @@ def _candidate_pairs(xy: np.ndarray, r: np.ndarray, route_xy: np.ndarray | None)
     whose covering radius is within the route's reach from its centre (``RouteReach``); the
     route comes closer than the radius to the centre of any other. Found by a tree query of the
     centres, not among all n (n - 1) / 2 pairs: where the route sweeps the field every few metres,
-    a circle has a handful of candidates (without a route, every pair is one)."""
+    a circle has a handful of candidates (without a route, or with up to ``_ALL_PAIRS`` pairs,
+    every pair is one)."""
     n = len(xy)
-    if route_xy is None or len(route_xy) < 2 or n < 2:
+    if route_xy is None or len(route_xy) < 2 or n * (n - 1) // 2 <= _ALL_PAIRS:
         i, j = np.triu_indices(n, 1)
         return i, j
     reach = RouteReach(route_xy, xy.min(axis=0), xy.max(axis=0))
@@ -130,7 +132,7 @@ def merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int)
 
     Pairs are taken in the order a scan of all pairs would pick them (covering radius, then
     position of the first, of the second): the original pairs sorted once and checked against
-    the route in vectorised batches, the pairs of merged circles in a heap beside them.
+    the route in vectorised batches, the pairs of merged circles beside them (``_MergedPairs``).
     """
     if len(circles) <= budget:
         return circles
@@ -151,11 +153,13 @@ def merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int)
     # the first clear pair at or after each sorted pair checked so far (the check runs in batches)
     next_clear: list[int] = []
     head = 0
-    heap: list[tuple[float, int, int]] = []
+    later = _MergedPairs(circles)
     rank = len(circles)
 
     def clear(c: FenceCircle) -> bool:
-        return route is None or route.distance(Point(c.center)) >= c.radius_m
+        if route is None or grid is None:
+            return True
+        return bool(_clear_of(route, grid, np.array([c.center]), np.array([c.radius_m]))[0])
 
     def clear_batch(lo: int, hi: int) -> np.ndarray:
         a, b, dd, big = i[lo:hi], j[lo:hi], dist[lo:hi], cover[lo:hi]
@@ -167,13 +171,7 @@ def merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int)
         )
         if route is None or grid is None:
             return np.ones(hi - lo, dtype=bool)
-        out = ~grid.holds_vertex(centre, big)  # a vertex well inside: surely not clear
-        left = np.flatnonzero(out)
-        pts = shapely.points(centre[left])
-        out[left] = ~shapely.dwithin(route, pts, big[left] - 1e-9)  # surely not clear where the route is this close
-        maybe = left[out[left]]
-        out[maybe] = shapely.distance(route, shapely.points(centre[maybe])) >= big[maybe]  # on the edge: clear
-        return out
+        return _clear_of(route, grid, centre, big)
 
     def first_clear(k: int) -> int:
         """The first sorted pair from ``k`` on that is clear of the route and still alive (or n_pairs)."""
@@ -192,25 +190,98 @@ def merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int)
     while len(alive) > budget:
         head = first_clear(head)
         from_sorted = (cl[head], il[head], jl[head]) if head < n_pairs else None
-        while heap and (heap[0][1] not in alive or heap[0][2] not in alive):
-            heapq.heappop(heap)
-        if from_sorted is None and not heap:
+        top = later.top(alive)
+        if from_sorted is None and top is None:
             break
-        if heap and (from_sorted is None or heap[0] < from_sorted):
-            _, a, b = heapq.heappop(heap)
+        if top is not None and (from_sorted is None or top < from_sorted):
+            _, a, b = top
             merged = _cover(alive[a], alive[b])
             if not clear(merged):
+                later.skip(alive)
                 continue
         else:
             _, a, b = from_sorted  # type: ignore[misc]
             head += 1
             merged = _cover(alive[a], alive[b])
         del alive[a], alive[b]
-        for k, other in alive.items():
-            heapq.heappush(heap, (_cover(other, merged).radius_m, k, rank))
         alive[rank] = merged
+        later.merge(a, b, rank, merged, alive)
         rank += 1
     return list(alive.values())
+
+
+def _clear_of(route: LineString, grid: _VertexGrid, centre: np.ndarray, radius: np.ndarray) -> np.ndarray:
+    """Whether the (prepared) route stays at least ``radius`` from each ``centre`` (rows).
+
+    Distance tests against the prepared route (its segments indexed), the exact distance only
+    within a nanometre of the radius: a route of 250,000 vertices costs a full scan per exact
+    distance, which the circles of a cluster the route keeps away from would pay each.
+    """
+    out = ~grid.holds_vertex(centre, radius)  # a vertex well inside: surely not clear
+    left = np.flatnonzero(out)
+    pts = shapely.points(centre[left])
+    out[left] = ~shapely.dwithin(route, pts, radius[left] - 1e-9)  # surely not clear where the route is this close
+    maybe = left[out[left]]
+    edge = maybe[shapely.dwithin(route, shapely.points(centre[maybe]), radius[maybe])]  # farther: clear
+    out[edge] = shapely.distance(route, shapely.points(centre[edge])) >= radius[edge]  # on the edge
+    return out
+
+
+class _MergedPairs:
+    """The pairs of each merged circle with the circles alive when it was made, taken in the
+    order (covering radius, other's rank, merged's rank): each merged circle's pairs sorted in
+    one array, and a heap of each array's next pair, so a merge costs one vectorised pass over
+    the circles, not a heap push per circle.
+    """
+
+    def __init__(self, circles: list[FenceCircle]) -> None:
+        n = len(circles)
+        self.xy = np.zeros((2 * n, 2))  # by rank: the n circles, then at most n - 1 merged ones
+        self.r = np.zeros(2 * n)
+        self.live = np.zeros(2 * n, dtype=bool)
+        self.xy[:n], self.r[:n], self.live[:n] = [c.center for c in circles], [c.radius_m for c in circles], True
+        self.pairs: dict[int, tuple[list[float], list[int]]] = {}  # merged rank -> its sorted pairs
+        self.heap: list[tuple[float, int, int, int]] = []  # (cover, other, merged, position)
+
+    def merge(self, a: int, b: int, m: int, c: FenceCircle, alive: dict[int, FenceCircle]) -> None:
+        """Circles ``a`` and ``b`` became ``c``, of rank ``m``: its pairs with the others join."""
+        self.live[a] = self.live[b] = False
+        others = np.flatnonzero(self.live[:m])
+        self.xy[m], self.r[m], self.live[m] = c.center, c.radius_m, True
+        if len(others) == 0:
+            return
+        d = np.hypot(*(self.xy[others] - self.xy[m]).T)
+        cover = np.maximum(np.maximum(self.r[others], c.radius_m), (d + self.r[others] + c.radius_m) / 2.0)
+        order = np.lexsort((others, cover))
+        self.pairs[m] = (cover[order].tolist(), others[order].tolist())
+        self._push(m, 0, alive)
+
+    def _push(self, m: int, pos: int, alive: dict[int, FenceCircle]) -> None:
+        cover, others = self.pairs[m]
+        while pos < len(others) and others[pos] not in alive:
+            pos += 1
+        if pos < len(others):
+            heapq.heappush(self.heap, (cover[pos], others[pos], m, pos))
+        else:
+            del self.pairs[m]
+
+    def top(self, alive: dict[int, FenceCircle]) -> tuple[float, int, int] | None:
+        """The first pair of two circles still alive, or None."""
+        while self.heap:
+            cover, k, m, pos = self.heap[0]
+            if m in alive and k in alive:
+                return cover, k, m
+            heapq.heappop(self.heap)
+            if m in alive:
+                self._push(m, pos + 1, alive)
+            else:
+                self.pairs.pop(m, None)
+        return None
+
+    def skip(self, alive: dict[int, FenceCircle]) -> None:
+        """Pass over the first pair (its covering circle meets the route)."""
+        _, _, m, pos = heapq.heappop(self.heap)
+        self._push(m, pos + 1, alive)
 
 
 def _cover(a: FenceCircle, b: FenceCircle) -> FenceCircle:

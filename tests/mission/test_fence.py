@@ -150,12 +150,14 @@ def test_the_route_reach_holds_where_the_farthest_point_lies_between_its_grid_po
 
 
 @pytest.mark.parametrize("seed", [5, 6])
-def test_merging_among_many_zones_on_a_swept_field_matches_the_scan_from_few_candidates(seed):
+def test_merging_among_many_zones_on_a_swept_field_matches_the_scan_from_few_candidates(seed, monkeypatch):
     """Zones over a field the route sweeps every 4 m (no pair there can merge: any covering
     circle holds a pass) and over a strip it leaves unswept (they merge there): the merge looks
-    at a few pairs per zone, not every pair, and picks what the scan of every pair picks."""
+    at a few pairs per zone, not every pair, and picks what the scan of every pair picks (the
+    candidates sought however few the pairs, as they are beyond ``_ALL_PAIRS``)."""
     from gcs_planner.mission import fence_circles
 
+    monkeypatch.setattr(fence_circles, "_ALL_PAIRS", 0)
     rng = np.random.default_rng(seed)
     swept = [(float(rng.uniform(0, 100)), float(rng.uniform(0, 100))) for _ in range(36)]
     unswept = [(float(rng.uniform(0, 100)), float(rng.uniform(112, 140))) for _ in range(24)]
@@ -170,3 +172,56 @@ def test_merging_among_many_zones_on_a_swept_field_matches_the_scan_from_few_can
     got = merge_circles(circles, route, 42)
     assert 42 <= len(want) < 60, "the unswept strip's zones merge"
     assert [(c.zones, c.radius_m) for c in got] == [(c.zones, pytest.approx(c.radius_m, abs=1e-12)) for c in want]
+
+
+def test_a_few_circles_have_every_pair_as_a_candidate():
+    from gcs_planner.mission import fence_circles
+
+    rng = np.random.default_rng(4)
+    xy, r = rng.uniform(0, 100, (300, 2)), rng.uniform(0.3, 1.0, 300)  # 44,850 pairs: no grid for them
+    i, j = fence_circles._candidate_pairs(xy, r, _lawnmower(0.0, 100.0, 0.0, 100.0, 4.0))
+    assert len(i) == 300 * 299 // 2 and np.all(i < j)
+
+
+def _merge_by_vectorised_scan(circles, route_xy, budget):
+    """``_merge_by_scan`` with each round's distances in one call: for dozens of merges."""
+    from gcs_planner.mission.fence_circles import _cover
+
+    line = LineString(route_xy)
+    while len(circles) > budget:
+        pairs = [(i, j) for i in range(len(circles)) for j in range(i + 1, len(circles))]
+        covers = [_cover(circles[i], circles[j]) for i, j in pairs]
+        radius = np.array([m.radius_m for m in covers])
+        clear = shapely.distance(line, shapely.points([m.center for m in covers])) >= radius
+        if not clear.any():
+            break
+        k = int(np.flatnonzero(clear)[np.argmin(radius[clear])])  # the first of the smallest
+        i, j = pairs[k]
+        circles = [c for n, c in enumerate(circles) if n not in (i, j)] + [covers[k]]
+    return circles
+
+
+def test_a_cluster_the_route_keeps_away_from_merges_as_the_scan_merges_it():
+    """Zones in a block the route rings and crosses once: merged circles merge again, and many
+    of their pairs' covering circles meet the route and are passed over."""
+    rng = np.random.default_rng(12)
+    circles = [
+        FenceCircle((float(x), float(y)), float(r), (f"Z{k}",))
+        for k, (x, y, r) in enumerate(zip(rng.uniform(0, 60, 70), rng.uniform(0, 60, 70), rng.uniform(0.3, 2.0, 70)))
+    ]
+    ring = [(-8.0, 30.0), (-8.0, 68.0), (68.0, 68.0), (68.0, -8.0), (-8.0, -8.0), (-8.0, 30.0)]
+    route = _dense([*ring, (68.0, 30.0)], 0.5)  # round the block, then across it
+    want = _merge_by_vectorised_scan(circles, route, 3)
+    got = merge_circles(circles, route, 3)
+    assert 3 < len(want) < 20, "the block merges down to a few circles either side of the crossing"
+    assert [(c.zones, c.radius_m) for c in got] == [(c.zones, pytest.approx(c.radius_m, abs=1e-12)) for c in want]
+
+
+@pytest.mark.parametrize(("gap_m", "merges"), [(0.0, True), (1e-10, False), (2e-9, False)])
+def test_a_covering_circle_may_touch_the_route_but_not_cross_it(gap_m, merges):
+    """Two zones whose covering circle (centre (5, 0), radius 6) meets a route along y = 6 - gap:
+    touching is clear, crossing by a tenth of a nanometre is not (the exact distance decides)."""
+    circles = [FenceCircle((0.0, 0.0), 1.0, ("A",)), FenceCircle((10.0, 0.0), 1.0, ("B",))]
+    route = np.array([[-20.0, 6.0 - gap_m], [30.0, 6.0 - gap_m]])
+    got = merge_circles(circles, route, 1)
+    assert (len(got) == 1) is merges
