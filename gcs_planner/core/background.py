@@ -15,7 +15,7 @@ __all__ = ["in_two_threads"]
 T = TypeVar("T")
 A = TypeVar("A")
 
-_AHEAD = 4  # items begun beyond the one the caller waits for, at most (results held at once)
+_AHEAD = 4  # items begun beyond the one the caller waits for, at most (results held: one more)
 
 
 class _Work(Generic[A, T]):
@@ -36,11 +36,11 @@ class _Work(Generic[A, T]):
         self.begun += 1
         return self.begun - 1
 
-    def work(self, i: int) -> None:
-        """Item ``i``'s result, or what it raised, kept for the caller."""
+    def work(self, i: int, kept: type[BaseException]) -> None:
+        """Item ``i``'s result, or what it raised (of ``kept``), kept for the caller."""
         try:
             out: tuple[T | None, BaseException | None] = (self.fn(self.items[i]), None)
-        except BaseException as exc:  # handed to the caller in the item's turn
+        except kept as exc:  # handed to the caller in the item's turn
             out = (None, exc)
         with self.lock:
             self.results[i] = out
@@ -56,7 +56,7 @@ class _Work(Generic[A, T]):
                         return
                     self.lock.wait()
                     i = self.take()
-            self.work(i)
+            self.work(i, BaseException)  # Ctrl-C and exits too: this thread cannot raise them
 
     def result(self, k: int) -> tuple[T | None, BaseException | None]:
         """Item ``k``'s outcome; while the other thread works on it, this one takes the next items."""
@@ -70,7 +70,7 @@ class _Work(Generic[A, T]):
                 if i is None:
                     self.lock.wait()
                     continue
-            self.work(i)
+            self.work(i, Exception)  # Ctrl-C and exits raised at once, not in the item's turn
 
 
 def in_two_threads(fn: Callable[[A], T], items: Iterable[A]) -> Iterator[T]:
@@ -85,7 +85,7 @@ def in_two_threads(fn: Callable[[A], T], items: Iterable[A]) -> Iterator[T]:
     if len(work.items) < 2:
         yield from map(fn, work.items)
         return
-    # a daemon: Ctrl-C (which the main thread takes) ends the process without waiting for it
+    # joined below once its item is done; a daemon, so that nothing else waits on it at exit
     other = threading.Thread(target=work.helper, name="gcs-plan helper", daemon=True)
     other.start()
     try:

@@ -44,7 +44,7 @@ __all__ = [
 ]
 
 _GROUP = 16  # polygons intersected with one local cut of a large geometry
-_AHEAD = 32  # boxes expected next, cut in one go
+_BOXES_AHEAD = 32  # boxes expected next, cut in one go
 _CHUNK = 16  # passes whose coverage overlays run in one shapely call
 _SHARES = 8  # and at most about this share of all the passes' overlay work
 _LIGHT = 1000  # vertices a chunk may always hold (bare passes' rectangles: a chunk of _CHUNK)
@@ -219,7 +219,7 @@ class LocalClip:
         return ca, ca if b is a else cls(b)
 
     def expect(self, bounds: Sequence[tuple[float, float, float, float]]) -> None:
-        """The boxes ``box`` will be asked for next, in order: cut ``_AHEAD`` at a time by ``boxes``."""
+        """The boxes ``box`` will be asked for next, in order: cut ``_BOXES_AHEAD`` at a time by ``boxes``."""
         self._ahead, self._next, self._ready = list(bounds), 0, {}
 
     def box(self, xmin: float, ymin: float, xmax: float, ymax: float) -> BaseGeometry:
@@ -232,7 +232,7 @@ class LocalClip:
             return self._last[1]
         if expected:
             if key not in self._ready:
-                soon = self._ahead[self._next : self._next + _AHEAD]
+                soon = self._ahead[self._next : self._next + _BOXES_AHEAD]
                 self._ready = dict(zip(soon, self.boxes(np.array(soon)).tolist()))
             self._next += 1
             self._last = (key, self._ready.pop(key))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
@@ -71,6 +71,15 @@ class Route:
     _samples: dict[float, tuple[np.ndarray, np.ndarray]] = field(
         default_factory=dict, init=False, repr=False, compare=False
     )
+
+    def __getstate__(self) -> list[Any]:
+        """The fields without the ``sampled`` cache: a copy or pickle samples afresh."""
+        return [getattr(self, f.name) for f in fields(self) if f.name != "_samples"]
+
+    def __setstate__(self, state: list[Any]) -> None:
+        for f, value in zip((f for f in fields(self) if f.name != "_samples"), state):
+            object.__setattr__(self, f.name, value)
+        object.__setattr__(self, "_samples", {})
 
     @property
     def total_length_m(self) -> float:

@@ -100,6 +100,16 @@ class RouteReach:
         return out
 
 
+def _covering_radii(
+    xy_a: np.ndarray, r_a: np.ndarray, xy_b: np.ndarray, r_b: np.ndarray | float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The distances between circles a and b (rows) and the radii of their covering circles, as
+    ``_cover`` finds them to the last bit."""
+    d = np.hypot(xy_b[..., 0] - xy_a[..., 0], xy_b[..., 1] - xy_a[..., 1])
+    cover = np.maximum(np.maximum(r_a, r_b), (d + r_a + r_b) / 2.0)
+    return d, cover
+
+
 def _candidate_pairs(xy: np.ndarray, r: np.ndarray, route_xy: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """The pairs (i < j) of circles whose covering circle may stay clear of the route: those
     whose covering radius is within the route's reach from its centre (``RouteReach``); the
@@ -117,8 +127,7 @@ def _candidate_pairs(xy: np.ndarray, r: np.ndarray, route_xy: np.ndarray | None)
     a, b = shapely.STRtree(shapely.points(xy)).query(shapely.points(xy), predicate="dwithin", distance=far)
     keep = a < b
     a, b = a[keep], b[keep]
-    d = np.hypot(xy[b, 0] - xy[a, 0], xy[b, 1] - xy[a, 1])
-    cover = np.maximum(np.maximum(r[a], r[b]), (d + r[a] + r[b]) / 2.0)
+    d, cover = _covering_radii(xy[a], r[a], xy[b], r[b])
     # the covering circle's centre: on the line between the two (at either, if one holds the other)
     t = np.clip((cover - r[a]) / np.where(d > 0.0, d, 1.0), 0.0, 1.0)[:, None]
     centre = xy[a] + t * (xy[b] - xy[a])
@@ -144,8 +153,7 @@ def merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int)
     xy = np.array([c.center for c in circles])
     r = np.array([c.radius_m for c in circles])
     i, j = _candidate_pairs(xy, r, route_xy if route is not None else None)
-    d = np.hypot(xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1])
-    cover = np.maximum(np.maximum(r[i], r[j]), (d + r[i] + r[j]) / 2.0)
+    d, cover = _covering_radii(xy[i], r[i], xy[j], r[j])
     order = np.lexsort((j, i, cover))
     cover, i, j, dist = cover[order], i[order], j[order], d[order]
     n_pairs = len(i)
@@ -214,7 +222,7 @@ def _clear_of(route: LineString, grid: _VertexGrid, centre: np.ndarray, radius: 
     """Whether the (prepared) route stays at least ``radius`` from each ``centre`` (rows).
 
     Distance tests against the prepared route (its segments indexed), the exact distance only
-    within a nanometre of the radius: a route of 250,000 vertices costs a full scan per exact
+    within a nanometre either side of the radius: a route of 250,000 vertices costs a full scan per exact
     distance, which the circles of a cluster the route keeps away from would pay each.
     """
     out = ~grid.holds_vertex(centre, radius)  # a vertex well inside: surely not clear
@@ -222,8 +230,9 @@ def _clear_of(route: LineString, grid: _VertexGrid, centre: np.ndarray, radius: 
     pts = shapely.points(centre[left])
     out[left] = ~shapely.dwithin(route, pts, radius[left] - 1e-9)  # surely not clear where the route is this close
     maybe = left[out[left]]
-    edge = maybe[shapely.dwithin(route, shapely.points(centre[maybe]), radius[maybe])]  # farther: clear
-    out[edge] = shapely.distance(route, shapely.points(centre[edge])) >= radius[edge]  # on the edge
+    # beyond radius + 1 nm: clear (dwithin and distance may differ in their last bit)
+    edge = maybe[shapely.dwithin(route, shapely.points(centre[maybe]), radius[maybe] + 1e-9)]
+    out[edge] = shapely.distance(route, shapely.points(centre[edge])) >= radius[edge]  # on the edge: exact
     return out
 
 
@@ -250,8 +259,7 @@ class _MergedPairs:
         self.xy[m], self.r[m], self.live[m] = c.center, c.radius_m, True
         if len(others) == 0:
             return
-        d = np.hypot(*(self.xy[others] - self.xy[m]).T)
-        cover = np.maximum(np.maximum(self.r[others], c.radius_m), (d + self.r[others] + c.radius_m) / 2.0)
+        _, cover = _covering_radii(self.xy[others], self.r[others], self.xy[m], self.r[m])
         order = np.lexsort((others, cover))
         self.pairs[m] = (cover[order].tolist(), others[order].tolist())
         self._push(m, 0, alive)
@@ -285,13 +293,17 @@ class _MergedPairs:
 
 
 def _cover(a: FenceCircle, b: FenceCircle) -> FenceCircle:
-    """The smallest circle containing both."""
-    d = math.dist(a.center, b.center)
+    """The smallest circle containing both.
+
+    Its radius is found as the pairs' radii are sorted by (``np.hypot``, the same sums), so that
+    the order of the pairs is the order of the circles they make, to the last bit.
+    """
+    d = float(np.hypot(b.center[0] - a.center[0], b.center[1] - a.center[1]))
+    r = max(max(a.radius_m, b.radius_m), (d + a.radius_m + b.radius_m) / 2.0)
     if d + b.radius_m <= a.radius_m:
-        return FenceCircle(a.center, a.radius_m, a.zones + b.zones)
+        return FenceCircle(a.center, r, a.zones + b.zones)
     if d + a.radius_m <= b.radius_m:
-        return FenceCircle(b.center, b.radius_m, a.zones + b.zones)
-    r = (d + a.radius_m + b.radius_m) / 2.0
+        return FenceCircle(b.center, r, a.zones + b.zones)
     t = (r - a.radius_m) / d
     c = (a.center[0] + t * (b.center[0] - a.center[0]), a.center[1] + t * (b.center[1] - a.center[1]))
     return FenceCircle(c, r, a.zones + b.zones)

@@ -36,12 +36,43 @@ def test_an_error_in_either_thread_reaches_the_caller_in_order():
 
 @pytest.mark.parametrize("n", [0, 1, 2, 5, 8])
 def test_in_two_threads_keeps_the_order_and_both_threads_work(n):
+    second_done = threading.Event()
+
     def fn(i: int) -> tuple[int, int]:
+        if i == 0 and n > 1:  # done only once the other thread has done item 1
+            assert second_done.wait(5.0), "no second thread took item 1"
         time.sleep(0.002 * (i % 3))  # uneven items: the threads take them in no fixed pattern
+        if i == 1:
+            second_done.set()
         return i * i, threading.get_ident()
 
     out = list(in_two_threads(fn, range(n)))
     assert [v for v, _ in out] == [i * i for i in range(n)]
+    assert len({t for _, t in out}) == min(n, 2)
+    assert not _helpers()
+
+
+def test_ctrl_c_in_the_callers_item_is_raised_at_once_not_held_for_its_turn():
+    """An item the caller runs ahead raises KeyboardInterrupt while the other thread's earlier
+    item still runs (and then fails): the interrupt reaches the caller, not the earlier error."""
+    caller = threading.get_ident()
+    helper_began, interrupted = threading.Event(), threading.Event()
+
+    def fn(i: int) -> int:
+        if threading.get_ident() != caller:  # the earlier item: fails once the interrupt is raised
+            helper_began.set()
+            assert interrupted.wait(5.0)
+            raise ValueError(f"item {i}")
+        if i == 0:  # the caller took the first item: it lets the other thread take the next
+            assert helper_began.wait(5.0)
+            return 0
+        interrupted.set()
+        raise KeyboardInterrupt
+
+    got: list[int] = []
+    with pytest.raises(KeyboardInterrupt):
+        got.extend(in_two_threads(fn, range(3)))
+    assert got in ([], [0])
     assert not _helpers()
 
 

@@ -243,3 +243,16 @@ def test_a_route_is_sampled_once_per_tolerance_and_its_samples_are_read_only(mon
     with pytest.raises(ValueError):
         xy[0, 0] = 0.0
     assert replace(route, notes=("x",))._samples == {}
+
+
+def test_a_copied_or_pickled_route_carries_no_samples_and_samples_the_same_points():
+    import copy
+    import pickle
+
+    route, _ = _route("paper_sec4", "auto")
+    xy, _ = route.sampled(0.05)
+    for other in (pickle.loads(pickle.dumps(route)), copy.deepcopy(route), copy.copy(route)):
+        assert other == route and other._samples == {}
+        again, _ = other.sampled(0.05)
+        assert np.array_equal(again, xy) and not again.flags.writeable
+    assert len(pickle.dumps(route)) == len(pickle.dumps(pickle.loads(pickle.dumps(route))))

@@ -225,3 +225,81 @@ def test_a_covering_circle_may_touch_the_route_but_not_cross_it(gap_m, merges):
     route = np.array([[-20.0, 6.0 - gap_m], [30.0, 6.0 - gap_m]])
     got = merge_circles(circles, route, 1)
     assert (len(got) == 1) is merges
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_clear_of_the_route_is_the_exact_distance_to_the_last_bit(seed):
+    """At a radius one ulp either side of the exact distance, and at it: the prepared route's
+    distance tests may differ from the exact distance in the last bit, the answer may not."""
+    from gcs_planner.mission.fence_circles import _clear_of, _VertexGrid
+
+    rng = np.random.default_rng(seed)
+    route_xy = np.cumsum(rng.normal(0.0, 5.0, (400, 2)), axis=0)
+    route = LineString(route_xy)
+    shapely.prepare(route)
+    centre = rng.uniform(route_xy.min(axis=0) - 20, route_xy.max(axis=0) + 20, (3000, 2))
+    d = shapely.distance(route, shapely.points(centre))
+    for radius in (np.nextafter(d, -np.inf), d, np.nextafter(d, np.inf)):
+        assert np.array_equal(_clear_of(route, _VertexGrid(route_xy), centre, radius), d >= radius)
+
+
+@pytest.mark.parametrize("all_pairs", [50_000, 0])
+@pytest.mark.parametrize("kind", ["grid", "nested"])
+def test_merging_ties_picks_what_the_scan_picks(kind, all_pairs, monkeypatch):
+    """Zones on an integer grid with equal radii (many covering circles of the same radius), or
+    circles inside others: the first of equals is the scan's, however the pairs are found."""
+    from gcs_planner.mission import fence_circles
+
+    monkeypatch.setattr(fence_circles, "_ALL_PAIRS", all_pairs)
+    rng = np.random.default_rng(21)
+    if kind == "grid":
+        centres = [(float(x), float(y)) for x in range(0, 40, 5) for y in range(0, 30, 5)]
+        radii = [1.0] * len(centres)
+    else:
+        base = rng.uniform(0, 60, (16, 2))
+        centres = [tuple(map(float, p + rng.normal(0, 0.3, 2))) for p in base for _ in range(3)]
+        radii = [float(r) for _ in base for r in (2.5, 0.5, 1.0)]
+    circles = [FenceCircle(c, r, (f"Z{k}",)) for k, (c, r) in enumerate(zip(centres, radii))]
+    route = _dense([(-5.0, 12.5), (70.0, 12.5), (70.0, 40.0)], 0.5)
+    want = _merge_by_vectorised_scan(circles, route, 4)
+    got = merge_circles(circles, route, 4)
+    assert len(want) < len(circles)
+    assert [(c.zones, c.radius_m) for c in got] == [(c.zones, c.radius_m) for c in want]
+
+
+def test_a_clear_pair_farther_apart_than_the_routes_reach_is_merged(monkeypatch):
+    """Two zones 120 m apart whose covering circle's centre is 100 m from a short route, the
+    farthest either centre is from it about 117 m: the pair is found however far apart."""
+    from gcs_planner.mission import fence_circles
+
+    monkeypatch.setattr(fence_circles, "_ALL_PAIRS", 0)
+    circles = [FenceCircle((100.0, -60.0), 0.5, ("A",)), FenceCircle((100.0, 60.0), 0.5, ("B",))]
+    route = np.array([[0.0, -1.0], [0.0, 1.0]])
+    got = merge_circles(circles, route, 1)
+    assert [(c.zones, c.center, c.radius_m) for c in got] == [(("A", "B"), (100.0, 0.0), 60.5)]
+
+
+@pytest.mark.parametrize("way", ["dist", "hypot"])
+def test_a_merged_circles_pair_ties_with_a_zone_pair_as_in_the_scan(way):
+    """A and B merge; the merged circle's pair with K then has the radius of the pair P-Q when
+    the distance is taken by ``math.dist``, an ulp more by ``np.hypot``: one way for all (the
+    sort's and ``_cover``'s), so the merge picks what the scan of the circles it makes picks.
+    With P-Q as far apart as ``np.hypot`` has K from m, the two tie: the first in the scan's order."""
+    import math
+
+    from gcs_planner.mission.fence_circles import _cover
+
+    a, b = FenceCircle((0.0, 0.0), 1.0, ("A",)), FenceCircle((2.0, 0.0), 1.0, ("B",))
+    m = _cover(a, b)
+    rng = np.random.default_rng(1)
+    for _ in range(100_000):  # a K whose distance from m differs in the last bit between the two ways
+        k = (float(rng.uniform(60, 90)), float(rng.uniform(60, 90)))
+        dist, hypot = math.dist(k, m.center), float(np.hypot(k[0] - m.center[0], k[1] - m.center[1]))
+        if (hypot + 4.0) / 2 > (dist + 4.0) / 2:
+            break
+    other = dist if way == "dist" else hypot  # P-Q as far apart as K is from m, one way or the other
+    circles = [a, b, FenceCircle(k, 2.0, ("K",)), FenceCircle((0.0, 1000.0), 2.0, ("P",))]
+    circles.append(FenceCircle((other, 1000.0), 2.0, ("Q",)))
+    route = np.array([[-500.0, -5000.0], [500.0, -5000.0]])
+    want = _merge_by_vectorised_scan(circles, route, 3)
+    assert [c.zones for c in merge_circles(circles, route, 3)] == [c.zones for c in want]
