@@ -110,6 +110,18 @@ def _covering_radii(
     return d, cover
 
 
+def _covering_centres(
+    xy_a: np.ndarray, r_a: np.ndarray, xy_b: np.ndarray, r_b: np.ndarray, d: np.ndarray, cover: np.ndarray
+) -> np.ndarray:
+    """The centres of the covering circles of ``_covering_radii``, as ``_cover`` places them: on
+    the line between the two, or at either if it holds the other."""
+    t = ((cover - r_a) / np.where(d > 0, d, 1.0))[:, None]
+    inner: np.ndarray = np.where(
+        (d + r_b <= r_a)[:, None], xy_a, np.where((d + r_a <= r_b)[:, None], xy_b, xy_a + t * (xy_b - xy_a))
+    )
+    return inner
+
+
 def _candidate_pairs(xy: np.ndarray, r: np.ndarray, route_xy: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """The pairs (i < j) of circles whose covering circle may stay clear of the route: those
     whose covering radius is within the route's reach from its centre (``RouteReach``); the
@@ -128,9 +140,7 @@ def _candidate_pairs(xy: np.ndarray, r: np.ndarray, route_xy: np.ndarray | None)
     keep = a < b
     a, b = a[keep], b[keep]
     d, cover = _covering_radii(xy[a], r[a], xy[b], r[b])
-    # the covering circle's centre: on the line between the two (at either, if one holds the other)
-    t = np.clip((cover - r[a]) / np.where(d > 0.0, d, 1.0), 0.0, 1.0)[:, None]
-    centre = xy[a] + t * (xy[b] - xy[a])
+    centre = _covering_centres(xy[a], r[a], xy[b], r[b], d, cover)
     near = cover <= reach.at(centre) + _REACH_MARGIN_M
     return a[near], b[near]
 
@@ -170,16 +180,10 @@ def merge_circles(circles: list[FenceCircle], route_xy: np.ndarray, budget: int)
         return bool(_clear_of(route, grid, np.array([c.center]), np.array([c.radius_m]))[0])
 
     def clear_batch(lo: int, hi: int) -> np.ndarray:
-        a, b, dd, big = i[lo:hi], j[lo:hi], dist[lo:hi], cover[lo:hi]
-        t = ((big - r[a]) / np.where(dd > 0, dd, 1.0))[:, None]
-        centre = np.where(
-            (dd + r[b] <= r[a])[:, None],
-            xy[a],
-            np.where((dd + r[a] <= r[b])[:, None], xy[b], xy[a] + t * (xy[b] - xy[a])),
-        )
         if route is None or grid is None:
             return np.ones(hi - lo, dtype=bool)
-        return _clear_of(route, grid, centre, big)
+        a, b, big = i[lo:hi], j[lo:hi], cover[lo:hi]
+        return _clear_of(route, grid, _covering_centres(xy[a], r[a], xy[b], r[b], dist[lo:hi], big), big)
 
     def first_clear(k: int) -> int:
         """The first sorted pair from ``k`` on that is clear of the route and still alive (or n_pairs)."""
