@@ -21,7 +21,7 @@ from .modes import Turning
 from .passes import Pass, pass_axes
 from .planner import ClusterCache, Plan, Problem, pass_lines, plan
 from .search import Search
-from .segments import Segment, points_along, sample_path, split_segment
+from .segments import Segment, points_along, sample_path, samples_of, split_segment
 from .turns import STRATEGIES, turn_segments, turn_speed_radius
 from .vehicle import VehicleLimits
 
@@ -115,15 +115,9 @@ class Route:
         return self._samples[chord_tol_m]
 
     def _sample(self, chord_tol_m: float) -> tuple[np.ndarray, np.ndarray]:
-        pts, speeds = [], []
-        for r in self.segments:
-            s = r.segment.sample(chord_tol_m)
-            pts.append(s)
-            speeds.append(np.full(len(s), r.speed_m_s))
-        last = self.segments[-1]
-        pts.append(np.array([last.segment.end]))
-        speeds.append(np.array([last.speed_m_s]))
-        xy, speed = np.concatenate(pts), np.concatenate(speeds)
+        xy, count = samples_of([r.segment for r in self.segments], chord_tol_m)
+        speeds = [r.speed_m_s for r in self.segments]
+        speed = np.append(np.repeat(speeds, count), speeds[-1])
         xy.flags.writeable = speed.flags.writeable = False  # shared by every caller
         return xy, speed
 

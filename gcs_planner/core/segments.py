@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -182,11 +183,36 @@ def path_length(segments: Sequence[Segment]) -> float:
 
 def sample_path(segments: Sequence[Segment], chord_tol_m: float) -> np.ndarray:
     """An (N, 2) polyline through ``segments`` whose chords deviate <= ``chord_tol_m`` from them."""
+    return samples_of(segments, chord_tol_m)[0]
+
+
+def samples_of(segments: Sequence[Segment], chord_tol_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """``sample_path``'s points, and how many of them each segment gives (its ``sample``, the
+    same points to the bit), the path's end last: all the segments' points at once."""
     if not segments:
-        return np.empty((0, 2))
-    parts = [seg.sample(chord_tol_m) for seg in segments]
-    parts.append(np.array([segments[-1].end], dtype=float))
-    return np.concatenate(parts)
+        return np.empty((0, 2)), np.zeros(0, dtype=int)
+    arcs = [k for k, seg in enumerate(segments) if isinstance(seg, Arc)]
+    arc = [cast(Arc, segments[k]) for k in arcs]
+    n = np.array([max(1, math.ceil(abs(a.sweep_rad) / arc_step_rad(a.radius_m, chord_tol_m))) for a in arc], dtype=int)
+    count = np.ones(len(segments), dtype=int)
+    count[arcs] = n
+    out = np.empty((int(count.sum()) + 1, 2))
+    if arcs:
+        of = np.repeat(np.arange(len(arc)), n)
+        k = np.arange(len(of)) - np.repeat(np.cumsum(n) - n, n)  # each point's place on its arc
+        start = np.array([a.start_angle_rad for a in arc])
+        sweep = np.array([a.sweep_rad for a in arc])
+        radius = np.array([a.radius_m for a in arc])
+        centre = np.array([a.center for a in arc])
+        angles = start[of] + sweep[of] * k / n[of]
+        rows = np.repeat(np.cumsum(count)[arcs] - n, n) + k
+        out[rows, 0] = centre[of, 0] + radius[of] * np.cos(angles)
+        out[rows, 1] = centre[of, 1] + radius[of] * np.sin(angles)
+    lines = [k for k, seg in enumerate(segments) if not isinstance(seg, Arc)]
+    if lines:
+        out[(np.cumsum(count) - count)[lines]] = [segments[k].start for k in lines]
+    out[-1] = segments[-1].end
+    return out, count
 
 
 def signed_green_area(segments: Sequence[Segment]) -> float:

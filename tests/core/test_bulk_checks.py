@@ -5,7 +5,7 @@ import math
 import numpy as np
 
 from gcs_planner.core.clearance import ClearanceChecker
-from gcs_planner.core.segments import Arc, Line
+from gcs_planner.core.segments import Arc, Line, sample_path, samples_of
 from gcs_planner.pipeline import Stages
 from gcs_planner.spec import load_mission
 from tests.conftest import MISSIONS
@@ -28,3 +28,27 @@ def test_pieces_leaving_area_is_leaves_area_piece_by_piece():
     want = [i for i, seg in enumerate(segs) if checker.leaves_area([seg])]
     assert 10 < len(want) < len(segs)
     assert checker.pieces_leaving_area(segs) == want
+
+
+def test_samples_of_is_each_pieces_own_sample_to_the_bit():
+    """A route's pieces and random lines and arcs (tight ones whose step is a half turn, whole
+    circles, tiny sweeps): the points of every piece's ``sample`` in order, then the end."""
+    segs = [r.segment for r in Stages(load_mission(MISSIONS / "farmyard.toml")).route().segments]
+    rng = np.random.default_rng(8)
+    for _ in range(300):
+        a = (rng.uniform(-50, 50), rng.uniform(-50, 50))
+        if rng.random() < 0.3:
+            segs.append(Line(a, (a[0] + rng.uniform(-20, 20), a[1] + rng.uniform(-20, 20))))
+        else:
+            sweep = rng.choice([rng.uniform(-7.0, 7.0), 2 * math.pi, -1e-7])
+            segs.append(Arc(a, rng.choice([rng.uniform(0.01, 0.2), rng.uniform(1.0, 30.0)]), rng.uniform(-4, 4), sweep))
+    for tol in (1e-3, 0.05, 0.5):
+        lines, arcs = [s for s in segs if isinstance(s, Line)], [s for s in segs if isinstance(s, Arc)]
+        for part in (segs, segs[-1:], lines, arcs):
+            own = [seg.sample(tol) for seg in part]
+            xy, count = samples_of(part, tol)
+            assert np.array_equal(xy, np.vstack([*own, [part[-1].end]]))
+            assert count.tolist() == [len(p) for p in own]
+            assert np.array_equal(sample_path(part, tol), xy)
+    xy, count = samples_of([], 0.05)
+    assert xy.shape == (0, 2) and len(count) == 0

@@ -6,6 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from gcs_planner.core import route as route_module
 from gcs_planner.core.route import plan_route
 from gcs_planner.core.scenarios import random_problem
 from gcs_planner.core.segments import Arc
@@ -230,8 +231,8 @@ def test_a_route_is_sampled_once_per_tolerance_and_its_samples_are_read_only(mon
         **{f: getattr(route, f) for f in ("strategy", "plan", "segments", "pass_order", "home", "limits")}
     )
     calls = []
-    sample = Arc.sample
-    monkeypatch.setattr(Arc, "sample", lambda self, tol: calls.append(tol) or sample(self, tol))
+    sample = route_module.samples_of
+    monkeypatch.setattr(route_module, "samples_of", lambda segs, tol: calls.append(tol) or sample(segs, tol))
     xy, speed = route.sampled(0.05)
     n = len(calls)
     again = route.sampled(0.05)
@@ -239,6 +240,11 @@ def test_a_route_is_sampled_once_per_tolerance_and_its_samples_are_read_only(mon
     assert route.sampled(0.02)[0] is not xy and len(calls) > n  # another tolerance: sampled anew
     want_xy, want_speed = fresh.sampled(0.05)
     assert np.array_equal(xy, want_xy) and np.array_equal(speed, want_speed)
+    # the points each piece's own ``sample`` gives, each at its piece's speed, the route's end last
+    one_by_one = [r.segment.sample(0.05) for r in route.segments]
+    assert np.array_equal(xy, np.vstack([*one_by_one, [route.segments[-1].segment.end]]))
+    each = [r.speed_m_s for r, pts in zip(route.segments, one_by_one) for _ in pts]
+    assert np.array_equal(speed, [*each, route.segments[-1].speed_m_s])
     assert not xy.flags.writeable and not speed.flags.writeable
     with pytest.raises(ValueError):
         xy[0, 0] = 0.0

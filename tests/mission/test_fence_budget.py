@@ -152,3 +152,23 @@ def test_once_the_circles_run_out_a_circle_zone_goes_in_as_a_polygon_inside_its_
         assert not line.intersects(poly.buffer(-1e-3))
     without = plan_fence(area, zones, route, fence_capacity=70, max_circles=2, max_vertices=69)
     assert len(without.left_out) == 4, "with no margin to spare inside the zones, they are named instead"
+
+
+def test_each_zones_risk_is_its_keep_out_area_over_one_plus_its_distance_from_the_route():
+    """``RISK`` from the bulk queries: each zone's own keep-out polygon (a circle's as
+    ``Point.buffer`` draws it, a polygon zone's outline), and the route's distance from it."""
+    from gcs_planner.mission.fence import _risks
+
+    route = _lawnmower(FIELD7, 6.0)
+    rng = np.random.default_rng(4)
+    zones = [
+        Zone(f"tree{i}", (float(x), float(y)), float(r))
+        for i, (x, y, r) in enumerate(zip(rng.uniform(0, 400, 40), rng.uniform(0, 300, 40), rng.uniform(0.5, 6, 40)))
+    ]
+    zones.append(Zone("shed", (200.0, 150.0), 15.0, outline=((190.0, 140.0), (212.0, 141.0), (205.0, 163.0))))
+    risk, centre = _risks(tuple(zones), route)
+    line = LineString(route)
+    for z in zones:
+        shape = Polygon(z.outline) if z.outline is not None else Point(z.center).buffer(z.radius_m)
+        assert risk[z.name] == pytest.approx(shape.area / (1.0 + line.distance(shape)), rel=1e-12, abs=1e-12)
+        assert centre[z.name] == pytest.approx(line.distance(Point(z.center)), rel=1e-12, abs=1e-12)
