@@ -149,9 +149,11 @@ def _leg_positions(
     real = [r.segment for r in route.segments if r.segment.length_m > 1e-9]
     densified = settings.arc_mode != "arc"
     arcs = [seg for seg in real if isinstance(seg, Arc)] if densified else []
-    near = iter(_zones_near(arcs, zones, 2.0 * settings.chord_tolerance_m))
+    reach = 2.0 * settings.chord_tolerance_m  # zones this close to an arc: its polygon touches it there
+    touch = iter(touch_angles(arcs, *zones, _zones_near(arcs, zones, reach), reach))
+    tol, spacing = settings.chord_tolerance_m, settings.min_waypoint_spacing_m
     for seg in real:
-        pts.append(_arc_points(seg, next(near), settings) if isinstance(seg, Arc) and densified else [seg.end])
+        pts.append(arc_waypoints(seg, tol, spacing, next(touch)) if isinstance(seg, Arc) and densified else [seg.end])
     if not pts:
         return iter(())
     e7 = _degs_e7(frame.to_geo(np.array([p for leg in pts for p in leg], dtype=float)))
@@ -160,29 +162,18 @@ def _leg_positions(
     return ((lat[a:b], lon[a:b]) for a, b in zip(cut[:-1], cut[1:]))
 
 
-def _zones_near(
-    arcs: list[Arc], zones: tuple[np.ndarray, np.ndarray], reach_m: float
-) -> list[tuple[np.ndarray, np.ndarray]]:
-    """For each arc, the zones (centres, radii, in their order) whose circles may come within
+def _zones_near(arcs: list[Arc], zones: tuple[np.ndarray, np.ndarray], reach_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The (arc, zone) index pairs, sorted by arc then zone, whose zone circle may come within
     ``reach_m`` of the arc's circle: one bulk query of a tree of the zones' boxes."""
     centers, radii = zones
     if not arcs or not len(radii):
-        return [(centers, radii)] * len(arcs)
+        return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
     tree = shapely.STRtree(shapely.box(*(centers - radii[:, None]).T, *(centers + radii[:, None]).T))
     reach = np.array([a.radius_m for a in arcs]) + reach_m
     c = np.array([a.center for a in arcs])
     arc_i, zone_i = tree.query(shapely.box(*(c - reach[:, None]).T, *(c + reach[:, None]).T))
     by = np.lexsort((zone_i, arc_i))
-    arc_i, zone_i = arc_i[by], zone_i[by]
-    cut = np.searchsorted(arc_i, np.arange(len(arcs) + 1))
-    return [(centers[zone_i[a:b]], radii[zone_i[a:b]]) for a, b in zip(cut[:-1], cut[1:])]
-
-
-def _arc_points(arc: Arc, zones: tuple[np.ndarray, np.ndarray], settings: MissionSettings) -> list[tuple[float, float]]:
-    """An arc's waypoints, touching it where a zone outside it comes close (see ``densify``)."""
-    tol = settings.chord_tolerance_m
-    touch = touch_angles(arc, zones[0], zones[1], 2.0 * tol)
-    return arc_waypoints(arc, tol, settings.min_waypoint_spacing_m, touch)
+    return arc_i[by], zone_i[by]
 
 
 def waypoint_xy(items: list[MissionItem], frame: LocalFrame) -> np.ndarray:

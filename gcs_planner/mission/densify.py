@@ -68,23 +68,33 @@ def arc_waypoints(
     return out
 
 
-def touch_angles(arc: Arc, centers: np.ndarray, radii: np.ndarray, reach_m: float) -> list[float]:
-    """Angles (on the arc's circle) where zones outside it, within ``reach_m`` of the arc, come closest.
+def touch_angles(
+    arcs: Sequence[Arc], centers: np.ndarray, radii: np.ndarray, pairs: tuple[np.ndarray, np.ndarray], reach_m: float
+) -> list[list[float]]:
+    """For each arc, the angles (on its circle) where zones outside it, within ``reach_m`` of the
+    arc, come closest.
 
-    ``centers`` (N, 2) and ``radii`` (N,) are the zones; the distance to the arc's whole circle, a
-    lower bound of the distance to the arc, sets the few aside that need the exact test.
+    ``centers`` (N, 2) and ``radii`` (N,) are the zones; ``pairs`` (arc indices, zone indices) the
+    arc-zone pairs that may come that close, sorted by arc, then zone. The distance to each arc's
+    whole circle, a lower bound of the distance to the arc, sets the few pairs aside that need
+    the exact test, for all pairs at once.
     """
-    out: list[float] = []
-    if len(radii) == 0:
+    out: list[list[float]] = [[] for _ in arcs]
+    arc_i, zone_i = pairs
+    if not len(arc_i):
         return out
-    d = np.hypot(centers[:, 0] - arc.center[0], centers[:, 1] - arc.center[1])
-    for k in np.flatnonzero(np.abs(d - arc.radius_m) - radii <= reach_m):
-        c, radius = (float(centers[k, 0]), float(centers[k, 1])), float(radii[k])
-        if arc.distance_to(c) - radius > reach_m:
+    centre = np.array([a.center for a in arcs], dtype=float)[arc_i]
+    radius = np.array([a.radius_m for a in arcs])[arc_i]
+    d = np.hypot(centers[zone_i, 0] - centre[:, 0], centers[zone_i, 1] - centre[:, 1])
+    close = np.flatnonzero(np.abs(d - radius) - radii[zone_i] <= reach_m)
+    for i, k in zip(arc_i[close].tolist(), zone_i[close].tolist()):
+        arc = arcs[i]
+        c, r = (float(centers[k, 0]), float(centers[k, 1])), float(radii[k])
+        if arc.distance_to(c) - r > reach_m:
             continue
         dx, dy = c[0] - arc.center[0], c[1] - arc.center[1]
-        if math.hypot(dx, dy) + radius > arc.radius_m + 1e-9:  # some of the zone is outside the circle
-            out.append(math.atan2(dy, dx))
+        if math.hypot(dx, dy) + r > arc.radius_m + 1e-9:  # some of the zone is outside the circle
+            out[i].append(math.atan2(dy, dx))
     return out
 
 

@@ -8,7 +8,7 @@ import pytest
 
 from gcs_planner.core.segments import Arc
 from gcs_planner.mission.convert import MissionSettings, SprayOutput, route_to_mission, waypoint_xy
-from gcs_planner.mission.densify import arc_waypoints, polyline_deviation
+from gcs_planner.mission.densify import arc_waypoints, polyline_deviation, touch_angles
 from gcs_planner.mission.items import Cmd, Frame
 from gcs_planner.mission.profiles import PROFILES
 from gcs_planner.pipeline import plan_mission
@@ -106,3 +106,34 @@ def test_arc_mode_emits_one_arc_waypoint_per_arc():
     assert len(items) == len(arcs)
     for it, r in zip(items, arcs):
         assert it.param1 == pytest.approx(-math.degrees(r.segment.sweep_rad))  # positive clockwise
+
+
+def test_touch_angles_are_where_each_zone_outside_an_arc_and_near_it_comes_closest():
+    """The bulk touch angles against each arc and zone taken one by one: a zone within the reach
+    of the arc (exact distance) with some of it outside the arc's circle touches it at its
+    direction from the centre; the tree's pairs lose none of them."""
+    from gcs_planner.mission.convert import _zones_near
+
+    rng = np.random.default_rng(21)
+    arcs = [
+        Arc((rng.uniform(0, 40), rng.uniform(0, 40)), rng.uniform(2, 8), rng.uniform(-3, 3), rng.uniform(-4, 4))
+        for _ in range(60)
+    ]
+    centers = rng.uniform(-5, 45, (60, 2))
+    radii = rng.uniform(0.3, 2.0, 60)
+    reach = 0.5
+    want = [
+        [
+            math.atan2(c[1] - arc.center[1], c[0] - arc.center[0])
+            for c, r in zip(centers.tolist(), radii.tolist())
+            if arc.distance_to(tuple(c)) - r <= reach and math.dist(c, arc.center) + r > arc.radius_m + 1e-9
+        ]
+        for arc in arcs
+    ]
+    assert sum(map(len, want)) > 20 and sum(not w for w in want) > 5  # arcs with touches and without
+    every = np.divmod(np.arange(len(arcs) * len(radii)), len(radii))
+    assert touch_angles(arcs, centers, radii, every, reach) == want
+    assert touch_angles(arcs, centers, radii, _zones_near(arcs, (centers, radii), reach), reach) == want
+    assert touch_angles(arcs, centers[:0], radii[:0], _zones_near(arcs, (centers[:0], radii[:0]), reach), reach) == [
+        [] for _ in arcs
+    ]
