@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import cast
 
 import numpy as np
 
@@ -15,6 +14,7 @@ __all__ = [
     "Segment",
     "path_length",
     "sample_path",
+    "samples_of",
     "arc_step_rad",
     "signed_green_area",
     "area_between_path_and_axis",
@@ -125,9 +125,13 @@ class Arc:
             r * r * self.sweep_rad + r * (cx * (math.sin(a1) - math.sin(a0)) - cy * (math.cos(a1) - math.cos(a0)))
         )
 
+    def sample_count(self, chord_tol_m: float) -> int:
+        """How many points ``sample`` gives (at least one: the start)."""
+        return max(1, math.ceil(abs(self.sweep_rad) / arc_step_rad(self.radius_m, chord_tol_m)))
+
     def sample(self, chord_tol_m: float) -> np.ndarray:
         """Points on the arc with sagitta <= ``chord_tol_m``; start included, end excluded."""
-        n = max(1, math.ceil(abs(self.sweep_rad) / arc_step_rad(self.radius_m, chord_tol_m)))
+        n = self.sample_count(chord_tol_m)
         angles = self.start_angle_rad + self.sweep_rad * np.arange(n) / n
         return np.column_stack(
             (self.center[0] + self.radius_m * np.cos(angles), self.center[1] + self.radius_m * np.sin(angles))
@@ -187,32 +191,34 @@ def sample_path(segments: Sequence[Segment], chord_tol_m: float) -> np.ndarray:
 
 
 def samples_of(segments: Sequence[Segment], chord_tol_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """``sample_path``'s points, and how many of them each segment gives (its ``sample``, the
-    same points to the bit), the path's end last: all the segments' points at once."""
+    """``sample_path``'s points, found for all the segments at once, and how many of them each
+    segment gives: its own ``sample``'s points, to the bit, so ``len(points) == counts.sum() + 1``
+    (the path's end comes last)."""
     if not segments:
         return np.empty((0, 2)), np.zeros(0, dtype=int)
-    arcs = [k for k, seg in enumerate(segments) if isinstance(seg, Arc)]
-    arc = [cast(Arc, segments[k]) for k in arcs]
-    n = np.array([max(1, math.ceil(abs(a.sweep_rad) / arc_step_rad(a.radius_m, chord_tol_m))) for a in arc], dtype=int)
-    count = np.ones(len(segments), dtype=int)
-    count[arcs] = n
-    out = np.empty((int(count.sum()) + 1, 2))
+    is_arc = [isinstance(seg, Arc) for seg in segments]
+    arcs = [seg for seg in segments if isinstance(seg, Arc)]
+    n = np.array([a.sample_count(chord_tol_m) for a in arcs], dtype=int)
+    counts = np.ones(len(segments), dtype=int)
+    counts[is_arc] = n
+    first = np.cumsum(counts) - counts  # each segment's first point
+    out = np.empty((int(counts.sum()) + 1, 2))
     if arcs:
-        of = np.repeat(np.arange(len(arc)), n)
-        k = np.arange(len(of)) - np.repeat(np.cumsum(n) - n, n)  # each point's place on its arc
-        start = np.array([a.start_angle_rad for a in arc])
-        sweep = np.array([a.sweep_rad for a in arc])
-        radius = np.array([a.radius_m for a in arc])
-        centre = np.array([a.center for a in arc])
-        angles = start[of] + sweep[of] * k / n[of]
-        rows = np.repeat(np.cumsum(count)[arcs] - n, n) + k
+        of = np.repeat(np.arange(len(arcs)), n)  # each arc point's arc
+        step = np.arange(len(of)) - np.repeat(np.cumsum(n) - n, n)  # and its place on it
+        start = np.array([a.start_angle_rad for a in arcs])
+        sweep = np.array([a.sweep_rad for a in arcs])
+        radius = np.array([a.radius_m for a in arcs])
+        centre = np.array([a.center for a in arcs])
+        angles = start[of] + sweep[of] * step / n[of]  # as ``Arc.sample`` takes them
+        rows = first[is_arc][of] + step
         out[rows, 0] = centre[of, 0] + radius[of] * np.cos(angles)
         out[rows, 1] = centre[of, 1] + radius[of] * np.sin(angles)
-    lines = [k for k, seg in enumerate(segments) if not isinstance(seg, Arc)]
+    lines = [k for k, arc in enumerate(is_arc) if not arc]
     if lines:
-        out[(np.cumsum(count) - count)[lines]] = [segments[k].start for k in lines]
+        out[first[lines]] = [segments[k].start for k in lines]
     out[-1] = segments[-1].end
-    return out, count
+    return out, counts
 
 
 def signed_green_area(segments: Sequence[Segment]) -> float:

@@ -84,9 +84,9 @@ def touch_angles(
     if not len(arc_i):
         return out
     centre = np.array([a.center for a in arcs], dtype=float)[arc_i]
-    radius = np.array([a.radius_m for a in arcs])[arc_i]
+    arc_radius = np.array([a.radius_m for a in arcs])[arc_i]
     d = np.hypot(centers[zone_i, 0] - centre[:, 0], centers[zone_i, 1] - centre[:, 1])
-    close = np.flatnonzero(np.abs(d - radius) - radii[zone_i] <= reach_m)
+    close = np.flatnonzero(np.abs(d - arc_radius) - radii[zone_i] <= reach_m)
     for i, k in zip(arc_i[close].tolist(), zone_i[close].tolist()):
         arc = arcs[i]
         c, r = (float(centers[k, 0]), float(centers[k, 1])), float(radii[k])

@@ -187,10 +187,13 @@ def _risks(zones: tuple[Zone, ...], route_xy: np.ndarray) -> tuple[dict[str, flo
     STRtree of the route's segments (the nearest per zone), not a scan of the route per zone."""
     if not zones:
         return {}, {}
-    # the circles' polygons in one call (quad_segs as Point.buffer's: the same polygons)
-    shapes = shapely.buffer(shapely.points([z.center for z in zones]), [z.radius_m for z in zones], quad_segs=16)
-    outlined = [k for k, z in enumerate(zones) if z.outline is not None]
-    shapes[outlined] = [Polygon(zones[k].outline) for k in outlined]
+    # each zone's keep-out polygon: its outline, or its circle, the circles in one call
+    # (quad_segs as Point.buffer's: the same polygons)
+    shapes = np.array([None if z.outline is None else Polygon(z.outline) for z in zones], dtype=object)
+    circles = [k for k, z in enumerate(zones) if z.outline is None]
+    if circles:
+        centres = shapely.points([zones[k].center for k in circles])
+        shapes[circles] = shapely.buffer(centres, [zones[k].radius_m for k in circles], quad_segs=16)
     near = np.zeros(len(zones))
     centre = np.full(len(zones), np.inf)
     if len(route_xy) > 1:

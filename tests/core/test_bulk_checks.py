@@ -32,7 +32,7 @@ def test_pieces_leaving_area_is_leaves_area_piece_by_piece():
 
 def test_samples_of_is_each_pieces_own_sample_to_the_bit():
     """A route's pieces and random lines and arcs (tight ones whose step is a half turn, whole
-    circles, tiny sweeps): the points of every piece's ``sample`` in order, then the end."""
+    circles, tiny and zero sweeps): the points of every piece's ``sample`` in order, then the end."""
     segs = [r.segment for r in Stages(load_mission(MISSIONS / "farmyard.toml")).route().segments]
     rng = np.random.default_rng(8)
     for _ in range(300):
@@ -40,7 +40,7 @@ def test_samples_of_is_each_pieces_own_sample_to_the_bit():
         if rng.random() < 0.3:
             segs.append(Line(a, (a[0] + rng.uniform(-20, 20), a[1] + rng.uniform(-20, 20))))
         else:
-            sweep = rng.choice([rng.uniform(-7.0, 7.0), 2 * math.pi, -1e-7])
+            sweep = rng.choice([rng.uniform(-7.0, 7.0), 2 * math.pi, -1e-7, 0.0])
             segs.append(Arc(a, rng.choice([rng.uniform(0.01, 0.2), rng.uniform(1.0, 30.0)]), rng.uniform(-4, 4), sweep))
     for tol in (1e-3, 0.05, 0.5):
         lines, arcs = [s for s in segs if isinstance(s, Line)], [s for s in segs if isinstance(s, Arc)]
@@ -48,7 +48,7 @@ def test_samples_of_is_each_pieces_own_sample_to_the_bit():
             own = [seg.sample(tol) for seg in part]
             xy, count = samples_of(part, tol)
             assert np.array_equal(xy, np.vstack([*own, [part[-1].end]]))
-            assert count.tolist() == [len(p) for p in own]
+            assert count.tolist() == [len(p) for p in own] and (count >= 1).all()  # each piece its start
             assert np.array_equal(sample_path(part, tol), xy)
     xy, count = samples_of([], 0.05)
     assert xy.shape == (0, 2) and len(count) == 0

@@ -246,6 +246,10 @@ def test_a_route_is_sampled_once_per_tolerance_and_its_samples_are_read_only(mon
     each = [r.speed_m_s for r, pts in zip(route.segments, one_by_one) for _ in pts]
     assert np.array_equal(speed, [*each, route.segments[-1].speed_m_s])
     assert not xy.flags.writeable and not speed.flags.writeable
+    # the route's end at its last piece's speed (not the first's: a route that lands slower)
+    last = route.segments[-1]
+    slower = replace(route, segments=(*route.segments[:-1], replace(last, speed_m_s=last.speed_m_s / 2)))
+    assert slower.sampled(0.05)[1][-1] == last.speed_m_s / 2 != speed[0]
     with pytest.raises(ValueError):
         xy[0, 0] = 0.0
     assert replace(route, notes=("x",))._samples == {}

@@ -6,7 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from gcs_planner.core.segments import Arc
+from gcs_planner.core.segments import Arc, Line
 from gcs_planner.mission.convert import MissionSettings, SprayOutput, route_to_mission, waypoint_xy
 from gcs_planner.mission.densify import arc_waypoints, polyline_deviation, touch_angles
 from gcs_planner.mission.items import Cmd, Frame
@@ -137,3 +137,22 @@ def test_touch_angles_are_where_each_zone_outside_an_arc_and_near_it_comes_close
     assert touch_angles(arcs, centers[:0], radii[:0], _zones_near(arcs, (centers[:0], radii[:0]), reach), reach) == [
         [] for _ in arcs
     ]
+
+
+def test_pieces_of_no_length_change_no_item():
+    """A route with a piece of no length before every arc (an arc of no sweep, a line from a point
+    to itself) flies the same items: the arcs' waypoints, touch points included, stay each with
+    its own arc."""
+    spec, planned = _planned("farmyard")
+    route = planned.route
+    padded = []
+    for k, r in enumerate(route.segments):
+        if isinstance(r.segment, Arc):
+            p = r.segment.start
+            none = Arc(r.segment.center, r.segment.radius_m, r.segment.start_angle_rad, 0.0) if k % 2 else Line(p, p)
+            padded.append(replace(r, segment=none))
+        padded.append(r)
+    assert len(padded) > len(route.segments) + 10
+    ap, settings = PROFILES["ardupilot"], MissionSettings(3.0)
+    want = route_to_mission(route, spec.frame(), ap, settings)
+    assert route_to_mission(replace(route, segments=tuple(padded)), spec.frame(), ap, settings) == want
