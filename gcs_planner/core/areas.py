@@ -12,7 +12,7 @@ from shapely.geometry.base import BaseGeometry
 
 from .cells import END_SLACK_M, along_sweep
 from .coverage import Coverage, footprints, union_of
-from .obstacles import Zone, zone_shape
+from .obstacles import Zone, zone_shapes
 from .passes import pass_axes
 from .segments import Segment
 
@@ -107,7 +107,7 @@ def area_summary(
     band = near_skip = 0.0
     if cut:
         u, _ = pass_axes(pass_angle_rad)
-        shapes = [zone_shape(zones[i]) for i in sorted(cut)]
+        shapes = list(zone_shapes([zones[i] for i in sorted(cut)]))
         kept = shapely.union_all(shapes)
         swept = shapely.union_all([along_sweep(s, u, turn_radius_m) for s in shapes])
         band = float(swept.intersection(field).area - kept.intersection(field).area)

@@ -21,7 +21,7 @@ from shapely.geometry.base import BaseGeometry
 
 from .background import in_two_threads
 from .bands import swath_unions, union_of
-from .obstacles import Zone, zone_shape
+from .obstacles import Zone, zone_shapes
 from .segments import Arc, Line, Segment, points_along
 
 __all__ = [
@@ -306,7 +306,7 @@ def footprint(seg: Segment, spray_radius_m: float) -> Polygon:
 
 def target_area(field: Polygon, zones: Sequence[Zone], holes: Sequence[Polygon] = ()) -> BaseGeometry:
     """The field less the zones and holes: what should get pesticide."""
-    cut = [zone_shape(z) for z in zones] + list(holes)  # a polygon zone by its outline
+    cut = [*zone_shapes(zones), *holes]  # a polygon zone by its outline
     return field.difference(shapely.union_all(cut)) if cut else field
 
 

@@ -3,15 +3,25 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry import Point, Polygon
+from shapely.geometry import Polygon
 
 from .passes import Pass
 
-__all__ = ["Zone", "Blockage", "find_blockages", "hugged_circle", "is_small", "zone_shape", "grown_outline"]
+__all__ = [
+    "Zone",
+    "Blockage",
+    "find_blockages",
+    "hugged_circle",
+    "is_small",
+    "zone_shape",
+    "zone_shapes",
+    "grown_outline",
+]
 
 # A grown outline's corners are mitred (never closer than the distance, few vertices), but a
 # corner sharper than this is bevelled rather than sent out as a long spike.
@@ -42,9 +52,19 @@ class Zone:
 
 def zone_shape(zone: Zone, quad_segs: int = 32) -> Polygon:
     """The area ``zone`` keeps clear: its outline, or its circle (a polygon ``quad_segs`` per quarter)."""
-    if zone.outline is not None:
-        return Polygon(zone.outline)
-    return Point(zone.center).buffer(zone.radius_m, quad_segs=quad_segs)
+    shape: Polygon = zone_shapes((zone,), quad_segs)[0]
+    return shape
+
+
+def zone_shapes(zones: Sequence[Zone], quad_segs: int = 32) -> np.ndarray:
+    """``zone_shape`` of each of ``zones``, as an array: the circles in one buffer call (the same
+    polygons as ``Point.buffer``'s)."""
+    out = np.array([None if z.outline is None else Polygon(z.outline) for z in zones], dtype=object)
+    circles = [k for k, z in enumerate(zones) if z.outline is None]
+    if circles:
+        centres = shapely.points([zones[k].center for k in circles])
+        out[circles] = shapely.buffer(centres, [zones[k].radius_m for k in circles], quad_segs=quad_segs)
+    return out
 
 
 def grown_outline(polygon: Polygon, grow_m: float) -> tuple[tuple[float, float], ...]:

@@ -149,9 +149,9 @@ def _leg_positions(
     real = [r.segment for r in route.segments if r.segment.length_m > 1e-9]
     densified = settings.arc_mode != "arc"
     arcs = [seg for seg in real if isinstance(seg, Arc)] if densified else []
-    reach = 2.0 * settings.chord_tolerance_m  # zones this close to an arc: its polygon touches it there
-    touch = iter(touch_angles(arcs, *zones, _zones_near(arcs, zones, reach), reach))
     tol, spacing = settings.chord_tolerance_m, settings.min_waypoint_spacing_m
+    reach = 2.0 * tol  # zones this close to an arc: its polygon touches it there
+    touch = iter(touch_angles(arcs, *zones, _zones_near(arcs, zones, reach), reach))
     for seg in real:
         pts.append(arc_waypoints(seg, tol, spacing, next(touch)) if isinstance(seg, Arc) and densified else [seg.end])
     if not pts:

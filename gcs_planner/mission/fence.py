@@ -11,7 +11,7 @@ import shapely
 from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
-from ..core.obstacles import Zone
+from ..core.obstacles import Zone, zone_shapes
 from ..geo import LocalFrame
 from .fence_circles import FenceCircle, merge_circles
 from .items import Cmd, Frame, MissionItem, MissionType, item
@@ -187,13 +187,7 @@ def _risks(zones: tuple[Zone, ...], route_xy: np.ndarray) -> tuple[dict[str, flo
     STRtree of the route's segments (the nearest per zone), not a scan of the route per zone."""
     if not zones:
         return {}, {}
-    # each zone's keep-out polygon: its outline, or its circle, the circles in one call
-    # (quad_segs as Point.buffer's: the same polygons)
-    shapes = np.array([None if z.outline is None else Polygon(z.outline) for z in zones], dtype=object)
-    circles = [k for k, z in enumerate(zones) if z.outline is None]
-    if circles:
-        centres = shapely.points([zones[k].center for k in circles])
-        shapes[circles] = shapely.buffer(centres, [zones[k].radius_m for k in circles], quad_segs=16)
+    shapes = zone_shapes(zones, quad_segs=16)  # (Point.buffer's default: the risks as they were)
     near = np.zeros(len(zones))
     centre = np.full(len(zones), np.inf)
     if len(route_xy) > 1:

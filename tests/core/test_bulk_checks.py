@@ -52,3 +52,22 @@ def test_samples_of_is_each_pieces_own_sample_to_the_bit():
             assert np.array_equal(sample_path(part, tol), xy)
     xy, count = samples_of([], 0.05)
     assert xy.shape == (0, 2) and len(count) == 0
+
+
+def test_zone_shapes_are_each_zones_own_polygon_to_the_bit():
+    """Circles drawn in one buffer call and outlines as they are: the polygons ``Point.buffer``
+    and ``Polygon`` give, vertex for vertex, at any count of segments a quarter."""
+    import shapely
+    from shapely.geometry import Point, Polygon
+
+    from gcs_planner.core.obstacles import Zone, zone_shape, zone_shapes
+
+    rng = np.random.default_rng(3)
+    rows = rng.uniform(0.01, 90, (50, 3)).tolist()
+    zones = [Zone(f"z{i}", (x, y), r) for i, (x, y, r) in enumerate(rows)]
+    zones.insert(7, Zone("shed", (1.0, 1.0), 2.0, outline=((0.0, 0.0), (3.0, 0.0), (2.0, 2.0))))
+    for quad_segs in (8, 16, 32):
+        own = [Polygon(z.outline) if z.outline else Point(z.center).buffer(z.radius_m, quad_segs) for z in zones]
+        assert [shapely.to_wkb(s) for s in zone_shapes(zones, quad_segs)] == [shapely.to_wkb(s) for s in own]
+        assert shapely.to_wkb(zone_shape(zones[3], quad_segs)) == shapely.to_wkb(own[3])
+    assert len(zone_shapes([])) == 0
