@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .segments import Arc
+from .legs import Pieces, command_cuts, cut_table, legs_of, route_legs, states_at, straight_through_next
 
 if TYPE_CHECKING:
     from .route import RouteSegment
@@ -42,7 +42,6 @@ __all__ = [
 
 _STEP_S = 0.01  # the flight model's time step: a corner blends on this grid
 _SNAP_M = 0.05  # a pump command this close to where the spray switches goes there
-_NO_ENDS = (math.nan,) * 4  # an arc's, where only lines' ends count
 _GRID = 48  # corner blend candidates tried per corner when the earliest one fails
 
 
@@ -362,87 +361,6 @@ def _may_turn(prof: Profiles, unit: np.ndarray, k: np.ndarray, u: np.ndarray, li
     return ok
 
 
-def straight_through_next(pieces: Sequence[RouteSegment], pump: Sequence[bool] | None = None) -> np.ndarray:
-    """For each piece, whether the next one goes on along its line at the same speed with the same
-    pump command (the last: no), for all pieces at once: their joint needs no waypoint (one would
-    make the vehicle brake towards it: every leg is rest to rest). ``pump``: the pieces' pump
-    commands where they are not the pieces' own."""
-    n = len(pieces)
-    out = np.zeros(n, dtype=bool)
-    if n < 2:
-        return out
-    line = np.array([not isinstance(r.segment, Arc) for r in pieces])
-    pump_on = np.array([r.pump for r in pieces] if pump is None else pump)
-    speed = np.array([r.speed_m_s for r in pieces])
-    # only a line and the line after it can go straight through: an arc's ends are not asked for
-    ends = np.array([(*r.segment.start, *r.segment.end) if ok else _NO_ENDS for r, ok in zip(pieces, line.tolist())])
-    x0, y0, x1, y1 = ends[:-1].T
-    x2, y2 = ends[1:, 2], ends[1:, 3]
-    ux, uy = x1 - x0, y1 - y0
-    norm = np.hypot(ux, uy)
-    a, b = speed[:-1], speed[1:]
-    same_speed = np.abs(a - b) <= 1e-9 * np.maximum(np.abs(a), np.abs(b))  # math.isclose, rel_tol 1e-9
-    on_line = np.abs((x2 - x0) * uy - (y2 - y0) * ux) < 1e-6 * norm
-    out[:-1] = (
-        line[:-1]
-        & line[1:]
-        & (pump_on[:-1] == pump_on[1:])
-        & same_speed
-        & (norm > 0)
-        & on_line
-        & ((x2 - x1) * ux + (y2 - y1) * uy > 0)
-    )
-    return out
-
-
-def route_legs(
-    segments: list[RouteSegment], limits: PaceLimits, pump: Sequence[bool] | None = None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The waypoints the converter makes of ``segments`` (a line: its end unless the next piece goes
-    straight through; an arc: the corners of the circumscribed polygon and its end, as
-    ``mission.densify`` without the zone touch points), each leg's commanded speed, and the index
-    of the segment each leg ends in."""
-    tol, spacing = limits.chord_tol_m, limits.min_spacing_m
-    real = [(i, r) for i, r in enumerate(segments) if r.segment.length_m > 1e-9]
-    through = straight_through_next([r for _, r in real], None if pump is None else [pump[i] for i, _ in real])
-    kept = [ir for ir, skip in zip(real, through.tolist()) if not skip]
-    if not kept:
-        return np.array([segments[0].segment.start]) if segments else np.empty((0, 2)), np.empty(0), np.empty(0, int)
-    arcs = [(i, r.segment) for i, r in kept if isinstance(r.segment, Arc) and r.segment.length_m >= spacing]
-    # each kept piece's waypoints: an arc's n corners then its end, anything else its end alone
-    count = dict.fromkeys((i for i, _ in kept), 1)
-    corners = np.empty((0, 2))
-    if arcs:
-        radius = np.array([g.radius_m for _, g in arcs])
-        sweep = np.abs(np.array([g.sweep_rad for _, g in arcs]))
-        by_tol = 2.0 * np.arccos(radius / (radius + tol))
-        by_spacing = 2.0 * np.arctan(spacing / (2.0 * radius)) if spacing > 0 else np.zeros(len(arcs))
-        n = np.maximum(1, np.ceil(sweep / np.maximum(by_tol, by_spacing) - 1e-9)).astype(int)
-        step = sweep / n
-        arc_of = np.repeat(np.arange(len(arcs)), n)
-        k = np.arange(len(arc_of)) - np.repeat(np.cumsum(n) - n, n)
-        start = np.array([g.start_angle_rad for _, g in arcs])
-        sign = np.array([g.turn_sign for _, g in arcs])
-        ang = start[arc_of] + sign[arc_of] * step[arc_of] * (k + 0.5)
-        rr = (radius / np.cos(step / 2.0))[arc_of]
-        center = np.array([g.center for _, g in arcs])[arc_of]
-        corners = center + rr[:, None] * np.column_stack((np.cos(ang), np.sin(ang)))
-        for (i, _), m in zip(arcs, n.tolist()):
-            count[i] += m
-    idx = np.array([i for i, _ in kept])
-    per = np.array([count[i] for i in idx])
-    ends = np.array([r.segment.end for _, r in kept])
-    pts = np.empty((int(per.sum()), 2))
-    last = np.cumsum(per) - 1
-    pts[last] = ends
-    corner_rows = np.ones(len(pts), dtype=bool)
-    corner_rows[last] = False
-    pts[corner_rows] = corners
-    speeds = np.repeat(np.array([r.speed_m_s for _, r in kept]), per)
-    start_pt = np.array([segments[0].segment.start])
-    return np.vstack((start_pt, pts)), speeds, np.repeat(idx, per)
-
-
 def planned_speeds(commanded_m_s: np.ndarray, chained: np.ndarray) -> np.ndarray:
     """The speed each leg is flown at: a leg planned ahead (chained to the one before) takes the speed
     commanded for the leg before it; DO_CHANGE_SPEED runs only once that leg's waypoint is reached."""
@@ -453,13 +371,17 @@ def planned_speeds(commanded_m_s: np.ndarray, chained: np.ndarray) -> np.ndarray
 
 
 def route_pace(
-    segments: list[RouteSegment], limits: PaceLimits, known: Peaks | None = None, pump: Sequence[bool] | None = None
+    segments: list[RouteSegment] | Pieces,
+    limits: PaceLimits,
+    known: Peaks | None = None,
+    pump: Sequence[bool] | None = None,
 ) -> tuple[Pace, np.ndarray]:
-    """The pace of a route's pieces as the converter's mission flies them (take-off and landing
-    included in ``flight_time_s``), and the index of the piece each leg ends in (``known``:
-    short legs' peaks found before, ``profiles``; ``pump``: the pieces' pump commands where they
-    are not their own)."""
-    pts, cmd, owner = route_legs(segments, limits, pump)
+    """The pace of a route's pieces (or their table) as the converter's mission flies them
+    (take-off and landing included in ``flight_time_s``), and the index of the piece each leg
+    ends in (``known``: short legs' peaks found before, ``profiles``; ``pump``: the pieces' pump
+    commands where they are not their own)."""
+    table = segments if isinstance(segments, Pieces) else Pieces(segments)
+    pts, cmd, owner = legs_of(table, limits, None if pump is None else np.asarray(pump, dtype=bool))
     chained = np.ones(max(len(cmd) - 1, 0), dtype=bool)
     return pace(pts, cmd, chained, limits, limits.vertical_s, known), owner
 
@@ -491,8 +413,6 @@ def pump_commands(
     and each moved by what its spray still misses, ``rounds`` times; each keeps the placement
     whose spray missed least.
     """
-    from .spray import pump_states  # spray control places its commands here
-
     switches = sorted([(a, True) for a, _ in runs] + [(b, False) for _, b in runs])
     if latency_s <= 0.0 or not switches:
         return switches
@@ -500,14 +420,16 @@ def pump_commands(
     low = np.concatenate(([0.0], want[:-1]))  # a command never goes before the switch before it
     extra = [d for d, _ in switches]
     starts = np.concatenate(([0.0], np.cumsum([r.segment.length_m for r in pieces])))
+    total = sum(r.segment.length_m for r in pieces)
     known: Peaks = {}  # every round's legs are mostly the legs of the round before
-    p, owner = route_pace(pieces, limits, known)
+    table = Pieces(pieces)  # each round's cut pieces: these but for the few a command cuts
+    p, owner = route_pace(table, limits, known)
     legs, route = _route_at_legs(p, owner, starts)
     grid = _times(p)
     t_want = np.interp(np.interp(want, route, legs), p.distance_at(grid), grid)
     at = np.interp(p.distance_at(t_want - latency_s), legs, route)
     at = np.clip(at, low, want)
-    arcs = np.array([isinstance(r.segment, Arc) for r in pieces])
+    arcs = ~table.line
 
     def on_arc(d: np.ndarray) -> np.ndarray:
         """Commands on an arc closer than the waypoint spacing go to the switch itself: a corner
@@ -523,8 +445,9 @@ def pump_commands(
             break  # a placement tried before: the rounds from here repeat what they gave then
         tried.append(at)
         commands = [(float(d), on) for d, (_, on) in zip(at, switches)]
-        cut, states = pump_states(pieces, commands, extra)
-        cut_starts = np.concatenate(([0.0], np.cumsum([r.segment.length_m for r in cut])))
+        cut = cut_table(table, pieces, command_cuts(total, commands, extra))
+        states = states_at(cut.length_m, commands)
+        cut_starts = np.concatenate(([0.0], np.cumsum(cut.length_m)))
         p, owner = route_pace(cut, limits, known, states)
         legs, route = _route_at_legs(p, owner, cut_starts)
         # the waypoint at each command: the last leg of the piece ending there

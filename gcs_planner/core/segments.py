@@ -80,19 +80,18 @@ class Arc:
     radius_m: float
     start_angle_rad: float
     sweep_rad: float
-    # End points, computed once: clearance checks ask for them many times.
+    # End points and length, computed once: clearance checks, spray control and the pace ask
+    # for them many times (as ``Line.length_m``).
     start: tuple[float, float] = field(init=False, repr=False, compare=False)
     end: tuple[float, float] = field(init=False, repr=False, compare=False)
+    length_m: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not self.radius_m > 0.0:
             raise ValueError(f"radius_m must be > 0, got {self.radius_m!r}")
         object.__setattr__(self, "start", self.point_at_angle(self.start_angle_rad))
         object.__setattr__(self, "end", self.point_at_angle(self.start_angle_rad + self.sweep_rad))
-
-    @property
-    def length_m(self) -> float:
-        return self.radius_m * abs(self.sweep_rad)
+        object.__setattr__(self, "length_m", self.radius_m * abs(self.sweep_rad))
 
     @property
     def end_angle_rad(self) -> float:

@@ -43,10 +43,11 @@ from .coverage import (
     turned_bounds,
     turned_meet,
 )
+from .legs import command_cuts, cut_between, split_pieces, states_at
 from .modes import SprayMode
 from .pace import PaceLimits, pump_commands
 from .route import Route, RouteSegment
-from .segments import Arc, Line, Segment, bounds, points_along, split_segment
+from .segments import Arc, Line, Segment, bounds, points_along
 from .step_areas import piece_parts, swath_step_areas
 
 __all__ = ["SprayControl", "apply_spray_control", "stamp_pump"]
@@ -76,23 +77,17 @@ class SprayControl:
 
 
 def _split_at(pieces: list[RouteSegment], cuts: list[float]) -> list[RouteSegment]:
-    """``pieces`` cut at the route distances ``cuts`` (sorted); a piece with no cut inside stays itself."""
+    """``pieces`` cut at the route distances ``cuts`` (sorted); a piece with no cut inside stays
+    itself (``legs.cut_between``: the pieces a cut falls in are found for all at once)."""
+    if not cuts or not pieces:
+        return list(pieces)
     out: list[RouteSegment] = []
-    start = 0.0
-    k = 0
-    for r in pieces:
-        seg, at = r.segment, start
-        end = start + seg.length_m
-        while k < len(cuts) and cuts[k] <= at + 1e-9:
-            k += 1
-        while k < len(cuts) and cuts[k] < end - 1e-9:
-            a, b = split_segment(seg, cuts[k] - at)
-            out.append(r.on(a))
-            seg, at = b, cuts[k]
-            k += 1
-        out.append(r if seg is r.segment else r.on(seg))
-        start = end
-    return out
+    done = 0
+    for i, parts in split_pieces(pieces, cuts, *cut_between(pieces, cuts)):
+        out += pieces[done:i]
+        out += parts
+        done = i + 1
+    return out + pieces[done:]
 
 
 def _true_runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -205,18 +200,10 @@ def stamp_pump(
 def pump_states(
     pieces: list[RouteSegment], commands: list[tuple[float, bool]], extra_cuts: Sequence[float] = ()
 ) -> tuple[list[RouteSegment], list[bool]]:
-    """``stamp_pump``'s pieces, their pump states beside them instead of in them (the pace of
-    each round of pump placement needs only the states: no copy of every piece)."""
+    """``stamp_pump``'s pieces, their pump states beside them instead of in them."""
     total = sum(r.segment.length_m for r in pieces)
-    cuts = sorted({round(d, 9) for d, _ in commands} | {round(d, 9) for d in extra_cuts})
-    cut = _split_at(pieces, [c for c in cuts if 0.0 < c < total])
-    lengths = np.array([r.segment.length_m for r in cut])
-    mids = np.concatenate(([0.0], np.cumsum(lengths)[:-1])) + lengths / 2  # each piece's middle
-    # the commands in force at each middle: those taken in order up to the first one beyond it
-    reach = np.maximum.accumulate(np.array([d for d, _ in commands])) if commands else np.empty(0)
-    taken = np.searchsorted(reach, mids, side="right")
-    on: list[bool] = np.array([False] + [o for _, o in commands])[taken].tolist()
-    return cut, on
+    cut = _split_at(pieces, command_cuts(total, commands, extra_cuts))
+    return cut, states_at(np.array([r.segment.length_m for r in cut]), commands)
 
 
 def _within(runs: list[tuple[float, float]], run_starts: list[float], d: float) -> bool:

@@ -235,23 +235,24 @@ def annulus_areas(
 
 def piece_parts(segs: Sequence[Segment], lo: np.ndarray, hi: np.ndarray) -> list[Part]:
     """The stretches [lo_j, hi_j] (path distances, sorted) cut at the pieces' joints: per piece
-    k that holds some, (k, which stretches, their start and end in the piece's own distance)."""
+    k that holds some, (k, which stretches, their start and end in the piece's own distance).
+    Found for every piece at once."""
     lengths = np.array([seg.length_m for seg in segs])
     ends = np.cumsum(lengths)
     starts = ends - lengths
-    out = []
-    for k in range(len(segs)):
-        j0 = int(np.searchsorted(hi, starts[k], side="right"))
-        j1 = int(np.searchsorted(lo, ends[k], side="left"))
-        if j1 <= j0:
-            continue
-        j = np.arange(j0, j1)
-        a = np.maximum(lo[j], starts[k]) - starts[k]
-        b = np.minimum(hi[j], ends[k]) - starts[k]
-        real = b > a
-        if real.any():
-            out.append((k, j[real], a[real], b[real]))
-    return out
+    j0 = np.searchsorted(hi, starts, side="right")
+    count = np.maximum(np.searchsorted(lo, ends, side="left") - j0, 0)
+    k = np.repeat(np.arange(len(segs)), count)  # each (piece, stretch) pair: its piece and stretch
+    j = np.arange(len(k)) - np.repeat(np.cumsum(count) - count, count) + np.repeat(j0, count)
+    a = np.maximum(lo[j], starts[k]) - starts[k]
+    b = np.minimum(hi[j], ends[k]) - starts[k]
+    real = b > a
+    k, j, a, b = k[real], j[real], a[real], b[real]
+    if not len(k):
+        return []
+    cut = np.flatnonzero(np.diff(k)) + 1
+    first, last = np.concatenate(([0], cut)), np.concatenate((cut, [len(k)]))
+    return [(kk, j[f:e], a[f:e], b[f:e]) for kk, f, e in zip(k[first].tolist(), first.tolist(), last.tolist())]
 
 
 def swath_step_areas(

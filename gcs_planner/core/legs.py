@@ -1,0 +1,222 @@
+"""The waypoint legs the converter makes of a route's pieces, from arrays of the pieces (pure, numpy).
+
+The pace of spray control's pump placement is taken again every round with the pieces cut at
+new command points; a table of the pieces (``Pieces``) is built once and each round's cut table
+from it, only the pieces a cut falls in taken one by one, instead of every piece every round.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .segments import Arc, split_segment
+
+if TYPE_CHECKING:
+    from .pace import PaceLimits
+    from .route import RouteSegment
+
+__all__ = [
+    "Pieces",
+    "straight_through_next",
+    "route_legs",
+    "legs_of",
+    "cut_between",
+    "split_pieces",
+    "cut_table",
+    "command_cuts",
+    "states_at",
+]
+
+
+class Pieces:
+    """A route's pieces as arrays, a row each: what the legs and the pace need of them (an
+    arc's centre, radius and angles; a line's are NaN)."""
+
+    __slots__ = ("line", "length_m", "start", "end", "speed_m_s", "pump", "center", "radius_m", "angles_rad")
+
+    def __init__(self, pieces: Sequence[RouteSegment]) -> None:
+        segs = [r.segment for r in pieces]
+        self.line = np.array([not isinstance(s, Arc) for s in segs], dtype=bool)
+        self.length_m = np.array([s.length_m for s in segs], dtype=float)
+        self.start = np.array([s.start for s in segs], dtype=float).reshape(-1, 2)
+        self.end = np.array([s.end for s in segs], dtype=float).reshape(-1, 2)
+        self.speed_m_s = np.array([r.speed_m_s for r in pieces], dtype=float)
+        self.pump = np.array([r.pump for r in pieces], dtype=bool)
+        arc = [(s.center, s.radius_m, s.start_angle_rad, s.sweep_rad) if isinstance(s, Arc) else _NO_ARC for s in segs]
+        self.center = np.array([a[0] for a in arc], dtype=float).reshape(-1, 2)
+        self.radius_m = np.array([a[1] for a in arc], dtype=float)
+        self.angles_rad = np.array([a[2:] for a in arc], dtype=float).reshape(-1, 2)  # start, signed sweep
+
+    def __len__(self) -> int:
+        return len(self.length_m)
+
+    def rows(self, take: np.ndarray) -> Pieces:
+        """The pieces ``take`` (indices), in that order."""
+        out = Pieces.__new__(Pieces)
+        for name in Pieces.__slots__:
+            setattr(out, name, getattr(self, name)[take])
+        return out
+
+    def put(self, at: np.ndarray, other: Pieces) -> None:
+        """The rows ``at`` replaced by ``other``'s, in order."""
+        for name in Pieces.__slots__:
+            getattr(self, name)[at] = getattr(other, name)
+
+
+_NO_ARC = ((math.nan, math.nan), math.nan, math.nan, math.nan)
+
+
+def straight_through_next(pieces: Sequence[RouteSegment], pump: Sequence[bool] | None = None) -> np.ndarray:
+    """For each piece, whether the next one goes on along its line at the same speed with the same
+    pump command (the last: no), for all pieces at once: their joint needs no waypoint (one would
+    make the vehicle brake towards it: every leg is rest to rest). ``pump``: the pieces' pump
+    commands where they are not the pieces' own."""
+    return _through(Pieces(pieces), None if pump is None else np.array(pump, dtype=bool))
+
+
+def _through(t: Pieces, pump: np.ndarray | None) -> np.ndarray:
+    """``straight_through_next`` of the table ``t`` (``pump``: its pump commands, if not its own)."""
+    n = len(t)
+    out = np.zeros(n, dtype=bool)
+    if n < 2:
+        return out
+    line = t.line
+    pump_on = t.pump if pump is None else pump
+    speed = t.speed_m_s
+    # only a line and the line after it can go straight through: an arc's ends are not asked for
+    ends = np.where(line[:, None], np.hstack((t.start, t.end)), math.nan)
+    x0, y0, x1, y1 = ends[:-1].T
+    x2, y2 = ends[1:, 2], ends[1:, 3]
+    ux, uy = x1 - x0, y1 - y0
+    norm = np.hypot(ux, uy)
+    a, b = speed[:-1], speed[1:]
+    same_speed = np.abs(a - b) <= 1e-9 * np.maximum(np.abs(a), np.abs(b))  # math.isclose, rel_tol 1e-9
+    on_line = np.abs((x2 - x0) * uy - (y2 - y0) * ux) < 1e-6 * norm
+    out[:-1] = (
+        line[:-1]
+        & line[1:]
+        & (pump_on[:-1] == pump_on[1:])
+        & same_speed
+        & (norm > 0)
+        & on_line
+        & ((x2 - x1) * ux + (y2 - y1) * uy > 0)
+    )
+    return out
+
+
+def route_legs(
+    segments: Sequence[RouteSegment], limits: PaceLimits, pump: Sequence[bool] | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The waypoints the converter makes of ``segments`` (a line: its end unless the next piece goes
+    straight through; an arc: the corners of the circumscribed polygon and its end, as
+    ``mission.densify`` without the zone touch points), each leg's commanded speed, and the index
+    of the segment each leg ends in. ``pump``: the pieces' pump commands where not their own."""
+    return legs_of(Pieces(segments), limits, None if pump is None else np.array(pump, dtype=bool))
+
+
+def legs_of(t: Pieces, limits: PaceLimits, pump: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``route_legs`` of the table ``t``."""
+    tol, spacing = limits.chord_tol_m, limits.min_spacing_m
+    real = np.flatnonzero(t.length_m > 1e-9)
+    sub = t.rows(real)
+    kept = real[~_through(sub, None if pump is None else pump[real])]
+    if not len(kept):
+        return (t.start[:1].copy() if len(t) else np.empty((0, 2))), np.empty(0), np.empty(0, int)
+    arc_at = np.flatnonzero(~t.line[kept] & (t.length_m[kept] >= spacing))  # the kept arcs, in kept's order
+    arcs = kept[arc_at]
+    per = np.ones(len(kept), dtype=int)  # each kept piece's waypoints: an arc's n corners then its end
+    corners = np.empty((0, 2))
+    if len(arcs):
+        radius = t.radius_m[arcs]
+        signed = t.angles_rad[arcs, 1]
+        sweep = np.abs(signed)
+        by_tol = 2.0 * np.arccos(radius / (radius + tol))
+        by_spacing = 2.0 * np.arctan(spacing / (2.0 * radius)) if spacing > 0 else np.zeros(len(arcs))
+        n = np.maximum(1, np.ceil(sweep / np.maximum(by_tol, by_spacing) - 1e-9)).astype(int)
+        step = sweep / n
+        arc_of = np.repeat(np.arange(len(arcs)), n)
+        k = np.arange(len(arc_of)) - np.repeat(np.cumsum(n) - n, n)
+        start = t.angles_rad[arcs, 0]
+        sign = np.where(signed >= 0.0, 1, -1)  # Arc.turn_sign
+        ang = start[arc_of] + sign[arc_of] * step[arc_of] * (k + 0.5)
+        rr = (radius / np.cos(step / 2.0))[arc_of]
+        center = t.center[arcs][arc_of]
+        corners = center + rr[:, None] * np.column_stack((np.cos(ang), np.sin(ang)))
+        per[arc_at] += n
+    pts = np.empty((int(per.sum()), 2))
+    last = np.cumsum(per) - 1
+    pts[last] = t.end[kept]
+    corner_rows = np.ones(len(pts), dtype=bool)
+    corner_rows[last] = False
+    pts[corner_rows] = corners
+    speeds = np.repeat(t.speed_m_s[kept], per)
+    return np.vstack((t.start[:1], pts)), speeds, np.repeat(kept, per)
+
+
+def cut_between(pieces: Sequence[RouteSegment], cuts: Sequence[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For each piece, the cuts (route distances, sorted) that fall inside it: the index of the
+    first and one past the last; a cut within a nanometre of a piece's ends does not cut it.
+    Also each piece's start (its pieces' lengths summed in order, as the route runs)."""
+    ends = np.cumsum([r.segment.length_m for r in pieces]) if len(pieces) else np.empty(0)
+    starts = np.concatenate(([0.0], ends[:-1]))
+    at = np.asarray(cuts, dtype=float)
+    return np.searchsorted(at, starts + 1e-9, side="right"), np.searchsorted(at, ends - 1e-9, side="left"), starts
+
+
+def split_pieces(
+    pieces: Sequence[RouteSegment], cuts: Sequence[float], first: np.ndarray, last: np.ndarray, starts: np.ndarray
+) -> list[tuple[int, list[RouteSegment]]]:
+    """The pieces with cuts inside (``cut_between``), each with its parts in order."""
+    out = []
+    for i in np.flatnonzero(last > first).tolist():
+        r = pieces[i]
+        seg, at = r.segment, float(starts[i])
+        parts = []
+        for k in range(int(first[i]), int(last[i])):
+            a, b = split_segment(seg, cuts[k] - at)
+            parts.append(r.on(a))
+            seg, at = b, cuts[k]
+        parts.append(r.on(seg))
+        out.append((i, parts))
+    return out
+
+
+def cut_table(t: Pieces, pieces: Sequence[RouteSegment], cuts: Sequence[float]) -> Pieces:
+    """The table of ``pieces`` (``t``) cut at ``cuts`` (sorted route distances), as ``Pieces`` of
+    the cut pieces would be: the rows of the pieces no cut falls in taken from ``t``."""
+    first, last, starts = cut_between(pieces, cuts)
+    split = split_pieces(pieces, cuts, first, last, starts)
+    if not split:
+        return t
+    size = np.ones(len(t), dtype=int)
+    for i, parts in split:
+        size[i] = len(parts)
+    out = t.rows(np.repeat(np.arange(len(t)), size))
+    offset = np.cumsum(size) - size
+    at = np.concatenate([offset[i] + np.arange(len(parts)) for i, parts in split])
+    out.put(at, Pieces([p for _, parts in split for p in parts]))
+    return out
+
+
+def command_cuts(
+    total_m: float, commands: Sequence[tuple[float, bool]], extra_cuts: Sequence[float] = ()
+) -> list[float]:
+    """Where pump ``commands`` ((route distance, on)) and ``extra_cuts`` cut a route ``total_m``
+    long: sorted, each to the nanometre once, its ends left out."""
+    cuts = sorted({round(d, 9) for d, _ in commands} | {round(d, 9) for d in extra_cuts})
+    return [c for c in cuts if 0.0 < c < total_m]
+
+
+def states_at(lengths_m: np.ndarray, commands: Sequence[tuple[float, bool]]) -> list[bool]:
+    """The pump state in force over each of the cut pieces ``lengths_m`` long (in route order),
+    given the ``commands`` (sorted (route distance, on)): off before the first."""
+    mids = np.concatenate(([0.0], np.cumsum(lengths_m)[:-1])) + lengths_m / 2  # each piece's middle
+    # the commands in force at each middle: those taken in order up to the first one beyond it
+    reach = np.maximum.accumulate(np.array([d for d, _ in commands])) if commands else np.empty(0)
+    taken = np.searchsorted(reach, mids, side="right")
+    on: list[bool] = np.array([False] + [o for _, o in commands])[taken].tolist()
+    return on
