@@ -34,40 +34,65 @@ __all__ = [
 
 class Pieces:
     """A route's pieces as arrays, a row each: what the legs and the pace need of them (an
-    arc's centre, radius and angles; a line's are NaN)."""
+    arc's centre, radius and angles; a line's are NaN). One float array holds every number, so
+    that taking or putting rows is a few array operations, not one per column."""
 
-    __slots__ = ("line", "length_m", "start", "end", "speed_m_s", "pump", "center", "radius_m", "angles_rad")
+    __slots__ = ("line", "pump", "_f")
 
     def __init__(self, pieces: Sequence[RouteSegment]) -> None:
-        segs = [r.segment for r in pieces]
-        self.line = np.array([not isinstance(s, Arc) for s in segs], dtype=bool)
-        self.length_m = np.array([s.length_m for s in segs], dtype=float)
-        self.start = np.array([s.start for s in segs], dtype=float).reshape(-1, 2)
-        self.end = np.array([s.end for s in segs], dtype=float).reshape(-1, 2)
-        self.speed_m_s = np.array([r.speed_m_s for r in pieces], dtype=float)
+        rows = []
+        for r in pieces:
+            s = r.segment
+            arc = (*s.center, s.radius_m, s.start_angle_rad, s.sweep_rad) if isinstance(s, Arc) else _NO_ARC
+            rows.append((*s.start, *s.end, s.length_m, r.speed_m_s, *arc))
+        self.line = np.array([not isinstance(r.segment, Arc) for r in pieces], dtype=bool)
         self.pump = np.array([r.pump for r in pieces], dtype=bool)
-        arc = [(s.center, s.radius_m, s.start_angle_rad, s.sweep_rad) if isinstance(s, Arc) else _NO_ARC for s in segs]
-        self.center = np.array([a[0] for a in arc], dtype=float).reshape(-1, 2)
-        self.radius_m = np.array([a[1] for a in arc], dtype=float)
-        self.angles_rad = np.array([a[2:] for a in arc], dtype=float).reshape(-1, 2)  # start, signed sweep
+        self._f = np.array(rows, dtype=float).reshape(-1, 11)
 
     def __len__(self) -> int:
-        return len(self.length_m)
+        return len(self._f)
+
+    @property
+    def start(self) -> np.ndarray:
+        return self._f[:, 0:2]
+
+    @property
+    def end(self) -> np.ndarray:
+        return self._f[:, 2:4]
+
+    @property
+    def length_m(self) -> np.ndarray:
+        return self._f[:, 4]
+
+    @property
+    def speed_m_s(self) -> np.ndarray:
+        return self._f[:, 5]
+
+    @property
+    def center(self) -> np.ndarray:
+        return self._f[:, 6:8]
+
+    @property
+    def radius_m(self) -> np.ndarray:
+        return self._f[:, 8]
+
+    @property
+    def angles_rad(self) -> np.ndarray:
+        """Each arc's start angle and signed sweep."""
+        return self._f[:, 9:11]
 
     def rows(self, take: np.ndarray) -> Pieces:
         """The pieces ``take`` (indices), in that order."""
         out = Pieces.__new__(Pieces)
-        for name in Pieces.__slots__:
-            setattr(out, name, getattr(self, name)[take])
+        out.line, out.pump, out._f = self.line[take], self.pump[take], self._f[take]
         return out
 
     def put(self, at: np.ndarray, other: Pieces) -> None:
         """The rows ``at`` replaced by ``other``'s, in order."""
-        for name in Pieces.__slots__:
-            getattr(self, name)[at] = getattr(other, name)
+        self.line[at], self.pump[at], self._f[at] = other.line, other.pump, other._f
 
 
-_NO_ARC = ((math.nan, math.nan), math.nan, math.nan, math.nan)
+_NO_ARC = (math.nan,) * 5
 
 
 def straight_through_next(pieces: Sequence[RouteSegment], pump: Sequence[bool] | None = None) -> np.ndarray:
@@ -122,7 +147,7 @@ def legs_of(t: Pieces, limits: PaceLimits, pump: np.ndarray | None = None) -> tu
     """``route_legs`` of the table ``t``."""
     tol, spacing = limits.chord_tol_m, limits.min_spacing_m
     real = np.flatnonzero(t.length_m > 1e-9)
-    sub = t.rows(real)
+    sub = t if len(real) == len(t) else t.rows(real)
     kept = real[~_through(sub, None if pump is None else pump[real])]
     if not len(kept):
         return (t.start[:1].copy() if len(t) else np.empty((0, 2))), np.empty(0), np.empty(0, int)

@@ -61,9 +61,12 @@ def _cuts(pieces: list[RouteSegment], rng: np.random.Generator) -> list[float]:
     return command_cuts(total, [(float(d), True) for d in some])
 
 
+_COLUMNS = ("line", "pump", "start", "end", "length_m", "speed_m_s", "center", "radius_m", "angles_rad")
+
+
 def _same_table(a: Pieces, b: Pieces) -> bool:
     return len(a) == len(b) and all(
-        np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True) for name in Pieces.__slots__
+        np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True) for name in _COLUMNS
     )
 
 
