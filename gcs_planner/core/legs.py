@@ -187,7 +187,7 @@ def cut_between(pieces: Sequence[RouteSegment], cuts: Sequence[float]) -> tuple[
     first and one past the last; a cut within a nanometre of a piece's ends does not cut it.
     Also each piece's start (its pieces' lengths summed in order, as the route runs)."""
     ends = np.cumsum([r.segment.length_m for r in pieces]) if len(pieces) else np.empty(0)
-    starts = np.concatenate(([0.0], ends[:-1]))
+    starts = np.concatenate(([0.0], ends[:-1])) if len(pieces) else ends
     at = np.asarray(cuts, dtype=float)
     return np.searchsorted(at, starts + 1e-9, side="right"), np.searchsorted(at, ends - 1e-9, side="left"), starts
 

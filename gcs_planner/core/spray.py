@@ -76,18 +76,19 @@ class SprayControl:
             raise ValueError("pump_latency_s and min_spray_segment_m must be >= 0")
 
 
-def _split_at(pieces: list[RouteSegment], cuts: list[float]) -> list[RouteSegment]:
+def _split_at(pieces: Sequence[RouteSegment], cuts: Sequence[float]) -> list[RouteSegment]:
     """``pieces`` cut at the route distances ``cuts`` (sorted); a piece with no cut inside stays
     itself (``legs.cut_between``: the pieces a cut falls in are found for all at once)."""
-    if not cuts or not pieces:
+    if len(cuts) == 0 or not pieces:
         return list(pieces)
     out: list[RouteSegment] = []
     done = 0
     for i, parts in split_pieces(pieces, cuts, *cut_between(pieces, cuts)):
-        out += pieces[done:i]
-        out += parts
+        out.extend(pieces[done:i])
+        out.extend(parts)
         done = i + 1
-    return out + pieces[done:]
+    out.extend(pieces[done:])
+    return out
 
 
 def _true_runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -189,7 +190,7 @@ def apply_spray_control(
 
 
 def stamp_pump(
-    pieces: list[RouteSegment], commands: list[tuple[float, bool]], extra_cuts: Sequence[float] = ()
+    pieces: Sequence[RouteSegment], commands: Sequence[tuple[float, bool]], extra_cuts: Sequence[float] = ()
 ) -> list[RouteSegment]:
     """``pieces`` cut where the pump commands ((route distance, on), sorted) and ``extra_cuts``
     fall, each piece carrying the pump state in force over it (``pump_on``)."""
@@ -198,7 +199,7 @@ def stamp_pump(
 
 
 def pump_states(
-    pieces: list[RouteSegment], commands: list[tuple[float, bool]], extra_cuts: Sequence[float] = ()
+    pieces: Sequence[RouteSegment], commands: Sequence[tuple[float, bool]], extra_cuts: Sequence[float] = ()
 ) -> tuple[list[RouteSegment], list[bool]]:
     """``stamp_pump``'s pieces, their pump states beside them instead of in them."""
     total = sum(r.segment.length_m for r in pieces)

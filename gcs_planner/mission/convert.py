@@ -9,7 +9,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import shapely
 
-from ..core.pace import straight_through_next
+from ..core.legs import straight_through_next
 from ..core.route import Route
 from ..core.segments import Arc
 from ..geo import LocalFrame
