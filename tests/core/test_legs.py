@@ -217,16 +217,16 @@ def _legs_piece_by_piece(pieces: list[RouteSegment], limits: PaceLimits, pump: l
 
 def _random_chain(rng: np.random.Generator) -> list[RouteSegment]:
     """A path of lines (some going straight on, some turning back) and arcs (left and right,
-    tight and wide, tiny sweeps and more than a turn), pieces of no length and of a tenth of a
-    nanometre, kinks of 1e-4 and 1e-8 rad, speeds that change, repeat, or differ in their eighth
-    or twelfth digit."""
+    tight and wide, tiny sweeps and more than a turn), pieces of no length, of a tenth of a
+    nanometre and of half a micrometre, kinks of 1e-4 and 1e-8 rad, speeds that change, repeat,
+    or differ in their eighth or twelfth digit."""
     x, y, heading = 0.0, 0.0, float(rng.uniform(-math.pi, math.pi))
     out, speed = [], 5.0
     for _ in range(int(rng.integers(1, 30))):
         kind = rng.random()
         speed = float(rng.choice([speed, speed * (1 + 1e-12), speed * (1 + 1e-7), rng.uniform(1.0, 8.0)]))
         if kind < 0.5:
-            length = float(rng.choice([0.0, 1e-10, 0.2, rng.uniform(0.0, 30.0)]))
+            length = float(rng.choice([0.0, 1e-10, 5e-7, 0.2, rng.uniform(0.0, 30.0)]))
             if rng.random() < 0.1:
                 heading += math.pi  # back along the line
             heading += float(rng.choice([0.0, 0.0, 1e-4, 1e-8]))  # on along the line, or a kink
@@ -312,3 +312,10 @@ def test_a_tuple_of_pieces_is_cut_as_a_list_is():
         Line((0.0, 0.0), (5.0, 0.0)),
         Line((5.0, 0.0), (10.0, 0.0)),
     ]
+
+
+def test_a_route_of_nothing_but_crumbs_has_its_start_and_no_leg():
+    """Pieces of a nanometre or less make no leg: the legs start where the route does."""
+    pieces = [RouteSegment(Line((1.0, 2.0), (1.0 + 1e-10, 2.0)), 5.0, True, "pass")]
+    pts, speeds, owner = legs_of(Pieces(pieces), PaceLimits(4.0))
+    assert pts.tolist() == [[1.0, 2.0]] and not len(speeds) and not len(owner)
