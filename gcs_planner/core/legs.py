@@ -182,12 +182,13 @@ def legs_of(t: Pieces, limits: PaceLimits, pump: np.ndarray | None = None) -> tu
     return np.vstack((t.start[:1], pts)), speeds, np.repeat(kept, per)
 
 
-def cut_between(pieces: Sequence[RouteSegment], cuts: Sequence[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """For each piece, the cuts (route distances, sorted) that fall inside it: the index of the
-    first and one past the last; a cut within a nanometre of a piece's ends does not cut it.
-    Also each piece's start (its pieces' lengths summed in order, as the route runs)."""
-    ends = np.cumsum([r.segment.length_m for r in pieces]) if len(pieces) else np.empty(0)
-    starts = np.concatenate(([0.0], ends[:-1])) if len(pieces) else ends
+def cut_between(lengths_m: np.ndarray, cuts: Sequence[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For each piece (``lengths_m`` long, in route order), the cuts (route distances, sorted)
+    that fall inside it: the index of the first and one past the last; a cut within a nanometre
+    of a piece's ends does not cut it. Also each piece's start (the lengths summed in order, as
+    the route runs)."""
+    ends = np.cumsum(np.asarray(lengths_m, dtype=float))
+    starts = np.concatenate(([0.0], ends[:-1])) if len(ends) else ends
     at = np.asarray(cuts, dtype=float)
     return np.searchsorted(at, starts + 1e-9, side="right"), np.searchsorted(at, ends - 1e-9, side="left"), starts
 
@@ -213,7 +214,7 @@ def split_pieces(
 def cut_table(t: Pieces, pieces: Sequence[RouteSegment], cuts: Sequence[float]) -> Pieces:
     """The table of ``pieces`` (``t``) cut at ``cuts`` (sorted route distances), as ``Pieces`` of
     the cut pieces would be: the rows of the pieces no cut falls in taken from ``t``."""
-    first, last, starts = cut_between(pieces, cuts)
+    first, last, starts = cut_between(t.length_m, cuts)  # (the table's lengths: no pass over the pieces)
     split = split_pieces(pieces, cuts, first, last, starts)
     if not split:
         return t
@@ -238,7 +239,8 @@ def command_cuts(
 
 def states_at(lengths_m: np.ndarray, commands: Sequence[tuple[float, bool]]) -> list[bool]:
     """The pump state in force over each of the cut pieces ``lengths_m`` long (in route order),
-    given the ``commands`` (sorted (route distance, on)): off before the first."""
+    given the ``commands`` ((route distance, on), in the order given: a placement moved past the
+    next switch's comes out of order): off before the first."""
     mids = np.concatenate(([0.0], np.cumsum(lengths_m)[:-1])) + lengths_m / 2  # each piece's middle
     # the commands in force at each middle: those taken in order up to the first one beyond it
     reach = np.maximum.accumulate(np.array([d for d, _ in commands])) if commands else np.empty(0)

@@ -419,10 +419,10 @@ def pump_commands(
     want = np.array([d for d, _ in switches])
     low = np.concatenate(([0.0], want[:-1]))  # a command never goes before the switch before it
     extra = [d for d, _ in switches]
-    starts = np.concatenate(([0.0], np.cumsum([r.segment.length_m for r in pieces])))
-    total = sum(r.segment.length_m for r in pieces)
-    known: Peaks = {}  # every round's legs are mostly the legs of the round before
     table = Pieces(pieces)  # each round's cut pieces: these but for the few a command cuts
+    starts = np.concatenate(([0.0], np.cumsum(table.length_m)))
+    total = float(starts[-1])
+    known: Peaks = {}  # every round's legs are mostly the legs of the round before
     p, owner = route_pace(table, limits, known)
     legs, route = _route_at_legs(p, owner, starts)
     grid = _times(p)

@@ -83,7 +83,8 @@ def _split_at(pieces: Sequence[RouteSegment], cuts: Sequence[float]) -> list[Rou
         return list(pieces)
     out: list[RouteSegment] = []
     done = 0
-    for i, parts in split_pieces(pieces, cuts, *cut_between(pieces, cuts)):
+    lengths = np.array([r.segment.length_m for r in pieces])
+    for i, parts in split_pieces(pieces, cuts, *cut_between(lengths, cuts)):
         out.extend(pieces[done:i])
         out.extend(parts)
         done = i + 1
