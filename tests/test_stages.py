@@ -129,13 +129,14 @@ def test_section_control_takes_its_skip_budget_from_pass_controls_coverage_when_
     from gcs_planner.core import spray
 
     sums: list[float] = []
-    skip_area = spray.skip_area
+    skip_and_unions = spray.skip_and_unions
 
     def counted(*args, **kwargs):
-        sums.append(skip_area(*args, **kwargs))
-        return sums[-1]
+        out = skip_and_unions(*args, **kwargs)
+        sums.append(out[0])
+        return out
 
-    monkeypatch.setattr(spray, "skip_area", counted)
+    monkeypatch.setattr(spray, "skip_and_unions", counted)
     spec = load_mission(ROOT / "missions" / "twenty_ha.toml")
     alone = Stages(spec)
     by_section = alone.sprayed(alone.route(), "section")

@@ -36,6 +36,8 @@ __all__ = [
     "target_area",
     "measure_coverage",
     "skip_area",
+    "skip_and_unions",
+    "PassUnions",
     "turned_meet",
     "boxes_meet",
     "pass_frame",
@@ -330,6 +332,9 @@ def areas_within(polys: np.ndarray, geom: BaseGeometry, inner: np.ndarray | None
     return out
 
 
+# per pass index: the pieces whose swaths it is the union of (in order), and that union
+PassUnions = dict[int, tuple[tuple[Segment, ...], BaseGeometry]]
+
 # (pass index, its swath, the target in its box, its swath on the target, the earlier swaths it
 # meets or None, the area of the latter two in common)
 _Step = tuple[int, BaseGeometry, BaseGeometry, BaseGeometry, BaseGeometry | None, float]
@@ -365,6 +370,16 @@ class _NewCover:
         frame = pass_frame(self.segments)
         self.turned = None if frame is None or not len(self.mines) else turned_bounds(self.mines, frame)
         self.target = LocalClip(target)
+
+    def unions(self) -> PassUnions:
+        """Each pass's swath union with the pieces it is of, where it is no piece's own footprint
+        (a footprint may be shared with other stages: its user must copy it, ``own_copy``)."""
+        out: PassUnions = {}
+        for k, mine in zip(self.order, self.mines.tolist()):
+            at = self.by_pass[k]
+            if not any(mine is poly for poly in self.polys[at]):
+                out[k] = (tuple(self.segments[i] for i in at), mine)
+        return out
 
     def each(self) -> Iterator[_Step]:
         """Per pass: (pass index, its swath, the target in its box, its swath on the target, the
@@ -484,10 +499,22 @@ def skip_area(
     shared: SharedFootprints | None = None,
 ) -> float:
     """The ``skip_area_m2`` of ``measure_coverage`` alone (the same sums, nothing else)."""
+    return skip_and_unions(target, pieces, spray_radius_m, shared)[0]
+
+
+def skip_and_unions(
+    target: BaseGeometry,
+    pieces: Sequence[tuple[int, Segment]],
+    spray_radius_m: float,
+    shared: SharedFootprints | None = None,
+) -> tuple[float, PassUnions]:
+    """``skip_area``, and the swath unions it was summed from (``_NewCover.unions``): section
+    control sprays most passes whole, and their unions are these, to the bit."""
+    cover = _NewCover(target, pieces, spray_radius_m, shared)
     covered = 0.0
-    for _, _, _, mine_t, _, again in _NewCover(target, pieces, spray_radius_m, shared).each():
+    for _, _, _, mine_t, _, again in cover.each():
         covered += mine_t.area - again
-    return max(0.0, float(target.area) - covered)
+    return max(0.0, float(target.area) - covered), cover.unions()
 
 
 def measure_coverage(

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import bisect
 import math
+import operator
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
@@ -33,13 +34,14 @@ from shapely.geometry.base import BaseGeometry
 from .bands import swath_unions
 from .coverage import (
     LocalClip,
+    PassUnions,
     SharedFootprints,
     areas_within,
     boxes_meet,
     footprints,
     own_copy,
     pass_frame,
-    skip_area,
+    skip_and_unions,
     turned_bounds,
     turned_meet,
 )
@@ -160,11 +162,11 @@ def apply_spray_control(
     section = None
     if control.mode == "section":
 
-        def pass_skip() -> float:
+        def pass_skip() -> tuple[float, PassUnions]:
             if pass_skip_m2 is not None:
-                return pass_skip_m2
+                return pass_skip_m2, {}
             spraying = [(r.pass_index or 0, r.segment) for r in pieces if r.kind == "pass"]
-            return skip_area(target, spraying, spray_radius_m, shared)
+            return skip_and_unions(target, spraying, spray_radius_m, shared)
 
         passes = [r.segment for r in pieces if r.kind == "pass"]
         section = _Section(field, target, spray_radius_m, control, pass_skip, passes, shared)
@@ -322,7 +324,7 @@ class _Section:
         target: BaseGeometry,
         r_p: float,
         control: SprayControl,
-        pass_skip: Callable[[], float],
+        pass_skip: Callable[[], tuple[float, PassUnions]],
         segments: Sequence[Segment] = (),
         shared: SharedFootprints | None = None,
     ) -> None:
@@ -341,6 +343,7 @@ class _Section:
         self._full = footprints(lines, r_p)  # what a piece sprayed whole puts down
         self._pass_skip = pass_skip
         self._budget: float | None = None  # skip we may add, m^2
+        self._unions: PassUnions = {}  # the passes' swath unions that pass control's skip found
         self.done: list[BaseGeometry] = []  # the swaths sprayed so far, pass by pass
         self._frame = pass_frame(segments)  # the passes' direction, where they are tilted
         # their boxes, a row per pass: plain (columns 0-3) and in the passes' frame (4-7)
@@ -349,7 +352,8 @@ class _Section:
     @property
     def budget(self) -> float:
         if self._budget is None:
-            self._budget = self.control.skip_budget * self._pass_skip()
+            skip, self._unions = self._pass_skip()
+            self._budget = self.control.skip_budget * skip
         return self._budget
 
     def _swaths(self, segs: list[Segment], built: np.ndarray, radius_m: float, arcs: bool = True) -> np.ndarray:
@@ -382,11 +386,15 @@ class _Section:
         """On-runs (block distances) of one pass; its sprayed swath is remembered for the next."""
         runs = self._useful_runs(block, total)
         on_pieces = _pieces_between(block, runs)
+        known = self._unions.pop(block[0].pass_index or 0, None)
         if on_pieces:
-            swaths = self._swaths(on_pieces, self._full, self.r_p)
-            done = swath_unions([on_pieces], [swaths], self.r_p)[0][0]
-            if any(done is swath for swath in swaths):  # a footprint shared with other stages
-                done = own_copy(done)
+            if known is not None and len(known[0]) == len(on_pieces) and all(map(operator.is_, known[0], on_pieces)):
+                done = known[1]  # sprayed whole: the union pass control's skip built
+            else:
+                swaths = self._swaths(on_pieces, self._full, self.r_p)
+                done = swath_unions([on_pieces], [swaths], self.r_p)[0][0]
+                if any(done is swath for swath in swaths):  # a footprint shared with other stages
+                    done = own_copy(done)
             shapely.prepare(done)  # later passes test their reach against it: an index, built once
             if len(self.done) == len(self._done_boxes):
                 self._done_boxes = np.vstack((self._done_boxes, np.empty_like(self._done_boxes)))

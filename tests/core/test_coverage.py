@@ -496,7 +496,7 @@ def test_section_control_prepares_no_shared_footprint():
     arc = Arc((0.0, 0.0), 10.0, 0.0, 2.0)
     field = Polygon([(-20, -20), (20, -20), (20, 20), (-20, 20)])
     shared = coverage.SharedFootprints()
-    section = spray._Section(field, field, 2.0, spray.SprayControl(mode="section"), lambda: 0.0, [arc], shared)
+    section = spray._Section(field, field, 2.0, spray.SprayControl(mode="section"), lambda: (0.0, {}), [arc], shared)
     section.runs([RouteSegment(arc, 3.0, True, "pass", None, 0)], arc.length_m)
     (mine,) = shared.arcs([arc], 2.0)
     assert shapely.is_prepared(section.done[-1]) and not shapely.is_prepared(mine)
@@ -530,3 +530,75 @@ def test_a_vertex_on_a_tilted_edge_meets_it_in_the_turned_boxes():
     assert len(a_arr) > 1000
     assert turned_meet(a_arr, b_arr).all()
     assert not boxes_meet(a_arr, b_arr).all()  # some would be apart without the margin
+
+
+@pytest.mark.parametrize("case", ["twenty_ha", 1])
+def test_pass_controls_unions_are_the_unions_section_control_builds(case):
+    """The swath unions pass control's skip hands to section control are, to the bit, the unions
+    section control would build of the same pieces; a pass of one piece (its own footprint,
+    maybe shared) is not handed over."""
+    from gcs_planner.core.bands import swath_unions
+    from gcs_planner.core.coverage import skip_and_unions
+
+    stages = Stages(_mission_or_square(case))
+    route = stages.route()
+    pieces = [(r.pass_index or 0, r.segment) for r in route.segments if r.kind == "pass"]
+    r_p = stages.problem.spray_radius_m
+    skip, unions = skip_and_unions(stages.target, pieces, r_p)
+    assert skip == measure_coverage(stages.problem.field, stages.target, pieces, r_p).skip_area_m2
+    by_pass: dict[int, list] = {}
+    for k, seg in pieces:
+        by_pass.setdefault(k, []).append(seg)
+    assert set(unions) == {k for k, segs in by_pass.items() if len(segs) > 1}
+    for k, (segs, union) in unions.items():
+        assert list(segs) == by_pass[k]
+        fresh = swath_unions([list(segs)], [footprints(list(segs), r_p)], r_p)[0][0]
+        assert shapely.to_wkb(union) == shapely.to_wkb(fresh), k
+
+
+@pytest.mark.parametrize("case", ["twenty_ha", 1])
+def test_section_control_takes_the_unions_of_the_passes_it_sprays_whole(case, monkeypatch):
+    """Passes that section control sprays whole take their union from pass control's skip; the
+    others build their own. The route is the route with every union built by section control."""
+    built: list[int] = []
+    real_unions, real_skip = spray.swath_unions, spray.skip_and_unions
+    monkeypatch.setattr(spray, "swath_unions", lambda *a: (built.append(1), real_unions(*a))[1])
+    spec = _mission_or_square(case)
+    stages = Stages(spec)
+    shared = stages.switched(stages.route(), "section")
+    n_shared = len(built)
+    monkeypatch.setattr(spray, "skip_and_unions", lambda *a: (real_skip(*a)[0], {}))
+    built.clear()
+    alone = Stages(spec)
+    own = alone.switched(alone.route(), "section")
+    assert own.segments == shared.segments
+    passes = len({r.pass_index for r in own.segments if r.kind == "pass"})
+    assert len(built) == passes
+    # fewer: the passes sprayed whole once a stretch asked for the budget (twenty_ha: 52 of 70)
+    assert 0 < n_shared < passes
+
+
+@pytest.mark.parametrize("case", ["twenty_ha", 1])
+def test_what_section_control_remembers_of_each_pass_is_what_it_sprays(case, monkeypatch):
+    """The swath section control remembers of a pass (what later passes find sprayed) is the union
+    of the pieces it sprays there: passes it sprays in part too, after pass control's skip was found."""
+    made: list[spray._Section] = []
+
+    class Kept(spray._Section):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            made.append(self)
+
+    monkeypatch.setattr(spray, "_Section", Kept)
+    stages = Stages(_mission_or_square(case))
+    out = stages.switched(stages.route(), "section")
+    (section,) = made
+    assert section._budget is not None  # pass control's skip was found
+    blocks = [list(g) for _, g in groupby([r for r in out.segments if r.kind == "pass"], key=lambda r: r.pass_index)]
+    sprayed = [[r.segment for r in b if r.spraying] for b in blocks]
+    assert any(segs and len(segs) < len(b) for segs, b in zip(sprayed, blocks))  # some passes in part
+    sprayed = [segs for segs in sprayed if segs]
+    assert len(section.done) == len(sprayed)
+    r_p = stages.problem.spray_radius_m
+    for done, segs in zip(section.done, sprayed):
+        assert done.area == pytest.approx(shapely.union_all(footprints(segs, r_p)).area, abs=1e-6)
