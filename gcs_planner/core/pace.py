@@ -424,6 +424,8 @@ def pump_commands(
     total = float(starts[-1])
     known: Peaks = {}  # every round's legs are mostly the legs of the round before
     p, owner = route_pace(table, limits, known)
+    if not len(owner):
+        return switches  # pieces of a nanometre or less: no leg to fly, nothing to lead by
     legs, route = _route_at_legs(p, owner, starts)
     grid = _times(p)
     t_want = np.interp(np.interp(want, route, legs), p.distance_at(grid), grid)

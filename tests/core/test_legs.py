@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from gcs_planner.core.legs import Pieces, command_cuts, cut_table, legs_of, route_legs, states_at
-from gcs_planner.core.pace import PaceLimits, route_pace
+from gcs_planner.core.pace import PaceLimits, pump_commands, route_pace
 from gcs_planner.core.route import RouteSegment
 from gcs_planner.core.segments import Arc, Line, split_segment
 from gcs_planner.core.spray import pump_states, stamp_pump
@@ -319,3 +319,11 @@ def test_a_route_of_nothing_but_crumbs_has_its_start_and_no_leg():
     pieces = [RouteSegment(Line((1.0, 2.0), (1.0 + 1e-10, 2.0)), 5.0, True, "pass")]
     pts, speeds, owner = legs_of(Pieces(pieces), PaceLimits(4.0))
     assert pts.tolist() == [[1.0, 2.0]] and not len(speeds) and not len(owner)
+
+
+def test_pump_commands_on_a_route_of_nothing_but_crumbs_are_the_switches():
+    """No leg to fly, nothing to lead by: the commands are the switches themselves (an IndexError
+    before)."""
+    pieces = [RouteSegment(Line((0.0, 0.0), (1e-10, 0.0)), 3.0, True, "pass", None, 0)]
+    pieces.append(RouteSegment(Line((1e-10, 0.0), (2e-10, 0.0)), 3.0, True, "pass", None, 0))
+    assert pump_commands(pieces, [(0.0, 2e-10)], 0.3, PaceLimits(5.0)) == [(0.0, True), (2e-10, False)]
