@@ -55,6 +55,9 @@ from .step_areas import piece_parts, swath_step_areas
 __all__ = ["SprayControl", "apply_spray_control", "stamp_pump"]
 
 _THIN_M = 1e-3  # neighbouring swaths share their edges exactly: containment is tested a millimetre narrower
+# a pass's reach: its swath and this margin (every step's swath lies in the swath itself; the
+# margin is for rounding), where an earlier swath must be to have sprayed under the boom
+_REACH_M = 0.01
 _EPS_M = 1e-6
 _SLIVER_M2 = 1e-9
 _CIRCLE_RAD = np.linspace(0.0, 2.0 * math.pi, 17)[:-1]  # a whole circle's hull corners
@@ -276,12 +279,14 @@ def _edge_steps(
     return np.flatnonzero(np.cumsum(mark)[:n] > 0)
 
 
-def _arc_hulls(arcs: Sequence[Arc], half_width_m: float) -> np.ndarray:
+def _arc_hulls(arcs: Sequence[Arc], half_width_m: float, fold_m: float) -> np.ndarray:
     """A polygon of a few vertices holding each arc's swath (``half_width_m`` each side): the
-    sector from the centre to the outer arc's circumscribed polygon, or, for an arc tighter than
-    the half width or sweeping over half a turn, the circumscribed polygon of the whole outer
-    circle. For the test of which earlier swaths a pass meets, where a few more is harmless.
-    Built for all arcs at once."""
+    sector from the centre to the outer arc's circumscribed polygon, grown by what the swath
+    folds beyond the centre where the arc is tighter than the half width; or, for an arc tighter
+    than ``fold_m`` or sweeping over half a turn, the circumscribed polygon of the whole outer
+    circle (it holds all within that radius of the centre: a boom of half width ``fold_m`` swept
+    along the arc's chords too). For the test of which earlier swaths a pass meets, where a few
+    more is harmless. Built for all arcs at once."""
     if not len(arcs):
         return np.empty(0, dtype=object)
     radius = np.array([a.radius_m for a in arcs])
@@ -289,7 +294,7 @@ def _arc_hulls(arcs: Sequence[Arc], half_width_m: float) -> np.ndarray:
     start = np.array([a.start_angle_rad for a in arcs])
     centre = np.array([a.center for a in arcs], dtype=float)
     outer = radius + half_width_m
-    whole = (radius < half_width_m) | (np.abs(sweep) > math.pi)
+    whole = (radius < fold_m) | (np.abs(sweep) > math.pi)
     n = np.maximum(1, np.ceil(np.abs(sweep) / 0.5)).astype(int)
     step = sweep / n
     # each ring: a whole circle's 16 corners; a sector's centre, its start, n corners and its end
@@ -311,8 +316,10 @@ def _arc_hulls(arcs: Sequence[Arc], half_width_m: float) -> np.ndarray:
     tip = ~w & (k == 0)
     xy[tip] = centre[arc_of[tip]]
     hulls = shapely.polygons(shapely.linearrings(xy, indices=arc_of))
-    # a millimetre round: the swath's radial ends lie on the sector's sides, which rounding must not cut
-    return np.asarray(shapely.buffer(hulls, _THIN_M, join_style="mitre", mitre_limit=10.0))
+    # a millimetre round: the swath's radial ends lie on the sector's sides, which rounding must
+    # not cut; a sector grown by what its swath folds beyond the centre as well
+    grow = _THIN_M + np.where(whole, 0.0, np.maximum(0.0, half_width_m - radius))
+    return np.asarray(shapely.buffer(hulls, grow, join_style="mitre", mitre_limit=10.0))
 
 
 class _Section:
@@ -335,10 +342,10 @@ class _Section:
         # polygons; the arcs' sectors, thousands of vertices each, are built pass by pass)
         lines = [seg for seg in segments if isinstance(seg, Line)]
         self._at = {id(seg): i for i, seg in enumerate(lines)}
-        self._padded = footprints(lines, r_p + 1.0)
+        self._padded = footprints(lines, r_p + _REACH_M)
         arcs = [seg for seg in segments if isinstance(seg, Arc)]
         self._hull_at = {id(seg): i for i, seg in enumerate(arcs)}
-        self._hulls = _arc_hulls(arcs, r_p + 1.0)  # (the same padding)
+        self._hulls = _arc_hulls(arcs, r_p + _REACH_M, r_p)  # (the same margin)
         self._thin = footprints(lines, r_p - _THIN_M)
         self._full = footprints(lines, r_p)  # what a piece sprayed whole puts down
         self._pass_skip = pass_skip
@@ -369,10 +376,11 @@ class _Section:
         return out
 
     def _near(self, segs: Sequence[Segment]) -> tuple[float, float, float, float]:
-        """The box of a pass's neighbourhood, where its work is done: its pieces grown by the
-        padding of ``_padded`` (intersections with the whole field's geometry are slow)."""
+        """The box of a pass's neighbourhood, where its work is done: its pieces (arcs by their
+        whole circles) grown by its reach, so that every step's swath lies inside (intersections
+        with the whole field's geometry are slow)."""
         x0, y0, x1, y1 = bounds(segs)
-        pad = self.r_p + 1.0
+        pad = self.r_p + _REACH_M
         return (x0 - pad, y0 - pad, x1 + pad, y1 + pad)
 
     def expect(self, blocks: Sequence[Sequence[Segment]]) -> None:
@@ -411,7 +419,7 @@ class _Section:
         n = max(1, math.ceil(total / control.step_m))
         step = total / n
         box = self._near(segs)
-        pad = r_p + 1.0  # the padding of ``_padded``
+        pad = r_p + _REACH_M  # the width of ``_padded``
         target, field = self.target.box(*box), self.field.box(*box)
         # only neighbouring passes can have sprayed under this one's boom
         # (the pieces' padded swaths each: one of them meets a swath exactly when their union does)

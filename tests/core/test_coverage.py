@@ -1,10 +1,12 @@
 """True coverage on hand-checkable cases, and section spray control against pass control."""
 
 import math
+import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
-from shapely.geometry import Polygon
+from shapely.geometry import Point, Polygon
 
 from gcs_planner.core.coverage import footprint, measure_coverage, target_area
 from gcs_planner.core.detours import improved_detour
@@ -286,8 +288,6 @@ def _tree_square(seed: int) -> dict:
 
 def _mission_or_square(case: str | int):
     """A bundled mission by name, or ``_tree_square`` of a seed."""
-    import warnings
-
     from gcs_planner.spec import parse_mission
 
     with warnings.catch_warnings():
@@ -322,7 +322,9 @@ def test_each_pass_skip_is_its_strip_less_every_swath(case):
 
 def test_arc_hulls_hold_every_arc_swath():
     """Which earlier swaths a pass meets is tested against polygons round its arcs' swaths: each
-    must hold the swath, on seeded arcs of every radius and sweep, both ways round."""
+    must hold the swath, on seeded arcs of every radius and sweep, both ways round; round an arc
+    tighter than the boom's half width, all within that of the arc's chords (the steps there are
+    their chords' buffers) and of its centre."""
     rng = np.random.default_rng(7)
     arcs = [
         Arc(
@@ -333,11 +335,74 @@ def test_arc_hulls_hold_every_arc_swath():
         )
         for _ in range(300)
     ]
-    for pad in (0.5, 3.0):
-        hulls = spray._arc_hulls(arcs, pad)
+    tight_seen = 0
+    for width, boom in ((0.5, 0.5), (3.0, 3.0), (2.01, 2.0), (3.01, 3.0)):  # (the reach, the boom's half width)
+        hulls = np.array(spray._arc_hulls(arcs, width, boom), dtype=object)
         assert all(hull.is_valid for hull in hulls)
-        held = shapely.covers(np.array(hulls, dtype=object), footprints(arcs, pad))
+        held = shapely.covers(hulls, footprints(arcs, width))
         assert held.all(), [arcs[i] for i in np.flatnonzero(~held)][:3]
+        tight = [i for i, arc in enumerate(arcs) if arc.radius_m < boom]
+        tight_seen += len(tight)
+        discs = [Point(arcs[i].center).buffer(arcs[i].radius_m + boom, 64) for i in tight]
+        assert shapely.covers(hulls[tight], discs).all()
+    assert tight_seen > 100
+
+
+@pytest.mark.parametrize("case", ["rotated_quad", "farmyard", "twenty_ha", 3, "tight"])
+def test_a_pass_reach_finds_every_earlier_swath_under_its_steps(case, monkeypatch):
+    """What remains to spray under a pass is its target less the earlier swaths its reach meets:
+    each weighed step's areas and the steps found at edges are those of the target less every
+    earlier swath (seeded tree squares at random pass angles; "tight": turns tighter than the
+    boom's half width, whose steps are their chords' buffers)."""
+    if case == "tight":
+        data = _tree_square(9)
+        data["vehicle"].update(spray_radius=3.0, min_turn_radius=1.0)
+        from gcs_planner.spec import parse_mission
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            spec = parse_mission(data, "tight", MISSIONS)
+    else:
+        spec = _mission_or_square(case)
+    stages = Stages(spec)
+    route, p = stages.route(), stages.problem
+    weigh, edges = spray._Section._weigh, spray._edge_steps
+    seen = {"weighed": 0, "tight": 0}
+
+    def everything_less(section, geom):  # (``geom`` is cut to the pass's box: the swaths there are all that count)
+        near = [g for g in section.done if g.intersects(shapely.box(*geom.bounds))] if not geom.is_empty else []
+        return geom.difference(shapely.union_all(near)) if near else geom
+
+    def checked_weigh(self, segs, at, idx, geoms):
+        got = weigh(self, segs, at, idx, geoms)
+        want = weigh(self, segs, at, idx, (everything_less(self, geoms[1]), *geoms[1:]))
+        assert got[0] == pytest.approx(want[0], abs=1e-7)
+        seen["weighed"] += len(idx)
+        seen["tight"] += sum(isinstance(s, Arc) and s.radius_m < self.r_p for s in segs)
+        return got
+
+    monkeypatch.setattr(spray._Section, "_weigh", checked_weigh)
+    section_of = {}
+    init = spray._Section.__init__
+
+    def remember(self, *a, **k):
+        init(self, *a, **k)
+        section_of["it"] = self
+
+    def checked_edges(segs, n, step, remaining, r_p, thin=None):
+        got = edges(segs, n, step, remaining, r_p, thin)
+        section = section_of["it"]
+        box = section._near(segs)
+        want = edges(segs, n, step, everything_less(section, section.target.box(*box)), r_p, thin)
+        assert got.tolist() == want.tolist()
+        return got
+
+    monkeypatch.setattr(spray._Section, "__init__", remember)
+    monkeypatch.setattr(spray, "_edge_steps", checked_edges)
+    control = replace(spec.spray_control(), mode="section")
+    spray.apply_spray_control(route, p.field, stages.target, p.spray_radius_m, control)
+    assert seen["weighed"] > 100
+    assert case != "tight" or seen["tight"] > 0
 
 
 @pytest.mark.parametrize("name", ["ditch", "farmyard", "paper_sec4"])
