@@ -26,7 +26,7 @@ Run = tuple[np.ndarray, np.ndarray, list[tuple[Part, float]]]  # a line's origin
 
 _FLAT = 1e-6  # t-ramps flatter than this along an edge: the clamp taken at the middle
 _HALF_TURN = 3.0  # arcs sweeping less (rad) have a convex wedge: edges outside it are left out
-_BOX_PAD_M = 0.01  # an arc's geometry is cut to a box this much wider than its outer circle
+_BOX_PAD_M = 0.01  # an arc's geometry is cut to a box this much wider than its swath
 _KEY = 16.0  # > 3 pi: stretches keyed arc * _KEY + angle sort by arc, then angle
 _SAME_DIR = 1e-12  # line pieces this parallel (unit vectors) and
 _SAME_LINE_M = 1e-9  # this close to one line share one slab sweep
@@ -350,8 +350,22 @@ def _collinear(segs: Sequence[Segment], lines: list[Part]) -> list[Run]:
 
 
 def _arc_box(seg: Segment, r_p: float) -> tuple[float, float, float, float]:
-    """A box round an arc's outer circle (lines: unused)."""
+    """A box round an arc's swath (lines: unused): its annular sector's corners and the outer
+    circle's points due east, north, west and south that the arc sweeps past."""
     if not isinstance(seg, Arc):
         return (0.0, 0.0, 0.0, 0.0)
-    (cx, cy), reach = seg.center, seg.radius_m + r_p + _BOX_PAD_M
-    return (cx - reach, cy - reach, cx + reach, cy + reach)
+    (cx, cy), outer = seg.center, seg.radius_m + r_p
+    xs, ys = [], []
+    for angle, radii in (
+        (seg.start_angle_rad, (outer, seg.radius_m - r_p)),
+        (seg.end_angle_rad, (outer, seg.radius_m - r_p)),
+    ):
+        for rad in radii:
+            xs.append(cx + rad * math.cos(angle))
+            ys.append(cy + rad * math.sin(angle))
+    for k, (ux, uy) in enumerate(((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))):
+        if seg.contains_angle(k * math.pi / 2.0):
+            xs.append(cx + outer * ux)
+            ys.append(cy + outer * uy)
+    pad = _BOX_PAD_M
+    return (min(xs) - pad, min(ys) - pad, max(xs) + pad, max(ys) + pad)

@@ -125,3 +125,26 @@ def test_footprints_in_bulk_are_footprint_to_the_bit():
     assert sum(a.radius_m == r_p for a in arcs) > 20
     for got, seg in zip(footprints(segs, r_p), segs):
         assert np.array_equal(shapely.get_coordinates(got), shapely.get_coordinates(footprint(seg, r_p)))
+
+
+def test_an_arc_box_holds_its_swath_and_little_more():
+    """The box an arc's geometry is cut to holds its swath (seeded arcs of every sweep, both
+    ways round, some ending on an axis) and is that swath's own box, grown by the pad."""
+    from gcs_planner.core.step_areas import _BOX_PAD_M, _arc_box
+
+    rng = np.random.default_rng(11)
+    r_p = 2.0
+    for i in range(400):
+        start = float(rng.choice([0.0, math.pi / 2, -math.pi, rng.uniform(-math.pi, math.pi)]))
+        sweep = float(rng.choice([-1.0, 1.0]) * rng.choice([math.pi / 2, rng.uniform(0.01, 2 * math.pi)]))
+        arc = Arc(
+            (float(rng.uniform(-50, 50)), float(rng.uniform(-50, 50))), float(rng.uniform(r_p, 12.0)), start, sweep
+        )
+        swath = footprint(arc, r_p)
+        box = _arc_box(arc, r_p)
+        assert shapely.box(*box).covers(swath), (i, arc)
+        # the swath's own box, from its polygon: within the pad and the polygon's chords of it
+        assert (
+            np.abs(np.array(box) - np.array(swath.bounds) - [-_BOX_PAD_M, -_BOX_PAD_M, _BOX_PAD_M, _BOX_PAD_M]).max()
+            < 1e-3
+        )
