@@ -20,6 +20,8 @@ __all__ = [
     "area_between_path_and_axis",
     "min_distance_to_point",
     "bounds",
+    "swath_box",
+    "swath_bounds",
     "split_segment",
     "points_along",
     "reversed_segments",
@@ -27,6 +29,8 @@ __all__ = [
 
 
 _TWO_PI = 2 * math.pi
+# due east, north, west and south: the angle and its unit vector
+_AXES = ((0.0, 1.0, 0.0), (0.5 * math.pi, 0.0, 1.0), (math.pi, -1.0, 0.0), (1.5 * math.pi, 0.0, -1.0))
 
 
 @dataclass(frozen=True, slots=True)
@@ -289,6 +293,39 @@ def bounds(segments: Sequence[Segment]) -> tuple[float, float, float, float]:
             xs += [seg.start[0], seg.end[0]]
             ys += [seg.start[1], seg.end[1]]
     return min(xs), min(ys), max(xs), max(ys)
+
+
+def swath_box(seg: Segment, half_width_m: float) -> tuple[float, float, float, float]:
+    """A box (xmin, ymin, xmax, ymax) holding the swath of ``seg`` (``half_width_m`` each side,
+    square to the track): a line's ends grown by the half width; an arc's annular sector by its
+    corners and the outer circle's points due east, north, west and south that it sweeps past;
+    an arc tighter than the half width (its swath folds over the centre) by its outer circle,
+    which holds too what a boom swept along its chords covers."""
+    w = half_width_m
+    if isinstance(seg, Line):
+        (x0, y0), (x1, y1) = seg.start, seg.end
+        return (min(x0, x1) - w, min(y0, y1) - w, max(x0, x1) + w, max(y0, y1) + w)
+    (cx, cy), r, a0, sweep = seg.center, seg.radius_m, seg.start_angle_rad, seg.sweep_rad
+    outer = r + w
+    if r < w:
+        return (cx - outer, cy - outer, cx + outer, cy + outer)
+    c0, s0, c1, s1 = math.cos(a0), math.sin(a0), math.cos(a0 + sweep), math.sin(a0 + sweep)
+    xs = [outer * c0, outer * c1, (r - w) * c0, (r - w) * c1]
+    ys = [outer * s0, outer * s1, (r - w) * s0, (r - w) * s1]
+    turn, span = (1.0 if sweep >= 0.0 else -1.0), abs(sweep) + 1e-12
+    for axis, ux, uy in _AXES:
+        if ((axis - a0) * turn) % _TWO_PI <= span:  # ``Arc.contains_angle``
+            xs.append(outer * ux)
+            ys.append(outer * uy)
+    return (cx + min(xs), cy + min(ys), cx + max(xs), cy + max(ys))
+
+
+def swath_bounds(
+    segments: Sequence[Segment], half_width_m: float, margin_m: float = 0.0
+) -> tuple[float, float, float, float]:
+    """A box holding the swaths of all ``segments`` (``swath_box`` of each), grown by ``margin_m``."""
+    x0, y0, x1, y1 = zip(*(swath_box(seg, half_width_m) for seg in segments))
+    return (min(x0) - margin_m, min(y0) - margin_m, max(x1) + margin_m, max(y1) + margin_m)
 
 
 def min_distance_to_point(segments: Sequence[Segment], p: tuple[float, float]) -> float:

@@ -49,7 +49,7 @@ from .legs import command_cuts, cut_between, split_pieces, states_at
 from .modes import SprayMode
 from .pace import PaceLimits, pump_commands
 from .route import Route, RouteSegment
-from .segments import Arc, Line, Segment, bounds, points_along
+from .segments import Arc, Line, Segment, points_along, swath_bounds
 from .step_areas import piece_parts, swath_step_areas
 
 __all__ = ["SprayControl", "apply_spray_control", "stamp_pump"]
@@ -376,12 +376,10 @@ class _Section:
         return out
 
     def _near(self, segs: Sequence[Segment]) -> tuple[float, float, float, float]:
-        """The box of a pass's neighbourhood, where its work is done: its pieces (arcs by their
-        whole circles) grown by its reach, so that every step's swath lies inside (intersections
-        with the whole field's geometry are slow)."""
-        x0, y0, x1, y1 = bounds(segs)
-        pad = self.r_p + _REACH_M
-        return (x0 - pad, y0 - pad, x1 + pad, y1 + pad)
+        """The box of a pass's neighbourhood, where its work is done: its pieces' swaths' boxes
+        grown by the reach's margin, so that every step's swath lies inside (intersections with
+        the whole field's geometry are slow)."""
+        return swath_bounds(segs, self.r_p, _REACH_M)
 
     def expect(self, blocks: Sequence[Sequence[Segment]]) -> None:
         """The passes to come, in order: the target and field cut to their boxes in bulk."""

@@ -16,7 +16,7 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from .segments import Arc, Segment
+from .segments import Arc, Segment, swath_bounds
 
 __all__ = ["ring_edges", "ring_edges_of", "strip_areas", "annulus_areas", "piece_parts", "swath_step_areas"]
 
@@ -283,9 +283,7 @@ def swath_step_areas(
                 detours[-1].append(p)
             else:
                 detours.append([p])
-    reach = [_arc_box(seg, r_p) for seg in segs]
-    corners = [np.array([reach[k] for k, *_ in detour]) for detour in detours]
-    boxes = [(*c[:, :2].min(axis=0), *c[:, 2:].max(axis=0)) for c in corners]
+    boxes = [swath_bounds([segs[k] for k, *_ in detour], r_p, _BOX_PAD_M) for detour in detours]
     # every detour's arcs in every geometry at once: group g * len(detours) + d
     # an exact overlay with every detour's box at once (GEOS's clip_by_rect fails on some rings)
     cut = shapely.box(*np.array(boxes).reshape(-1, 4).T) if boxes else np.zeros(0, dtype=object)
@@ -347,25 +345,3 @@ def _collinear(segs: Sequence[Segment], lines: list[Part]) -> list[Run]:
         runs.append((start, u, [(p, 0.0)]))
         end = seg.length_m
     return runs
-
-
-def _arc_box(seg: Segment, r_p: float) -> tuple[float, float, float, float]:
-    """A box round an arc's swath (lines: unused): its annular sector's corners and the outer
-    circle's points due east, north, west and south that the arc sweeps past."""
-    if not isinstance(seg, Arc):
-        return (0.0, 0.0, 0.0, 0.0)
-    (cx, cy), outer = seg.center, seg.radius_m + r_p
-    xs, ys = [], []
-    for angle, radii in (
-        (seg.start_angle_rad, (outer, seg.radius_m - r_p)),
-        (seg.end_angle_rad, (outer, seg.radius_m - r_p)),
-    ):
-        for rad in radii:
-            xs.append(cx + rad * math.cos(angle))
-            ys.append(cy + rad * math.sin(angle))
-    for k, (ux, uy) in enumerate(((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))):
-        if seg.contains_angle(k * math.pi / 2.0):
-            xs.append(cx + outer * ux)
-            ys.append(cy + outer * uy)
-    pad = _BOX_PAD_M
-    return (min(xs) - pad, min(ys) - pad, max(xs) + pad, max(ys) + pad)

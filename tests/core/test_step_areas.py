@@ -8,7 +8,7 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from gcs_planner.core.coverage import footprint, footprints
-from gcs_planner.core.segments import Arc, Line, split_segment
+from gcs_planner.core.segments import Arc, Line, split_segment, swath_bounds, swath_box
 from gcs_planner.core.step_areas import annulus_areas, ring_edges, strip_areas, swath_step_areas
 
 
@@ -127,24 +127,31 @@ def test_footprints_in_bulk_are_footprint_to_the_bit():
         assert np.array_equal(shapely.get_coordinates(got), shapely.get_coordinates(footprint(seg, r_p)))
 
 
-def test_an_arc_box_holds_its_swath_and_little_more():
-    """The box an arc's geometry is cut to holds its swath (seeded arcs of every sweep, both
-    ways round, some ending on an axis) and is that swath's own box, grown by the pad."""
-    from gcs_planner.core.step_areas import _BOX_PAD_M, _arc_box
-
+def test_swath_boxes_hold_the_swaths_and_little_more():
+    """The boxes a piece's geometry is cut to hold its swath and are that swath's own box (seeded
+    lines, and arcs of every sweep both ways round, some ending on an axis); round an arc tighter
+    than the half width, its outer circle (a boom swept along its chords stays inside)."""
     rng = np.random.default_rng(11)
     r_p = 2.0
-    for i in range(400):
+    segs = []
+    for _ in range(400):
         start = float(rng.choice([0.0, math.pi / 2, -math.pi, rng.uniform(-math.pi, math.pi)]))
         sweep = float(rng.choice([-1.0, 1.0]) * rng.choice([math.pi / 2, rng.uniform(0.01, 2 * math.pi)]))
-        arc = Arc(
-            (float(rng.uniform(-50, 50)), float(rng.uniform(-50, 50))), float(rng.uniform(r_p, 12.0)), start, sweep
-        )
-        swath = footprint(arc, r_p)
-        box = _arc_box(arc, r_p)
-        assert shapely.box(*box).covers(swath), (i, arc)
-        # the swath's own box, from its polygon: within the pad and the polygon's chords of it
-        assert (
-            np.abs(np.array(box) - np.array(swath.bounds) - [-_BOX_PAD_M, -_BOX_PAD_M, _BOX_PAD_M, _BOX_PAD_M]).max()
-            < 1e-3
-        )
+        centre = (float(rng.uniform(-50, 50)), float(rng.uniform(-50, 50)))
+        radius = float(rng.choice([rng.uniform(0.2, r_p), rng.uniform(r_p, 12.0)]))
+        segs += [Arc(centre, radius, start, sweep), Line(centre, (float(rng.uniform(-50, 50)), 7.0))]
+    boxes = np.array([swath_box(seg, r_p) for seg in segs])
+    swaths = [footprint(seg, r_p) for seg in segs]
+    assert shapely.covers(shapely.box(*boxes.T), swaths).all()
+    tight = 0
+    for seg, box, swath in zip(segs, boxes, swaths):
+        if isinstance(seg, Arc) and seg.radius_m < r_p:
+            assert box == pytest.approx(Point(seg.center).buffer(seg.radius_m + r_p).bounds, abs=1e-6)
+            tight += 1
+        elif isinstance(seg, Arc):  # within the polygon's chords of the circle
+            assert box == pytest.approx(swath.bounds, abs=1e-3)
+        else:
+            grown = (*np.minimum(seg.start, seg.end) - r_p, *np.maximum(seg.start, seg.end) + r_p)
+            assert box == pytest.approx(grown, abs=1e-9)
+    assert tight > 50
+    assert swath_bounds(segs, r_p) == pytest.approx((*boxes[:, :2].min(axis=0), *boxes[:, 2:].max(axis=0)))
