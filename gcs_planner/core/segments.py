@@ -323,7 +323,8 @@ def swath_box(seg: Segment, half_width_m: float) -> tuple[float, float, float, f
 def swath_bounds(
     segments: Sequence[Segment], half_width_m: float, margin_m: float = 0.0
 ) -> tuple[float, float, float, float]:
-    """A box holding the swaths of all ``segments`` (``swath_box`` of each), grown by ``margin_m``."""
+    """A box holding the swaths of all ``segments`` (at least one; ``swath_box`` of each), grown
+    by ``margin_m``."""
     x0, y0, x1, y1 = zip(*(swath_box(seg, half_width_m) for seg in segments))
     return (min(x0) - margin_m, min(y0) - margin_m, max(x1) + margin_m, max(y1) + margin_m)
 

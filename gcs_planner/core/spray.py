@@ -50,13 +50,14 @@ from .modes import SprayMode
 from .pace import PaceLimits, pump_commands
 from .route import Route, RouteSegment
 from .segments import Arc, Line, Segment, points_along, swath_bounds
-from .step_areas import piece_parts, swath_step_areas
+from .step_areas import Part, piece_parts, swath_step_areas
 
 __all__ = ["SprayControl", "apply_spray_control", "stamp_pump"]
 
 _THIN_M = 1e-3  # neighbouring swaths share their edges exactly: containment is tested a millimetre narrower
-# a pass's reach: its swath and this margin (every step's swath lies in the swath itself; the
-# margin is for rounding), where an earlier swath must be to have sprayed under the boom
+# a pass's reach, where an earlier swath must be to have sprayed under the boom: its pieces'
+# swaths and the swaths of its steps on arcs tighter than r_p (their chords' buffers, which may
+# stick out of the pieces' by a few centimetres), grown by this margin for rounding
 _REACH_M = 0.01
 _EPS_M = 1e-6
 _SLIVER_M2 = 1e-9
@@ -279,6 +280,35 @@ def _edge_steps(
     return np.flatnonzero(np.cumsum(mark)[:n] > 0)
 
 
+def _tight_steps(segs: Sequence[Segment], parts: list[Part], count: int, r_p: float) -> np.ndarray:
+    """Which of ``count`` steps (``parts``: ``piece_parts`` of them) touch an arc tighter than
+    ``r_p``: their swath folds over the arc's centre, and they are weighed as their chords'
+    buffers (``_chord_swaths``)."""
+    tight = np.zeros(count, dtype=bool)
+    for k, j, _, _ in parts:
+        seg = segs[k]
+        if isinstance(seg, Arc) and seg.radius_m < r_p:
+            tight[j] = True
+    return tight
+
+
+def _chord_swaths(
+    segs: Sequence[Segment], at: np.ndarray, idx: np.ndarray, half_widths_m: Sequence[float]
+) -> list[np.ndarray]:
+    """What a boom of each of ``half_widths_m`` sweeps along the steps ``idx`` taken as the
+    polylines through their five points ``at[4 * idx + 0..4]`` (flat ends), as a boom sweeps a
+    path that folds over a tight arc's centre."""
+    pts = points_along(segs, at[4 * idx[:, None] + np.arange(5)].ravel()).reshape(-1, 5, 2)
+    lines = shapely.linestrings(pts)
+    return [np.asarray(shapely.buffer(lines, w, cap_style="flat", quad_segs=8)) for w in half_widths_m]
+
+
+def _step_grid(total: float, step_m: float) -> tuple[int, float, np.ndarray]:
+    """A pass's steps: their count, their length and the distances of their quarter points."""
+    n = max(1, math.ceil(total / step_m))
+    return n, total / n, np.linspace(0.0, total, 4 * n + 1)
+
+
 def _arc_hulls(arcs: Sequence[Arc], half_width_m: float, fold_m: float) -> np.ndarray:
     """A polygon of a few vertices holding each arc's swath (``half_width_m`` each side): the
     sector from the centre to the outer arc's circumscribed polygon, grown by what the swath
@@ -376,10 +406,38 @@ class _Section:
         return out
 
     def _near(self, segs: Sequence[Segment]) -> tuple[float, float, float, float]:
-        """The box of a pass's neighbourhood, where its work is done: its pieces' swaths' boxes
-        grown by the reach's margin, so that every step's swath lies inside (intersections with
-        the whole field's geometry are slow)."""
-        return swath_bounds(segs, self.r_p, _REACH_M)
+        """The box of a pass's neighbourhood, where its work is done: the box of its reach
+        (``_reach``), so that every step's swath lies inside (intersections with the whole
+        field's geometry are slow)."""
+        x0, y0, x1, y1 = swath_bounds(segs, self.r_p, _REACH_M)
+        tight = self._tight_reach(segs, sum(seg.length_m for seg in segs))
+        if len(tight):
+            b = shapely.total_bounds(tight)
+            x0, y0, x1, y1 = min(x0, b[0]), min(y0, b[1]), max(x1, b[2]), max(y1, b[3])
+        return (x0, y0, x1, y1)
+
+    def _tight_reach(self, segs: Sequence[Segment], total: float) -> np.ndarray:
+        """The swaths of a pass's steps on arcs tighter than r_p, grown by the reach's margin (none
+        where it has no such arc)."""
+        if not any(isinstance(seg, Arc) and seg.radius_m < self.r_p for seg in segs):
+            return np.empty(0, dtype=object)
+        n, _, at = _step_grid(total, self.control.step_m)
+        every = np.arange(n)
+        tight = every[_tight_steps(segs, piece_parts(segs, at[0:-1:4], at[4::4]), n, self.r_p)]
+        return _chord_swaths(segs, at, tight, [self.r_p + _REACH_M])[0]
+
+    def _reach(self, segs: Sequence[Segment], total: float) -> np.ndarray:
+        """Polygons holding every step's swath of a pass (``segs``, ``total`` metres): only the
+        earlier swaths that meet one can have sprayed under its boom. Its lines' swaths and its
+        arcs' (held in polygons of a few vertices: a few more may meet), each grown by the
+        margin, and its tight steps' (``_tight_reach``); one of them meets a swath exactly when
+        their union does."""
+        reach = self._swaths(list(segs), self._padded, self.r_p + _REACH_M, arcs=False)
+        arcs = [i for i, seg in enumerate(segs) if isinstance(seg, Arc)]
+        if arcs:
+            reach[arcs] = self._hulls[[self._hull_at[id(segs[i])] for i in arcs]]
+        tight = self._tight_reach(segs, total)
+        return np.concatenate((reach, tight)) if len(tight) else reach
 
     def expect(self, blocks: Sequence[Sequence[Segment]]) -> None:
         """The passes to come, in order: the target and field cut to their boxes in bulk."""
@@ -414,17 +472,10 @@ class _Section:
         """Each ``step_m`` piece's swath weighed exactly, where it meets an edge."""
         control, r_p = self.control, self.r_p
         segs = [r.segment for r in block]
-        n = max(1, math.ceil(total / control.step_m))
-        step = total / n
+        n, step, at = _step_grid(total, control.step_m)
         box = self._near(segs)
-        pad = r_p + _REACH_M  # the width of ``_padded``
         target, field = self.target.box(*box), self.field.box(*box)
-        # only neighbouring passes can have sprayed under this one's boom
-        # (the pieces' padded swaths each: one of them meets a swath exactly when their union does)
-        reach = self._swaths(segs, self._padded, pad, arcs=False)
-        arcs = [i for i, seg in enumerate(segs) if isinstance(seg, Arc)]
-        if arcs:  # the arcs' swaths held in polygons of a few vertices: a few more may meet
-            reach[arcs] = self._hulls[[self._hull_at[id(segs[i])] for i in arcs]]
+        reach = self._reach(segs, total)
         b = self._done_boxes[: len(self.done)]
         close = boxes_meet(b[:, :4], np.array([box]))
         if self._frame is not None and close.any():  # tilted passes: their boxes in the passes' frame
@@ -444,7 +495,6 @@ class _Section:
         flags = np.ones(n, dtype=bool)
         idx = _edge_steps(segs, n, step, remaining, r_p, self._swaths(segs, self._thin, r_p - _THIN_M, arcs=False))
         if len(idx):
-            at = np.linspace(0.0, total, 4 * n + 1)
             new, on_target, in_field, full = self._weigh(segs, at, idx, (remaining, target, field))
             useful[idx] = new
             # what spraying here wastes: a second layer on target, and spray outside the field
@@ -480,12 +530,8 @@ class _Section:
         r_p = self.r_p
         out = np.zeros((4, len(idx)))
         lo, hi = at[4 * idx], at[4 * idx + 4]
-        tight = np.zeros(len(idx), dtype=bool)
         parts = piece_parts(segs, lo, hi)
-        for k, j, _, _ in parts:
-            seg = segs[k]
-            if isinstance(seg, Arc) and seg.radius_m < r_p:
-                tight[j] = True
+        tight = _tight_steps(segs, parts, len(idx), r_p)
         exact = np.flatnonzero(~tight)
         if len(exact):
             cuts = (None, self.target.boxes, self.field.boxes)  # the target and field: from their clips
@@ -494,10 +540,7 @@ class _Section:
             out[3, exact] = 2 * r_p * (hi[exact] - lo[exact])
         curved = np.flatnonzero(tight)
         if len(curved):
-            pts = points_along(segs, at[4 * idx[curved, None] + np.arange(5)].ravel()).reshape(-1, 5, 2)
-            lines = shapely.linestrings(pts)
-            swaths = shapely.buffer(lines, r_p, cap_style="flat", quad_segs=8)
-            thin = shapely.buffer(lines, r_p - _THIN_M, cap_style="flat", quad_segs=8)
+            swaths, thin = _chord_swaths(segs, at, idx[curved], [r_p, r_p - _THIN_M])
             full = shapely.area(swaths)
             for g, geom in enumerate(geoms):
                 out[g, curved] = areas_within(swaths, geom, thin)

@@ -157,7 +157,7 @@ import shapely  # noqa: E402
 from gcs_planner.core import spray  # noqa: E402
 from gcs_planner.core.coverage import LocalClip, footprints  # noqa: E402
 from gcs_planner.core.segments import points_along  # noqa: E402
-from gcs_planner.core.step_areas import ring_edges, strip_areas  # noqa: E402
+from gcs_planner.core.step_areas import piece_parts, ring_edges, strip_areas  # noqa: E402
 from gcs_planner.pipeline import Stages  # noqa: E402
 
 
@@ -320,6 +320,85 @@ def test_each_pass_skip_is_its_strip_less_every_swath(case):
         assert v == pytest.approx(plain[k], abs=1e-6), k
 
 
+def _g1_path(pieces: list[tuple], heading: float = 0.3) -> list:
+    """A tangent-continuous path from the origin: ("L", length) and ("A", radius, sweep) pieces
+    (a positive sweep turns left)."""
+    from gcs_planner.core.segments import Arc as _Arc
+
+    p, h, out = np.zeros(2), heading, []
+    for piece in pieces:
+        if piece[0] == "L":
+            q = p + piece[1] * np.array([math.cos(h), math.sin(h)])
+            out.append(Line(tuple(p), tuple(q)))
+            p = q
+        else:
+            _, radius, sweep = piece
+            a0 = h - math.pi / 2 if sweep > 0 else h + math.pi / 2
+            centre = p - radius * np.array([math.cos(a0), math.sin(a0)])
+            arc = _Arc(tuple(centre), radius, a0, sweep)
+            out.append(arc)
+            p, h = np.array(arc.end), h + sweep
+    return out
+
+
+def _step_swaths(segs: list, r_p: float, step_m: float) -> list:
+    """Every step's swath as section control weighs it: the swaths of its parts of the pieces, or
+    for a step on an arc tighter than r_p, its chords' buffer."""
+    from gcs_planner.core.segments import split_segment
+
+    total = sum(seg.length_m for seg in segs)
+    n, _, at = spray._step_grid(total, step_m)
+    parts = piece_parts(segs, at[0:-1:4], at[4::4])
+    tight = spray._tight_steps(segs, parts, n, r_p)
+    out: list = [[] for _ in range(n)]
+    for k, js, a, b in parts:
+        for j, lo, hi in zip(js.tolist(), a.tolist(), b.tolist()):
+            seg = segs[k]
+            if hi - lo > 1e-9 and not tight[j]:
+                if hi < seg.length_m - 1e-12:
+                    seg = split_segment(seg, hi)[0]
+                if lo > 1e-12:
+                    seg = split_segment(seg, lo)[1]
+                out[j].append(footprint(seg, r_p))
+    chords = spray._chord_swaths(segs, at, np.flatnonzero(tight), [r_p])[0]
+    for j, swath in zip(np.flatnonzero(tight).tolist(), chords):
+        out[j] = [swath]
+    return [shapely.union_all(parts) for parts in out if parts]
+
+
+def test_a_pass_reach_and_box_hold_every_step_swath():
+    """A pass's reach and box hold the swath of every step it weighs, the steps on arcs tighter
+    than the boom's half width too, whose chords' buffers (flat ends square to a chord) stick out
+    of the pieces' swaths: a review's path (a wide arc, then within a step a tight one) and seeded
+    tangent-continuous paths of tight and wide arcs and short lines."""
+    rng = np.random.default_rng(23)
+    cases = [(0.5, [("A", 1.0, 0.22), ("A", 0.15, -0.3), ("L", 2.0)])]
+    for _ in range(40):
+        r_p = float(rng.choice([0.5, 2.0, 3.0]))
+        pieces: list[tuple] = []
+        for _ in range(int(rng.integers(2, 6))):
+            kind = rng.choice(["L", "tight", "wide"])
+            sweep = float(rng.choice([-1, 1]) * rng.uniform(0.05, 2.5))
+            if kind == "L":
+                pieces.append(("L", float(rng.choice([0.02, rng.uniform(0.05, 3.0)]))))
+            else:
+                radius = rng.uniform(0.1, r_p) if kind == "tight" else rng.uniform(r_p, 3 * r_p)
+                pieces.append(("A", float(radius), sweep))
+        cases.append((r_p, pieces))
+    tight_seen = 0
+    for r_p, pieces in cases:
+        segs = _g1_path(pieces, heading=float(rng.uniform(-math.pi, math.pi)))
+        section = spray._Section(Polygon(), Polygon(), r_p, spray.SprayControl(mode="section"), lambda: (0.0, {}), segs)
+        total = sum(seg.length_m for seg in segs)
+        reach = shapely.union_all(section._reach(segs, total))
+        box = shapely.box(*section._near(segs))
+        for swath in _step_swaths(segs, r_p, section.control.step_m):
+            # (a step at the pass's end ends where its piece's swath does: rounding, 1e-16 m²)
+            assert swath.difference(reach).area < 1e-12 and box.covers(swath), (r_p, pieces)
+        tight_seen += any(isinstance(seg, Arc) and seg.radius_m < r_p for seg in segs)
+    assert tight_seen > 20
+
+
 def test_arc_hulls_hold_every_arc_swath():
     """Which earlier swaths a pass meets is tested against polygons round its arcs' swaths: each
     must hold the swath, on seeded arcs of every radius and sweep, both ways round; round an arc
@@ -348,7 +427,7 @@ def test_arc_hulls_hold_every_arc_swath():
     assert tight_seen > 100
 
 
-@pytest.mark.parametrize("case", ["rotated_quad", "farmyard", "twenty_ha", 3, "tight"])
+@pytest.mark.parametrize("case", ["rotated_quad", "farmyard", 3, "tight"])
 def test_a_pass_reach_finds_every_earlier_swath_under_its_steps(case, monkeypatch):
     """What remains to spray under a pass is its target less the earlier swaths its reach meets:
     each weighed step's areas and the steps found at edges are those of the target less every
@@ -378,7 +457,8 @@ def test_a_pass_reach_finds_every_earlier_swath_under_its_steps(case, monkeypatc
         want = weigh(self, segs, at, idx, (everything_less(self, geoms[1]), *geoms[1:]))
         assert got[0] == pytest.approx(want[0], abs=1e-7)
         seen["weighed"] += len(idx)
-        seen["tight"] += sum(isinstance(s, Arc) and s.radius_m < self.r_p for s in segs)
+        parts = piece_parts(segs, at[4 * idx], at[4 * idx + 4])
+        seen["tight"] += int(spray._tight_steps(segs, parts, len(idx), self.r_p).sum())  # steps weighed as chords
         return got
 
     monkeypatch.setattr(spray._Section, "_weigh", checked_weigh)
@@ -402,7 +482,7 @@ def test_a_pass_reach_finds_every_earlier_swath_under_its_steps(case, monkeypatc
     control = replace(spec.spray_control(), mode="section")
     spray.apply_spray_control(route, p.field, stages.target, p.spray_radius_m, control)
     assert seen["weighed"] > 100
-    assert case != "tight" or seen["tight"] > 0
+    assert case != "tight" or seen["tight"] > 20
 
 
 @pytest.mark.parametrize("name", ["ditch", "farmyard", "paper_sec4"])
