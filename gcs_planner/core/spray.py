@@ -405,38 +405,38 @@ class _Section:
             out[new] = footprints([segs[i] for i in new], radius_m, self._shared)
         return out
 
-    def _near(self, segs: Sequence[Segment]) -> tuple[float, float, float, float]:
+    def _near(self, segs: Sequence[Segment], tight: np.ndarray | None = None) -> tuple[float, float, float, float]:
         """The box of a pass's neighbourhood, where its work is done: the box of its reach
-        (``_reach``), so that every step's swath lies inside (intersections with the whole
-        field's geometry are slow)."""
+        (``_reach``; ``tight``: its ``_tight_reach`` if built), so that every step's swath lies
+        inside (intersections with the whole field's geometry are slow)."""
         x0, y0, x1, y1 = swath_bounds(segs, self.r_p, _REACH_M)
-        tight = self._tight_reach(segs, sum(seg.length_m for seg in segs))
+        tight = self._tight_reach(segs) if tight is None else tight
         if len(tight):
             b = shapely.total_bounds(tight)
             x0, y0, x1, y1 = min(x0, b[0]), min(y0, b[1]), max(x1, b[2]), max(y1, b[3])
         return (x0, y0, x1, y1)
 
-    def _tight_reach(self, segs: Sequence[Segment], total: float) -> np.ndarray:
+    def _tight_reach(self, segs: Sequence[Segment]) -> np.ndarray:
         """The swaths of a pass's steps on arcs tighter than r_p, grown by the reach's margin (none
-        where it has no such arc)."""
+        where it has no such arc). On the steps of the pieces' lengths summed here, the same for
+        ``expect`` and ``_useful_runs``: the pass's box is the key of its cut of the target."""
         if not any(isinstance(seg, Arc) and seg.radius_m < self.r_p for seg in segs):
             return np.empty(0, dtype=object)
-        n, _, at = _step_grid(total, self.control.step_m)
+        n, _, at = _step_grid(sum(seg.length_m for seg in segs), self.control.step_m)
         every = np.arange(n)
         tight = every[_tight_steps(segs, piece_parts(segs, at[0:-1:4], at[4::4]), n, self.r_p)]
         return _chord_swaths(segs, at, tight, [self.r_p + _REACH_M])[0]
 
-    def _reach(self, segs: Sequence[Segment], total: float) -> np.ndarray:
-        """Polygons holding every step's swath of a pass (``segs``, ``total`` metres): only the
-        earlier swaths that meet one can have sprayed under its boom. Its lines' swaths and its
-        arcs' (held in polygons of a few vertices: a few more may meet), each grown by the
-        margin, and its tight steps' (``_tight_reach``); one of them meets a swath exactly when
-        their union does."""
+    def _reach(self, segs: Sequence[Segment], tight: np.ndarray) -> np.ndarray:
+        """Polygons holding every step's swath of a pass: only the earlier swaths that meet one
+        can have sprayed under its boom. Its lines' swaths and its arcs' (held in polygons of a
+        few vertices: a few more may meet), each grown by the margin, and its tight steps'
+        (``tight``: its ``_tight_reach``); one of them meets a swath exactly when their union
+        does."""
         reach = self._swaths(list(segs), self._padded, self.r_p + _REACH_M, arcs=False)
         arcs = [i for i, seg in enumerate(segs) if isinstance(seg, Arc)]
         if arcs:
             reach[arcs] = self._hulls[[self._hull_at[id(segs[i])] for i in arcs]]
-        tight = self._tight_reach(segs, total)
         return np.concatenate((reach, tight)) if len(tight) else reach
 
     def expect(self, blocks: Sequence[Sequence[Segment]]) -> None:
@@ -473,9 +473,10 @@ class _Section:
         control, r_p = self.control, self.r_p
         segs = [r.segment for r in block]
         n, step, at = _step_grid(total, control.step_m)
-        box = self._near(segs)
+        tight = self._tight_reach(segs)  # (built once for the box and the reach)
+        box = self._near(segs, tight)
         target, field = self.target.box(*box), self.field.box(*box)
-        reach = self._reach(segs, total)
+        reach = self._reach(segs, tight)
         b = self._done_boxes[: len(self.done)]
         close = boxes_meet(b[:, :4], np.array([box]))
         if self._frame is not None and close.any():  # tilted passes: their boxes in the passes' frame

@@ -389,8 +389,7 @@ def test_a_pass_reach_and_box_hold_every_step_swath():
     for r_p, pieces in cases:
         segs = _g1_path(pieces, heading=float(rng.uniform(-math.pi, math.pi)))
         section = spray._Section(Polygon(), Polygon(), r_p, spray.SprayControl(mode="section"), lambda: (0.0, {}), segs)
-        total = sum(seg.length_m for seg in segs)
-        reach = shapely.union_all(section._reach(segs, total))
+        reach = shapely.union_all(section._reach(segs, section._tight_reach(segs)))
         box = shapely.box(*section._near(segs))
         for swath in _step_swaths(segs, r_p, section.control.step_m):
             # (a step at the pass's end ends where its piece's swath does: rounding, 1e-16 m²)
