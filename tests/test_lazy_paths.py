@@ -1,5 +1,6 @@
 """What `plan` leaves unloaded, and the shortcuts that let it: each checked against what it replaces."""
 
+import json
 import os
 import socket
 import subprocess
@@ -43,6 +44,50 @@ def test_plan_loads_neither_pymavlink_nor_matplotlib():
     loaded = _modules_after(code)
     assert "gcs_planner" in loaded and "pyproj" in loaded  # it did plan, with lat/lon
     assert "pymavlink" not in loaded and "matplotlib" not in loaded and "mavsdk" not in loaded
+
+
+def _plan_threads(env_value: str | None) -> tuple[int, str]:
+    """(threads of the process, its OPENBLAS_NUM_THREADS) after an in-process `plan` in a fresh
+    interpreter, with that variable unset (None) or set as given."""
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
+    if env_value is not None:
+        env["OPENBLAS_NUM_THREADS"] = env_value
+    code = (
+        "import io, contextlib, os\n"
+        "from gcs_planner.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):\n"
+        f"    assert main(['plan', {str(MISSIONS / 'paper_sec4.toml')!r}]) == 0\n"
+        "print(len(os.listdir('/proc/self/task')), os.environ.get('OPENBLAS_NUM_THREADS', 'unset'))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr
+    threads, value = out.stdout.split()
+    return int(threads), value
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="counts threads in /proc (Linux)")
+def test_plan_runs_one_blas_thread_unless_the_user_sets_it():
+    # numpy's OpenBLAS starts a thread per core less one on import; the command line asks for none
+    assert _plan_threads(None) == (1, "1")
+    assert _plan_threads("2")[1] == "2"  # the user's own setting stands
+
+
+def test_the_console_entry_exits_frozen_with_exit_handlers_run(tmp_path):
+    # the script's entry freezes the objects out of the last collections; exit handlers still run
+    # and the files written are whole
+    code = (
+        "import atexit, gc, sys\n"
+        "atexit.register(lambda: print('frozen', gc.get_freeze_count() > 0))\n"
+        "from gcs_planner.cli import console_main\n"
+        f"sys.argv = ['gcs-plan', 'plan', {str(MISSIONS / 'paper_sec4.toml')!r}, '--out', {str(tmp_path)!r}]\n"
+        "sys.exit(console_main())\n"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines()[-1] == "frozen True"
+    assert json.loads((tmp_path / "report.json").read_text())["mission"]
 
 
 # what a plain field's plan never calls: a job in sorties, a resumed one, clusters of zones, a

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import json
+import os
 import re
 import sys
 import warnings
@@ -18,7 +20,7 @@ from ..core.modes import Autopilot, Method, SearchName, SprayMode, Turning
 from ..errors import EXIT_FAIL, GcsPlannerError, InputError, InputWarning
 from ..formats import EXPORTS
 
-__all__ = ["main", "Parser"]
+__all__ = ["main", "console_main", "Parser"]
 
 
 class Parser(argparse.ArgumentParser):
@@ -169,8 +171,19 @@ def _report_error(args: argparse.Namespace, message: str, code: int, exc: Except
     return code
 
 
+def _one_blas_thread() -> None:
+    """OpenBLAS runs one thread unless the user's environment says otherwise (before numpy loads).
+
+    The planner's products are (N, 2) arrays by 2-vectors, which one thread does as fast; a second
+    OpenBLAS thread, started on import and spinning after each product, cost `plan` 0.1 s of CPU
+    and 10-20 ms of wall time on 2 cores (bench/pipeline.py --cases cli).
+    """
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``gcs-plan`` console script; returns the exit code."""
+    _one_blas_thread()
     try:
         args = _parser(sys.argv[1:] if argv is None else argv).parse_args(argv)
     except SystemExit as exc:  # argparse has printed its usage line and error (or the help)
@@ -186,5 +199,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _report_error(args, f"{exc.filename or ''}: {exc.strerror or exc}", EXIT_FAIL, exc)
 
 
+def console_main() -> int:
+    """``main`` for a process that exits next (the ``gcs-plan`` script, ``python -m gcs_planner``).
+
+    The objects alive are frozen out of the garbage collector first: the interpreter's last
+    collections would walk all of them (numpy's, shapely's, pyproj's and ours) only to free memory
+    the system takes back anyway, 25-30 ms of a 0.3 s `plan`. Exit handlers still run, and every
+    file the commands write is closed before ``main`` returns.
+    """
+    code = main()
+    gc.freeze()
+    return code
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(console_main())
