@@ -101,14 +101,45 @@ def touch_angles(
 def polyline_deviation(segments: Sequence[Segment], points: np.ndarray) -> float:
     """Largest distance from a polyline through ``points`` to the analytic ``segments`` (m).
 
-    Measured at the polyline's corners and along each leg at fine steps, against the nearest of
+    Measured at the polyline's corners and along each leg at 1 cm steps, against the nearest of
     the segments: how far the flown legs stray from the planned arcs.
     """
     pts = np.asarray(points, dtype=float)
+    a, b = pts[:-1], pts[1:]
+    counts = np.maximum(2, (np.hypot(*(b - a).T) / 0.01).astype(int) + 1)
+    leg = np.repeat(np.arange(len(a)), counts)
+    first = np.repeat(np.cumsum(counts) - counts, counts)
+    t = (np.arange(len(leg)) - first) / np.repeat(counts - 1, counts)
+    samples = a[leg] + t[:, None] * (b - a)[leg]
     worst = 0.0
-    for a, b in zip(pts[:-1], pts[1:]):
-        length = float(np.hypot(*(b - a)))
-        for t in np.linspace(0.0, 1.0, max(2, int(length / 0.01) + 1)):
-            p = (float(a[0] + t * (b[0] - a[0])), float(a[1] + t * (b[1] - a[1])))
-            worst = max(worst, min(seg.distance_to(p) for seg in segments))
+    for chunk in np.array_split(samples, max(1, len(samples) // 4096)):
+        worst = max(worst, float(_distances(segments, chunk).min(axis=1).max()))
     return worst
+
+
+def _distances(segments: Sequence[Segment], p: np.ndarray) -> np.ndarray:
+    """(M, S) distances from points ``p`` to each segment: ``distance_to`` over arrays."""
+    out = np.empty((len(p), len(segments)))
+    lines = [i for i, s in enumerate(segments) if not isinstance(s, Arc)]
+    arcs = [i for i, s in enumerate(segments) if isinstance(s, Arc)]
+    if lines:
+        s0 = np.array([segments[i].start for i in lines], dtype=float)
+        d = np.array([segments[i].end for i in lines], dtype=float) - s0
+        den = np.einsum("ij,ij->i", d, d)
+        rel = p[:, None, :] - s0[None]
+        t = np.clip(np.divide(np.einsum("msk,sk->ms", rel, d), den, out=np.zeros(rel.shape[:2]), where=den > 0), 0, 1)
+        out[:, lines] = np.hypot(*np.moveaxis(rel - t[..., None] * d[None], -1, 0))
+    if arcs:
+        arc = [s for s in segments if isinstance(s, Arc)]
+        c = np.array([x.center for x in arc], dtype=float)
+        r = np.array([x.radius_m for x in arc])
+        a0 = np.array([x.start_angle_rad for x in arc])
+        sweep = np.array([x.sweep_rad for x in arc])
+        ends = [np.array(e, dtype=float) for e in ([x.start for x in arc], [x.end for x in arc])]
+        rel = p[:, None, :] - c[None]
+        dc = np.hypot(rel[..., 0], rel[..., 1])
+        angle = (np.arctan2(rel[..., 1], rel[..., 0]) - a0) * np.where(sweep >= 0.0, 1.0, -1.0)
+        inside = (dc > 0.0) & (np.mod(angle, 2 * math.pi) <= np.abs(sweep) + 1e-12)
+        to_end = np.minimum(*(np.hypot(*np.moveaxis(p[:, None, :] - e[None], -1, 0)) for e in ends))
+        out[:, arcs] = np.where(inside, np.abs(dc - r), to_end)
+    return out

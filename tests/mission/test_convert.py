@@ -38,6 +38,26 @@ def test_densified_legs_stay_within_the_chord_tolerance_of_the_arcs(tol):
     assert polyline_deviation(segs, xy) <= tol + 0.01
 
 
+def test_polyline_deviation_is_the_segments_own_distance_at_every_sample():
+    # the array form against Line/Arc.distance_to, on seeded lines and arcs of either turn
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        segs = [
+            Line(tuple(rng.uniform(-10, 10, 2)), tuple(rng.uniform(-10, 10, 2)))
+            if rng.random() < 0.5
+            else Arc(tuple(rng.uniform(-5, 5, 2)), float(rng.uniform(0.5, 5)), *map(float, rng.uniform(-6, 6, 2)))
+            for _ in range(5)
+        ]
+        pts = rng.uniform(-8, 8, 2) + rng.uniform(-2, 2, (3, 2))
+        samples = [
+            a + t * (b - a)
+            for a, b in zip(pts[:-1], pts[1:])
+            for t in np.linspace(0.0, 1.0, max(2, int(np.hypot(*(b - a)) / 0.01) + 1))
+        ]
+        expected = max(min(s.distance_to((float(p[0]), float(p[1]))) for s in segs) for p in samples)
+        assert polyline_deviation(segs, pts) == pytest.approx(expected, abs=1e-12)
+
+
 def test_circumscribed_legs_never_come_closer_to_an_arc_centre_than_the_arc():
     rng = np.random.default_rng(5)
     for _ in range(200):
