@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gcs_planner.cli import _one_blas_thread
 from gcs_planner.geo import LocalFrame
 from gcs_planner.mission.items import Cmd, _location_commands, has_location
 from tests.conftest import MISSIONS, ROOT, split_pond_text
@@ -46,48 +47,33 @@ def test_plan_loads_neither_pymavlink_nor_matplotlib():
     assert "pymavlink" not in loaded and "matplotlib" not in loaded and "mavsdk" not in loaded
 
 
-def _plan_threads(env_value: str | None) -> tuple[int, str]:
-    """(threads of the process, its OPENBLAS_NUM_THREADS) after an in-process `plan` in a fresh
-    interpreter, with that variable unset (None) or set as given."""
-    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
-    if env_value is not None:
-        env["OPENBLAS_NUM_THREADS"] = env_value
-    code = (
-        "import io, contextlib, os\n"
-        "from gcs_planner.cli import main\n"
-        "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):\n"
-        f"    assert main(['plan', {str(MISSIONS / 'paper_sec4.toml')!r}]) == 0\n"
-        "print(len(os.listdir('/proc/self/task')), os.environ.get('OPENBLAS_NUM_THREADS', 'unset'))\n"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
-    assert out.returncode == 0, out.stderr
-    threads, value = out.stdout.split()
-    return int(threads), value
-
-
 @pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="counts threads in /proc (Linux)")
-def test_plan_runs_one_blas_thread_unless_the_user_sets_it():
-    # numpy's OpenBLAS starts a thread per core less one on import; the command line asks for none
-    assert _plan_threads(None) == (1, "1")
-    assert _plan_threads("2")[1] == "2"  # the user's own setting stands
-
-
-def test_the_console_entry_exits_frozen_with_exit_handlers_run(tmp_path):
-    # the script's entry freezes the objects out of the last collections; exit handlers still run
-    # and the files written are whole
+def test_the_console_entry_runs_one_blas_thread_and_exits_frozen(tmp_path):
+    # numpy's OpenBLAS starts a thread per core less one on import: the command line asks for
+    # none; the script's entry freezes the objects out of the last collections, exit handlers
+    # still run and the files written are whole
     code = (
-        "import atexit, gc, sys\n"
-        "atexit.register(lambda: print('frozen', gc.get_freeze_count() > 0))\n"
+        "import atexit, gc, os, sys\n"
+        "atexit.register(lambda: print(len(os.listdir('/proc/self/task')), gc.get_freeze_count() > 0))\n"
         "from gcs_planner.cli import console_main\n"
         f"sys.argv = ['gcs-plan', 'plan', {str(MISSIONS / 'paper_sec4.toml')!r}, '--out', {str(tmp_path)!r}]\n"
         "sys.exit(console_main())\n"
     )
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.splitlines()[-1] == "frozen True"
-    assert json.loads((tmp_path / "report.json").read_text())["mission"]
+    assert out.stdout.splitlines()[-1] == "1 True"
+    assert json.loads((tmp_path / "report.json").read_text())["passes"]
+
+
+def test_the_users_own_blas_thread_count_stands(monkeypatch):
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    _one_blas_thread()
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "2"
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS")
+    _one_blas_thread()
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "1"
 
 
 # what a plain field's plan never calls: a job in sorties, a resumed one, clusters of zones, a

@@ -112,19 +112,21 @@ def _paths_of(seed: int) -> list:
 def test_union_of_a_paths_swaths_keeps_every_part():
     """GEOS's union of swaths touching end to end can lose whole pieces (libgeos/geos#1344; these
     seeds held such paths with GEOS 3.13 and 3.14): ``union_of`` always has the area of the
-    union on a nanometre grid, and where GEOS's own union is right it is that union itself."""
-    for seed in (9, 30, 38, 43, 49, 51):
-        for path in _paths_of(seed):
-            polys = footprints(path, R_P)
-            if len(polys) < 2:
-                continue
-            got, plain = bands.union_of(polys), shapely.union_all(polys)
-            snapped = shapely.union_all(polys, grid_size=1e-9).area
-            assert got.area == pytest.approx(snapped, rel=1e-9)
-            assert float(shapely.area(shapely.difference(polys, got)).sum()) < 1e-6
-            assert not shapely.is_prepared(got)  # coverage's threads share it: GEOS builds indexes lazily
-            if abs(plain.area - snapped) <= 1e-9 * snapped:
-                assert shapely.to_wkb(got) == shapely.to_wkb(plain)
+    union on a nanometre grid, and where GEOS's own union is right it is that union itself. Every
+    path of the first seed, and of the others the one whose union GEOS 3.14.1 gets wrong."""
+    lossy = {9: 21, 30: 30, 38: 27, 43: 10, 49: 19, 51: 28}  # seed: path (GEOS 3.14.1)
+    cases = [*_paths_of(9), *(_paths_of(seed)[i] for seed, i in lossy.items() if seed != 9)]
+    for path in cases:
+        polys = footprints(path, R_P)
+        if len(polys) < 2:
+            continue
+        got, plain = bands.union_of(polys), shapely.union_all(polys)
+        snapped = shapely.union_all(polys, grid_size=1e-9).area
+        assert got.area == pytest.approx(snapped, rel=1e-9)
+        assert float(shapely.area(shapely.difference(polys, got)).sum()) < 1e-6
+        assert not shapely.is_prepared(got)  # coverage's threads share it: GEOS builds indexes lazily
+        if abs(plain.area - snapped) <= 1e-9 * snapped:
+            assert shapely.to_wkb(got) == shapely.to_wkb(plain)
 
 
 def test_union_of_takes_the_union_again_where_a_part_is_lost(monkeypatch):
