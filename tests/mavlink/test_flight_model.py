@@ -36,6 +36,18 @@ def test_scurve_goes_from_rest_to_rest_within_its_limits(length_m):
     assert np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(t)) == pytest.approx(length_m, rel=1e-3)
 
 
+@pytest.mark.parametrize("length_m", [0.3, 5.0, 40.0])
+def test_scurve_lookup_is_numpys_interpolation_to_the_bit(length_m):
+    # the model's float lookup of the tabulated acceleration phase against np.interp on its grid:
+    # seeded times, every grid point and midpoint, and both ends and beyond
+    p = SCurve.plan(length_m, 4.0, 2.5, 1.0, RAMP)
+    t = np.array(p._t)
+    x = np.concatenate([np.random.default_rng(3).uniform(-0.1, t[-1] + 0.1, 500), t, (t[1:] + t[:-1]) / 2, [-1.0, 1e9]])
+    got = np.array([p._table(float(u)) for u in x]).T
+    for k, col in enumerate((p._s, p._v, p._a)):
+        assert np.array_equal(got[k], np.interp(x, t, np.array(col)))
+
+
 def test_short_legs_are_flown_slower_than_commanded():
     assert SCurve.plan(40.0, 4.0, 2.5, 1.0, RAMP).peak_m_s == 4.0
     short = SCurve.plan(1.17, 4.0, 2.5, 1.0, RAMP)  # a 2 m arc densified at 0.1 m

@@ -126,8 +126,8 @@ class FlightModel:
     _next_index: int | None = None  # its item
     _descending: bool = False  # over the RTL/LAND point
     _h: float = _STEP_S  # the step being flown
-    _vel: np.ndarray = field(default_factory=lambda: np.zeros(2))  # the vehicle's, horizontal
-    _acc: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    _vel: tuple[float, float] = (0.0, 0.0)  # the vehicle's, horizontal
+    _acc: tuple[float, float] = (0.0, 0.0)
 
     @property
     def corner_accel_m_s2(self) -> float:
@@ -160,7 +160,7 @@ class FlightModel:
         self.reached_s.clear()
         self._prev = self._this = self._next = None
         self._next_index = None
-        self._vel, self._acc = np.zeros(2), np.zeros(2)
+        self._vel, self._acc = (0.0, 0.0), (0.0, 0.0)
         self.rtl_reason = None
         self._descending = False
         self._warned.clear()
@@ -366,12 +366,12 @@ class FlightModel:
         half = this.remaining_s / 2.0
         p1, v1, a1 = this.state(this.t_s + half)
         p2, v2, a2 = nxt.state(half)
-        mid = p1 - np.array(this.delta) + p2
-        speed = float(np.hypot(*(v1 + v2)))
+        mid = p1[0] - this.delta[0] + p2[0], p1[1] - this.delta[1] + p2[1]
+        speed = math.hypot(v1[0] + v2[0], v1[1] + v2[1])
         return (
-            float(np.hypot(*mid)) < self.wp_radius_m
+            math.hypot(*mid) < self.wp_radius_m
             and speed < min(this.profile.speed_limit_m_s, nxt.profile.speed_limit_m_s)
-            and float(np.hypot(*(a1 + a2))) < self.corner_accel_m_s2
+            and math.hypot(a1[0] + a2[0], a1[1] + a2[1]) < self.corner_accel_m_s2
         )
 
     def _corner_passed(self) -> None:
@@ -393,22 +393,27 @@ class FlightModel:
         """Move the vehicle after its target: this leg's origin plus every active leg's offset."""
         this = self._this
         assert this is not None
-        pos, vel, acc = this.state()
-        pos = pos + np.array(this.origin)
+        (px, py), (vx, vy), (ax, ay) = this.state()
+        px, py = px + this.origin[0], py + this.origin[1]
         if self._prev is not None and not self._prev.finished:
             p, v, a = self._prev.state()
-            pos, vel, acc = pos + p - np.array(self._prev.delta), vel + v, acc + a
+            px, py = px + p[0] - self._prev.delta[0], py + p[1] - self._prev.delta[1]
+            vx, vy, ax, ay = vx + v[0], vy + v[1], ax + a[0], ay + a[1]
         if self._next is not None and self._next.started:
             p, v, a = self._next.state()
-            pos, vel, acc = pos + p, vel + v, acc + a
+            px, py, vx, vy, ax, ay = px + p[0], py + p[1], vx + v[0], vy + v[1], ax + a[0], ay + a[1]
         if self.response_s <= 0:
-            self.x, self.y = float(pos[0]), float(pos[1])
+            self.x, self.y = px, py
             return
-        h, me = self._h, np.array([self.x, self.y])
-        want = acc + self.vel_gain * (vel + self.pos_gain * (pos - me) - self._vel)
-        self._acc = self._acc + (want - self._acc) * min(1.0, h / self.response_s)
-        self._vel = self._vel + self._acc * h
-        self.x, self.y = float(me[0] + self._vel[0] * h), float(me[1] + self._vel[1] * h)
+        # the vehicle follows its target through a position and a velocity loop (floats, not
+        # 2-vectors: this runs 10^5 times a flight)
+        h, (mx, my), (wvx, wvy), (wax, way) = self._h, (self.x, self.y), self._vel, self._acc
+        gain, k = self.vel_gain, min(1.0, h / self.response_s)
+        want_x = ax + gain * (vx + self.pos_gain * (px - mx) - wvx)
+        want_y = ay + gain * (vy + self.pos_gain * (py - my) - wvy)
+        self._acc = wax + (want_x - wax) * k, way + (want_y - way) * k
+        self._vel = wvx + self._acc[0] * h, wvy + self._acc[1] * h
+        self.x, self.y = mx + self._vel[0] * h, my + self._vel[1] * h
 
 
 def fly_mission(

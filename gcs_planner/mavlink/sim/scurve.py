@@ -12,6 +12,7 @@ The S-curve itself is ``core.pace``'s, which the planner uses to time whole miss
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -24,12 +25,12 @@ __all__ = ["Leg", "Limits", "SCurve", "jerk_ramp_s"]
 _GRID = 400  # samples of the acceleration phase; the cruise and the braking are exact
 
 
-def _sampled(ph: Phase) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _sampled(ph: Phase) -> tuple[tuple[float, ...], ...]:
     """Time, acceleration, speed and distance of a one-leg phase on a fine grid (``core.pace``'s
-    closed form, tabulated once: the model looks it up 100 times a second)."""
+    closed form, tabulated once: the model looks it up 100 times a second), as floats."""
     t = np.linspace(0.0, float(ph.duration_s[0]), _GRID)
     s, v, a = accel_state(ph, t)
-    return t, a, v, s
+    return tuple(t.tolist()), tuple(a.tolist()), tuple(v.tolist()), tuple(s.tolist())
 
 
 @dataclass(frozen=True, slots=True)
@@ -46,10 +47,10 @@ class SCurve:
     accel_end_s: float
     decel_start_s: float
     end_s: float
-    _t: np.ndarray
-    _a: np.ndarray
-    _v: np.ndarray
-    _s: np.ndarray
+    _t: tuple[float, ...]
+    _a: tuple[float, ...]
+    _v: tuple[float, ...]
+    _s: tuple[float, ...]
 
     @staticmethod
     @lru_cache(maxsize=4096)
@@ -71,18 +72,27 @@ class SCurve:
         """(distance m, speed m/s, acceleration m/s^2) along the leg at ``t_s`` after its start."""
         t = min(max(t_s, 0.0), self.end_s)
         if t <= self.accel_end_s:
-            return (
-                float(np.interp(t, self._t, self._s)),
-                float(np.interp(t, self._t, self._v)),
-                float(np.interp(t, self._t, self._a)),
-            )
+            return self._table(t)
         if t <= self.decel_start_s:
-            return float(self._s[-1] + self.peak_m_s * (t - self.accel_end_s)), self.peak_m_s, 0.0
-        u = self.end_s - t
+            return self._s[-1] + self.peak_m_s * (t - self.accel_end_s), self.peak_m_s, 0.0
+        s, v, a = self._table(self.end_s - t)
+        return self.length_m - s, v, -a
+
+    def _table(self, x: float) -> tuple[float, float, float]:
+        """Distance, speed and acceleration of the acceleration phase at ``x`` s, interpolated on
+        its grid as ``np.interp`` does (the same operations, to the bit), without numpy's cost per
+        call: the model asks 10^5 times a flight."""
+        t, s, v, a = self._t, self._s, self._v, self._a
+        j = bisect_right(t, x) - 1
+        if j < 0:
+            return s[0], v[0], a[0]
+        if j >= len(t) - 1 or t[j] == x:
+            return s[j], v[j], a[j]
+        dx, w = t[j + 1] - t[j], x - t[j]
         return (
-            self.length_m - float(np.interp(u, self._t, self._s)),
-            float(np.interp(u, self._t, self._v)),
-            -float(np.interp(u, self._t, self._a)),
+            (s[j + 1] - s[j]) / dx * w + s[j],
+            (v[j + 1] - v[j]) / dx * w + v[j],
+            (a[j + 1] - a[j]) / dx * w + a[j],
         )
 
 
@@ -136,19 +146,18 @@ class Leg:
     def advance(self, dt_s: float) -> None:
         self.t_s = min(self.t_s + dt_s, self.profile.end_s)
 
-    def state(self, t_s: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Offset from the origin, velocity and acceleration (2-vectors) at ``t_s`` (default: now)."""
+    def state(self, t_s: float | None = None) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
+        """Offset from the origin, velocity and acceleration (x, y pairs) at ``t_s`` (default: now)."""
         s, v, a = self.profile.at(self.t_s if t_s is None else t_s)
         if self.center is None:
-            u = np.array(self.delta) / self.profile.length_m
-            return u * s, u * v, u * a
-        c = np.array(self.center)
+            ux, uy = self.delta[0] / self.profile.length_m, self.delta[1] / self.profile.length_m
+            return (ux * s, uy * s), (ux * v, uy * v), (ux * a, uy * a)
+        cx, cy = self.center
         r, sign = self.radius_m, math.copysign(1.0, self.sweep_rad)
-        start = math.atan2(-c[1], -c[0])
-        ang = start + sign * s / r
-        radial = np.array([math.cos(ang), math.sin(ang)])
-        tangent = sign * np.array([-radial[1], radial[0]])
-        return c + r * radial, tangent * v, tangent * a - radial * v * v / r
+        ang = math.atan2(-cy, -cx) + sign * s / r
+        rx, ry = math.cos(ang), math.sin(ang)
+        tx, ty = sign * -ry, sign * rx
+        return (cx + r * rx, cy + r * ry), (tx * v, ty * v), (tx * a - rx * v * v / r, ty * a - ry * v * v / r)
 
     @classmethod
     def straight(cls, start: tuple[float, float], end: tuple[float, float], limits: Limits) -> Leg | None:
