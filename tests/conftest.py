@@ -1,3 +1,4 @@
+import compileall
 import math
 import subprocess
 import sys
@@ -9,6 +10,14 @@ from gcs_planner.spec import load_mission
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = ROOT / "missions"
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _package_bytecode() -> None:
+    """The package's bytecode, written once per worker where it is missing or stale: the command
+    line processes the tests start then load it instead of compiling every module again, which
+    they would each do with PYTHONDONTWRITEBYTECODE set (0.1-0.15 s a process, ~100 processes)."""
+    compileall.compile_dir(ROOT / "gcs_planner", quiet=1)
 
 
 @pytest.fixture(scope="session")
