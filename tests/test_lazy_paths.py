@@ -54,16 +54,18 @@ def test_the_console_entry_runs_one_blas_thread_and_exits_frozen(tmp_path):
     # still run and the files written are whole
     code = (
         "import atexit, gc, os, sys\n"
-        "atexit.register(lambda: print(len(os.listdir('/proc/self/task')), gc.get_freeze_count() > 0))\n"
+        "atexit.register(lambda: print(len(os.listdir('/proc/self/task')), os.environ.get('OPENBLAS_NUM_THREADS'),"
+        " gc.get_freeze_count() > 0))\n"
         "from gcs_planner.cli import console_main\n"
         f"sys.argv = ['gcs-plan', 'plan', {str(MISSIONS / 'paper_sec4.toml')!r}, '--out', {str(tmp_path)!r}]\n"
         "sys.exit(console_main())\n"
     )
-    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    # (OMP_NUM_THREADS too: OpenBLAS reads it when its own variable is unset)
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")}
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.splitlines()[-1] == "1 True"
+    assert out.stdout.splitlines()[-1] == "1 1 True"  # one thread (on one core too: the variable)
     assert json.loads((tmp_path / "report.json").read_text())["passes"]
 
 

@@ -98,22 +98,29 @@ def touch_angles(
     return out
 
 
+_CELLS = 1 << 20  # point-segment distances taken at once (memory: a few of these arrays of floats)
+
+
 def polyline_deviation(segments: Sequence[Segment], points: np.ndarray) -> float:
     """Largest distance from a polyline through ``points`` to the analytic ``segments`` (m).
 
     Measured at the polyline's corners and along each leg at 1 cm steps, against the nearest of
-    the segments: how far the flown legs stray from the planned arcs.
+    the segments: how far the flown legs stray from the planned arcs. The samples are made and
+    measured a block at a time, so memory stays bounded however long the route.
     """
     pts = np.asarray(points, dtype=float)
-    a, b = pts[:-1], pts[1:]
-    counts = np.maximum(2, (np.hypot(*(b - a).T) / 0.01).astype(int) + 1)
-    leg = np.repeat(np.arange(len(a)), counts)
-    first = np.repeat(np.cumsum(counts) - counts, counts)
-    t = (np.arange(len(leg)) - first) / np.repeat(counts - 1, counts)
-    samples = a[leg] + t[:, None] * (b - a)[leg]
+    if len(pts) < 2:
+        return 0.0
+    a, d = pts[:-1], pts[1:] - pts[:-1]
+    counts = np.maximum(2, (np.hypot(*d.T) / 0.01).astype(int) + 1)
+    ends = np.cumsum(counts)
+    block = max(1, _CELLS // max(1, len(segments)))
     worst = 0.0
-    for chunk in np.array_split(samples, max(1, len(samples) // 4096)):
-        worst = max(worst, float(_distances(segments, chunk).min(axis=1).max()))
+    for k0 in range(0, int(ends[-1]), block):
+        k = np.arange(k0, min(k0 + block, int(ends[-1])))
+        leg = np.searchsorted(ends, k, side="right")
+        t = (k - (ends[leg] - counts[leg])) / (counts[leg] - 1)
+        worst = max(worst, float(_distances(segments, a[leg] + t[:, None] * d[leg]).min(axis=1).max()))
     return worst
 
 

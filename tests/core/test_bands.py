@@ -116,6 +116,7 @@ def test_union_of_a_paths_swaths_keeps_every_part():
     path of the first seed, and of the others the one whose union GEOS 3.14.1 gets wrong."""
     lossy = {9: 21, 30: 30, 38: 27, 43: 10, 49: 19, 51: 28}  # seed: path (GEOS 3.14.1)
     cases = [*_paths_of(9), *(_paths_of(seed)[i] for seed, i in lossy.items() if seed != 9)]
+    lost = 0
     for path in cases:
         polys = footprints(path, R_P)
         if len(polys) < 2:
@@ -127,6 +128,10 @@ def test_union_of_a_paths_swaths_keeps_every_part():
         assert not shapely.is_prepared(got)  # coverage's threads share it: GEOS builds indexes lazily
         if abs(plain.area - snapped) <= 1e-9 * snapped:
             assert shapely.to_wkb(got) == shapely.to_wkb(plain)
+        else:
+            lost += 1
+    if shapely.geos_version == (3, 14, 1):  # the paths chosen are those its union loses a piece of
+        assert lost == len(lossy)
 
 
 def test_union_of_takes_the_union_again_where_a_part_is_lost(monkeypatch):

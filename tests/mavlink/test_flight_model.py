@@ -42,10 +42,12 @@ def test_scurve_lookup_is_numpys_interpolation_to_the_bit(length_m):
     # seeded times, every grid point and midpoint, and both ends and beyond
     p = SCurve.plan(length_m, 4.0, 2.5, 1.0, RAMP)
     t = np.array(p._t)
-    x = np.concatenate([np.random.default_rng(3).uniform(-0.1, t[-1] + 0.1, 500), t, (t[1:] + t[:-1]) / 2, [-1.0, 1e9]])
+    x = np.concatenate(
+        [np.random.default_rng(3).uniform(-0.1, t[-1] + 0.1, 500), t, (t[1:] + t[:-1]) / 2, [-1.0, 1e9, np.nan]]
+    )
     got = np.array([p._table(float(u)) for u in x]).T
     for k, col in enumerate((p._s, p._v, p._a)):
-        assert np.array_equal(got[k], np.interp(x, t, np.array(col)))
+        assert np.array_equal(got[k], np.interp(x, t, np.array(col)), equal_nan=True)
 
 
 def test_short_legs_are_flown_slower_than_commanded():

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from gcs_planner.core.segments import Arc, Line
+from gcs_planner.mission import densify
 from gcs_planner.mission.convert import MissionSettings, SprayOutput, route_to_mission, waypoint_xy
 from gcs_planner.mission.densify import arc_waypoints, polyline_deviation, touch_angles
 from gcs_planner.mission.items import Cmd, Frame
@@ -38,7 +39,7 @@ def test_densified_legs_stay_within_the_chord_tolerance_of_the_arcs(tol):
     assert polyline_deviation(segs, xy) <= tol + 0.01
 
 
-def test_polyline_deviation_is_the_segments_own_distance_at_every_sample():
+def test_polyline_deviation_is_the_segments_own_distance_at_every_sample(monkeypatch):
     # the array form against Line/Arc.distance_to, on seeded lines and arcs of either turn
     rng = np.random.default_rng(11)
     for _ in range(20):
@@ -55,7 +56,12 @@ def test_polyline_deviation_is_the_segments_own_distance_at_every_sample():
             for t in np.linspace(0.0, 1.0, max(2, int(np.hypot(*(b - a)) / 0.01) + 1))
         ]
         expected = max(min(s.distance_to((float(p[0]), float(p[1]))) for s in segs) for p in samples)
-        assert polyline_deviation(segs, pts) == pytest.approx(expected, abs=1e-12)
+        whole = polyline_deviation(segs, pts)
+        assert whole == pytest.approx(expected, abs=1e-12)
+        with monkeypatch.context() as m:  # in blocks of a sample or two: the same
+            m.setattr(densify, "_CELLS", 7)
+            assert polyline_deviation(segs, pts) == whole
+    assert polyline_deviation(segs, pts[:1]) == polyline_deviation(segs, pts[:0]) == 0.0  # no leg
 
 
 def test_circumscribed_legs_never_come_closer_to_an_arc_centre_than_the_arc():

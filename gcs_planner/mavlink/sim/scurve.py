@@ -12,6 +12,7 @@ The S-curve itself is ``core.pace``'s, which the planner uses to time whole miss
 from __future__ import annotations
 
 import math
+from array import array
 from bisect import bisect_right
 from dataclasses import dataclass
 from functools import lru_cache
@@ -25,12 +26,13 @@ __all__ = ["Leg", "Limits", "SCurve", "jerk_ramp_s"]
 _GRID = 400  # samples of the acceleration phase; the cruise and the braking are exact
 
 
-def _sampled(ph: Phase) -> tuple[tuple[float, ...], ...]:
+def _sampled(ph: Phase) -> tuple[array[float], array[float], array[float], array[float]]:
     """Time, acceleration, speed and distance of a one-leg phase on a fine grid (``core.pace``'s
-    closed form, tabulated once: the model looks it up 100 times a second), as floats."""
+    closed form, tabulated once: the model looks it up 100 times a second), as arrays of doubles
+    (read as Python floats, 8 bytes a value in the profiles' cache)."""
     t = np.linspace(0.0, float(ph.duration_s[0]), _GRID)
     s, v, a = accel_state(ph, t)
-    return tuple(t.tolist()), tuple(a.tolist()), tuple(v.tolist()), tuple(s.tolist())
+    return array("d", t.tolist()), array("d", a.tolist()), array("d", v.tolist()), array("d", s.tolist())
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,10 +49,10 @@ class SCurve:
     accel_end_s: float
     decel_start_s: float
     end_s: float
-    _t: tuple[float, ...]
-    _a: tuple[float, ...]
-    _v: tuple[float, ...]
-    _s: tuple[float, ...]
+    _t: array[float]
+    _a: array[float]
+    _v: array[float]
+    _s: array[float]
 
     @staticmethod
     @lru_cache(maxsize=4096)
@@ -83,6 +85,8 @@ class SCurve:
         its grid as ``np.interp`` does (the same operations, to the bit), without numpy's cost per
         call: the model asks 10^5 times a flight."""
         t, s, v, a = self._t, self._s, self._v, self._a
+        if x != x:  # NaN in, NaN out, as np.interp
+            return x, x, x
         j = bisect_right(t, x) - 1
         if j < 0:
             return s[0], v[0], a[0]
