@@ -18,7 +18,10 @@ Growth exponents come from the bare squares (20 ha, 1 km², 5 km², same vehicle
 1 km² square with 250, 1,000 and 2,000 trees: log(t2 / t1) / log(x2 / x1).
 
 ``cli`` times commands as a user runs them, process start and imports included:
-``gcs-plan plan missions/paper_sec4.toml``, ``gcs-plan compare missions/twenty_ha.toml``, and on
+``gcs-plan plan missions/paper_sec4.toml``; ``plan --json`` of twenty_ha, of the bare 1 km² square
+and of the one with 1,000 trees (the squares written to temporary TOML files), with the least and
+median ``planning_time_s`` they report (issue 12's own measure, pyproj's import inside it);
+``gcs-plan compare missions/twenty_ha.toml``, and on
 the ``split`` job (twenty_ha in sorties, written to a temporary TOML file) ``export --sortie 2``
 and ``resume --sortie 2 --from-item 40`` (wall and the child's CPU; one warm-up run first,
 bytecode written as an installed package has it). ``sorties`` is the split of a job into sorties
@@ -39,6 +42,7 @@ import json
 import math
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -86,6 +90,32 @@ def square(size_m: float, trees: int = 0, seed: int = 12) -> dict[str, Any]:
         for i, c in enumerate(centres)
     ]
     return data
+
+
+def square_text(size_m: float, trees: int = 0) -> str:
+    """``square`` as a mission file, for the command rows (written here: Python reads TOML but
+    does not write it; ``main`` checks it reads back as ``square``)."""
+    d = square(size_m, trees)
+    o, m, f = d["mission"]["origin"], d["mission"], d["field"]
+    lines = [
+        "schema = 1",
+        *([] if d["obstacles"] else ["obstacles = []"]),
+        "",
+        "[mission]",
+        f"origin = {{ lat = {o['lat']!r}, lon = {o['lon']!r}, alt = {o['alt']!r} }}",
+        f"mission_capacity = {m['mission_capacity']}",
+        "",
+        "[field]",
+        f"polygon = {json.dumps(f['polygon'])}",
+        f"pass_angle_deg = {f['pass_angle_deg']}",
+        "",
+        "[vehicle]",
+        *(f"{k} = {v!r}" for k, v in d["vehicle"].items()),
+    ]
+    for ob in d["obstacles"]:
+        lines += ["", "[[obstacles]]", f"name = {json.dumps(ob['name'])}", f"center = {json.dumps(ob['center'])}"]
+        lines.append(f"radius = {ob['radius']!r}")
+    return "\n".join(lines) + "\n"
 
 
 def _mission(name: str) -> dict[str, Any]:
@@ -168,42 +198,54 @@ def run_case(name: str) -> dict[str, Any]:
     }
 
 
-COMMANDS = {  # "{split}": split_text() written to a temporary file
+COMMANDS = {  # "{split}", "{km}", "{km1000}": split_text(), square_text() written to temporary files
     "plan paper_sec4": ["plan", "missions/paper_sec4.toml"],
+    # the issue's own measure: the planning_time_s a fresh process reports (pyproj's import inside)
+    "plan twenty_ha --json": ["plan", "missions/twenty_ha.toml", "--json"],
+    "plan km --json": ["plan", "{km}", "--json"],
+    "plan km1000 --json": ["plan", "{km1000}", "--json"],
     "compare twenty_ha": ["compare", "missions/twenty_ha.toml"],
     "export split --sortie 2": ["export", "{split}", "--sortie", "2", "--format", "plan", "-o", os.devnull],
     "resume split --sortie 2": ["resume", "{split}", "--sortie", "2", "--from-item", "40"],
 }
 
 
-def _command(root: Path, argv: list[str]) -> tuple[float, float]:
-    """Wall and CPU seconds of ``python -m gcs_planner ARGV`` run from ``root`` (its own code)."""
+def _command(root: Path, argv: list[str]) -> tuple[float, float, float | None]:
+    """Wall and CPU seconds of ``python -m gcs_planner ARGV`` run from ``root`` (its own code),
+    and with ``--json`` the ``planning_time_s`` it reports."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     env["PYTHONPATH"] = str(root)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "gcs_planner", *argv], cwd=root, env=env, capture_output=True, check=True)
+    cmd = [sys.executable, "-m", "gcs_planner", *argv]
+    out = subprocess.run(cmd, cwd=root, env=env, capture_output=True, check=True)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    planning = float(json.loads(out.stdout)["planning_time_s"]) if "--json" in argv else None
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), planning
 
 
-def run_commands(roots: dict[str, Path], repeat: int, split: str) -> dict[str, dict[str, float]]:
-    """Each command's best wall and CPU over ``repeat`` runs, per code tree, the trees alternating
-    (``split``: the split job's file)."""
+def run_commands(roots: dict[str, Path], repeat: int, files: dict[str, str]) -> dict[str, dict[str, float]]:
+    """Each command's best wall and CPU over ``repeat`` runs, per code tree, the trees alternating,
+    and the least and median ``planning_time_s`` of those that report it (``files``: the
+    temporary mission files by placeholder)."""
     out: dict[str, dict[str, float]] = {}
     for name, template in COMMANDS.items():
-        argv = [split if a == "{split}" else a for a in template]
+        argv = [files.get(a, a) for a in template]
         for root in roots.values():
             _command(root, argv)  # warm-up: bytecode written, files in the page cache
-        best: dict[str, list[tuple[float, float]]] = {label: [] for label in roots}
+        runs: dict[str, list[tuple[float, float, float | None]]] = {label: [] for label in roots}
         for _ in range(repeat):
             for label, root in roots.items():
-                best[label].append(_command(root, argv))
+                runs[label].append(_command(root, argv))
         out[name] = {}
-        for label, runs in best.items():
-            out[name][f"{label}_wall_s"] = min(w for w, _ in runs)
-            out[name][f"{label}_cpu_s"] = min(c for _, c in runs)
+        for label, rs in runs.items():
+            out[name][f"{label}_wall_s"] = min(w for w, _, _ in rs)
+            out[name][f"{label}_cpu_s"] = min(c for _, c, _ in rs)
+            planning = [p for _, _, p in rs if p is not None]
+            if planning:
+                out[name][f"{label}_planning_min_s"] = min(planning)
+                out[name][f"{label}_planning_median_s"] = statistics.median(planning)
     return out
 
 
@@ -286,14 +328,25 @@ def main() -> int:
     commands = {}
     if "cli" in names:
         roots = {"new": ROOT, **({"before": args.base.resolve()} if args.base else {})}
+        for size, trees in ((1000.0, 0), (1000.0, 1000)):
+            assert tomllib.loads(square_text(size, trees)) == square(size, trees), "the square's file reads back as it"
         with tempfile.TemporaryDirectory() as tmp:
-            split = Path(tmp) / "split.toml"
-            split.write_text(split_text(), encoding="utf-8")
-            commands = run_commands(roots, args.repeat, str(split))
+            files = {}
+            texts = {"split": split_text(), "km": square_text(1000.0), "km1000": square_text(1000.0, 1000)}
+            for key, text in texts.items():
+                files["{" + key + "}"] = str(Path(tmp) / f"{key}.toml")
+                Path(files["{" + key + "}"]).write_text(text, encoding="utf-8")
+            commands = run_commands(roots, args.repeat, files)
         print()
         for name, t in commands.items():
-            extra = f"   before: {t['before_wall_s']:.3f} s wall, {t['before_cpu_s']:.3f} s CPU" if args.base else ""
-            print(f"gcs-plan {name}: {t['new_wall_s']:.3f} s wall, {t['new_cpu_s']:.3f} s CPU{extra}")
+            line = f"gcs-plan {name}: {t['new_wall_s']:.3f} s wall, {t['new_cpu_s']:.3f} s CPU"
+            if "new_planning_min_s" in t:
+                line += f", planning_time_s {t['new_planning_min_s']:.3f} (median {t['new_planning_median_s']:.3f})"
+            if args.base:
+                line += f"   before: {t['before_wall_s']:.3f} s wall, {t['before_cpu_s']:.3f} s CPU"
+                if "before_planning_min_s" in t:
+                    line += f", {t['before_planning_min_s']:.3f} (median {t['before_planning_median_s']:.3f})"
+            print(line)
     growth = _growth(rows)
     shown = ", ".join(f"{k} {v:.2f}" for k, v in growth.items() if v is not None)
     print("\ngrowth exponents (whole time):", shown)
