@@ -12,7 +12,7 @@ from shapely.prepared import prep
 
 from .obstacles import Zone
 from .outline_distance import ARC_BULGE_M, outline_clearance
-from .segments import Arc, Line, Segment, bounds, sample_path
+from .segments import Arc, Line, Segment, bounds, line_distances, sample_path
 
 __all__ = ["ClearanceChecker", "Violation"]
 
@@ -32,11 +32,7 @@ def _lower_bound(segments: Sequence[Segment], points: np.ndarray) -> np.ndarray:
     px, py = points[:, 0:1], points[:, 1:2]
     best = np.full(len(points), np.inf)
     if len(lines):
-        x0, y0, x1, y1 = lines.T
-        dx, dy = x1 - x0, y1 - y0
-        den = dx * dx + dy * dy
-        t = np.clip(((px - x0) * dx + (py - y0) * dy) / np.where(den > 0.0, den, 1.0), 0.0, 1.0)
-        best = np.minimum(best, np.hypot(x0 + t * dx - px, y0 + t * dy - py).min(axis=1))
+        best = np.minimum(best, line_distances(lines, points).min(axis=1))
     if len(arcs):
         cx, cy, r = arcs.T
         best = np.minimum(best, np.abs(np.hypot(px - cx, py - cy) - r).min(axis=1))

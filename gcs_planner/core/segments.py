@@ -19,6 +19,8 @@ __all__ = [
     "signed_green_area",
     "area_between_path_and_axis",
     "min_distance_to_point",
+    "line_distances",
+    "distances",
     "bounds",
     "swath_box",
     "swath_bounds",
@@ -332,6 +334,40 @@ def swath_bounds(
 def min_distance_to_point(segments: Sequence[Segment], p: tuple[float, float]) -> float:
     """Smallest distance from ``p`` to any of ``segments``."""
     return min(seg.distance_to(p) for seg in segments)
+
+
+def line_distances(ends: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(M, S) distances from ``points`` (M, 2) to the lines ``ends`` (S, 4: x0, y0, x1, y1),
+    ``Line.distance_to`` over arrays (the same operations)."""
+    px, py = points[:, 0:1], points[:, 1:2]
+    x0, y0, x1, y1 = ends.T
+    dx, dy = x1 - x0, y1 - y0
+    den = dx * dx + dy * dy
+    t = np.clip(((px - x0) * dx + (py - y0) * dy) / np.where(den > 0.0, den, 1.0), 0.0, 1.0)
+    out: np.ndarray = np.hypot(x0 + t * dx - px, y0 + t * dy - py)
+    return out
+
+
+def distances(segments: Sequence[Segment], points: np.ndarray) -> np.ndarray:
+    """(M, S) distances from ``points`` (M, 2) to each of ``segments``: ``distance_to`` over arrays."""
+    out = np.empty((len(points), len(segments)))
+    lines = [i for i, s in enumerate(segments) if not isinstance(s, Arc)]
+    if lines:
+        out[:, lines] = line_distances(np.array([(*segments[i].start, *segments[i].end) for i in lines]), points)
+    arcs = [s for s in segments if isinstance(s, Arc)]
+    if arcs:
+        c = np.array([a.center for a in arcs], dtype=float)
+        r = np.array([a.radius_m for a in arcs])
+        a0 = np.array([a.start_angle_rad for a in arcs])
+        sweep = np.array([a.sweep_rad for a in arcs])
+        rel = points[:, None, :] - c[None]
+        dc = np.hypot(rel[..., 0], rel[..., 1])
+        angle = (np.arctan2(rel[..., 1], rel[..., 0]) - a0) * np.where(sweep >= 0.0, 1.0, -1.0)
+        inside = (dc > 0.0) & (np.mod(angle, _TWO_PI) <= np.abs(sweep) + 1e-12)
+        ends = [np.array(e, dtype=float) for e in ([a.start for a in arcs], [a.end for a in arcs])]
+        to_end = np.minimum(*(np.hypot(*np.moveaxis(points[:, None, :] - e[None], -1, 0)) for e in ends))
+        out[:, [i for i, s in enumerate(segments) if isinstance(s, Arc)]] = np.where(inside, np.abs(dc - r), to_end)
+    return out
 
 
 def split_segment(seg: Segment, at_m: float) -> tuple[Segment, Segment]:

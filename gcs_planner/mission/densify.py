@@ -22,7 +22,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..core.segments import Arc, Segment
+from ..core.segments import Arc, Segment, distances
 
 __all__ = ["arc_waypoints", "polyline_deviation"]
 
@@ -120,33 +120,5 @@ def polyline_deviation(segments: Sequence[Segment], points: np.ndarray) -> float
         k = np.arange(k0, min(k0 + block, int(ends[-1])))
         leg = np.searchsorted(ends, k, side="right")
         t = (k - (ends[leg] - counts[leg])) / (counts[leg] - 1)
-        worst = max(worst, float(_distances(segments, a[leg] + t[:, None] * d[leg]).min(axis=1).max()))
+        worst = max(worst, float(distances(segments, a[leg] + t[:, None] * d[leg]).min(axis=1).max()))
     return worst
-
-
-def _distances(segments: Sequence[Segment], p: np.ndarray) -> np.ndarray:
-    """(M, S) distances from points ``p`` to each segment: ``distance_to`` over arrays."""
-    out = np.empty((len(p), len(segments)))
-    lines = [i for i, s in enumerate(segments) if not isinstance(s, Arc)]
-    arcs = [i for i, s in enumerate(segments) if isinstance(s, Arc)]
-    if lines:
-        s0 = np.array([segments[i].start for i in lines], dtype=float)
-        d = np.array([segments[i].end for i in lines], dtype=float) - s0
-        den = np.einsum("ij,ij->i", d, d)
-        rel = p[:, None, :] - s0[None]
-        t = np.clip(np.divide(np.einsum("msk,sk->ms", rel, d), den, out=np.zeros(rel.shape[:2]), where=den > 0), 0, 1)
-        out[:, lines] = np.hypot(*np.moveaxis(rel - t[..., None] * d[None], -1, 0))
-    if arcs:
-        arc = [s for s in segments if isinstance(s, Arc)]
-        c = np.array([x.center for x in arc], dtype=float)
-        r = np.array([x.radius_m for x in arc])
-        a0 = np.array([x.start_angle_rad for x in arc])
-        sweep = np.array([x.sweep_rad for x in arc])
-        ends = [np.array(e, dtype=float) for e in ([x.start for x in arc], [x.end for x in arc])]
-        rel = p[:, None, :] - c[None]
-        dc = np.hypot(rel[..., 0], rel[..., 1])
-        angle = (np.arctan2(rel[..., 1], rel[..., 0]) - a0) * np.where(sweep >= 0.0, 1.0, -1.0)
-        inside = (dc > 0.0) & (np.mod(angle, 2 * math.pi) <= np.abs(sweep) + 1e-12)
-        to_end = np.minimum(*(np.hypot(*np.moveaxis(p[:, None, :] - e[None], -1, 0)) for e in ends))
-        out[:, arcs] = np.where(inside, np.abs(dc - r), to_end)
-    return out
