@@ -33,6 +33,7 @@ FENCE_TOLERANCE_M = 2.0  # how far the inclusion fence may lie beyond the flight
 # risk of a zone left out of the fence: its keep-out area over (1 + its distance from the route):
 # a big zone the route passes close to is the worst to guard by the mission's own clearance only
 RISK = "keep-out area m^2 / (1 + distance from the route m)"
+_NEAR_MARGIN_M = 1e-6  # rounding room in the search for a zone's nearest route segment (more is harmless)
 
 
 @dataclass(frozen=True, slots=True)
@@ -184,19 +185,37 @@ def _zone_entry(
 
 def _risks(zones: tuple[Zone, ...], route_xy: np.ndarray) -> tuple[dict[str, float], dict[str, float]]:
     """Each zone's risk (``RISK``) and the route's distance from its centre, in bulk: through an
-    STRtree of the route's segments (the nearest per zone), not a scan of the route per zone."""
+    STRtree of the route's segments, not a scan of the route per zone.
+
+    The route's distance from a zone's shape is that of its nearest segment. A shape lies within
+    its farthest vertex's distance ``reach`` of its centre, so a segment farther than ``u +
+    reach`` from the centre (``u``: the shape's distance from the centre's nearest segment) is no
+    nearer: the shape is measured against the one or two segments within that, not searched for
+    among all by the tree (polygon distances in the tree's search were most of the fence's time
+    at a thousand trees). The same GEOS distance either way, so the same figures to the bit.
+    """
     if not zones:
         return {}, {}
     shapes = zone_shapes(zones, quad_segs=16)  # (Point.buffer's default: the risks as they were)
-    near = np.zeros(len(zones))
-    centre = np.full(len(zones), np.inf)
+    n = len(zones)
+    near = np.zeros(n)
+    centre = np.full(n, np.inf)
     if len(route_xy) > 1:
-        tree = shapely.STRtree(shapely.linestrings(np.stack([route_xy[:-1], route_xy[1:]], axis=1)))
-        which, dist = tree.query_nearest(shapes, return_distance=True, all_matches=False)
-        near[which[0]] = dist
-        points = shapely.points(np.array([z.center for z in zones], dtype=float))
-        which, dist = tree.query_nearest(points, return_distance=True, all_matches=False)
-        centre[which[0]] = dist
+        segments = shapely.linestrings(np.stack([route_xy[:-1], route_xy[1:]], axis=1))
+        tree = shapely.STRtree(segments)
+        xy = np.array([z.center for z in zones], dtype=float)
+        points = shapely.points(xy)
+        (zone, seg), dist = tree.query_nearest(points, return_distance=True, all_matches=False)
+        centre[zone] = dist
+        first = np.zeros(n, dtype=int)
+        first[zone] = seg
+        corners, owner = shapely.get_coordinates(shapes, return_index=True)
+        reach = np.zeros(n)
+        np.maximum.at(reach, owner, np.hypot(*(corners - xy[owner]).T))
+        bound = shapely.distance(shapes, segments[first]) + reach + _NEAR_MARGIN_M
+        zone, seg = tree.query(points, predicate="dwithin", distance=bound)
+        near[:] = np.inf
+        np.minimum.at(near, zone, shapely.distance(shapes[zone], segments[seg]))
     risk = shapely.area(shapes) / (1.0 + near)
     names = [z.name for z in zones]
     return dict(zip(names, map(float, risk))), dict(zip(names, map(float, centre)))

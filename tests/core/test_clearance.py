@@ -49,6 +49,23 @@ def test_zone_violation_matches_a_check_of_every_zone():
     assert outcomes == {True, False}, "paths that enter a zone and paths that clear them all"
 
 
+def test_zones_on_the_clearance_border_are_decided_by_the_exact_distance():
+    """Zones whose radius puts the path a picometre inside or outside the border: the bulk filter
+    keeps them all, and the exact distance decides, as a check of each zone alone does."""
+    rng = np.random.default_rng(8)
+    for _ in range(30):
+        segs = _path(rng)
+        centres = [tuple(map(float, rng.uniform(0, 40, 2))) for _ in range(6)]
+        dist = [min(s.distance_to(c) for s in segs) for c in centres]
+        zones = [
+            Zone(f"Z{i}", c, d + 1e-9 + (1e-12 if i % 2 else -1e-12)) for i, (c, d) in enumerate(zip(centres, dist))
+        ]
+        got = ClearanceChecker(zones, box(-100, -100, 100, 100)).zone_violation(segs)
+        for k, z in enumerate(zones):  # each one's own verdict, from the exact distance alone
+            assert (ClearanceChecker([z], box(-100, -100, 100, 100)).zone_violation(segs) is not None) == bool(k % 2)
+        assert got is not None and got.zone_index == 1, "the first zone the path enters"
+
+
 def test_pieces_said_to_meet_no_zone_enter_none():
     """``may_meet_zones`` leaves out only pieces with no zone centre near them: every piece it
     leaves out clears every zone, every piece that enters one is kept, and many are left out."""

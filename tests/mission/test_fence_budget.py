@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -172,3 +173,17 @@ def test_each_zones_risk_is_its_keep_out_area_over_one_plus_its_distance_from_th
         shape = Polygon(z.outline) if z.outline is not None else Point(z.center).buffer(z.radius_m)
         assert risk[z.name] == pytest.approx(shape.area / (1.0 + line.distance(shape)), rel=1e-12, abs=1e-12)
         assert centre[z.name] == pytest.approx(line.distance(Point(z.center)), rel=1e-12, abs=1e-12)
+
+
+def test_a_zones_risk_measures_the_route_from_its_shape_not_its_centre():
+    """A long shed: the route's nearest segment to its centre is not the one nearest its far
+    end. Its risk takes the latter (the search keeps every segment within the shape's reach)."""
+    from gcs_planner.mission.fence import _risks
+
+    outline = ((-1.0, -0.5), (20.0, -0.5), (20.0, 0.5), (-1.0, 0.5))
+    shed = Zone("shed", (0.0, 0.0), math.hypot(20.0, 0.5), outline=outline)
+    # past the centre 3 m away on the left; then along x = 21, 1 m beyond the shed's far end
+    route = np.array([[-5.0, 3.0], [-1.0, 3.0], [-1.0, 40.0], [21.0, 40.0], [21.0, -40.0]])
+    risk, centre = _risks((shed,), route)
+    assert centre["shed"] == pytest.approx(math.hypot(1.0, 3.0))
+    assert risk["shed"] == pytest.approx(Polygon(outline).area / (1.0 + 1.0))
