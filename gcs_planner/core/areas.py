@@ -12,7 +12,7 @@ from shapely.geometry.base import BaseGeometry
 
 from .cells import END_SLACK_M, along_sweep
 from .coverage import Coverage, footprints, union_of
-from .obstacles import Zone, zone_shapes
+from .obstacles import Zone, meets_another, zone_shapes
 from .passes import pass_axes
 from .segments import Segment
 
@@ -139,10 +139,7 @@ def _union_area(polys: np.ndarray, field: Polygon) -> float:
     bulk), the union of the overlapping ones otherwise."""
     if not len(polys):
         return 0.0
-    tree = shapely.STRtree(polys)
-    a, b = tree.query(polys, predicate="intersects")
-    meets = np.zeros(len(polys), dtype=bool)
-    meets[a[a != b]] = meets[b[a != b]] = True
+    meets = meets_another(polys)
     touching, alone = np.flatnonzero(meets), np.flatnonzero(~meets)
     total = float(shapely.area(shapely.intersection(polys[alone], field)).sum())
     if len(touching):

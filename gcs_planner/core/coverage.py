@@ -21,7 +21,7 @@ from shapely.geometry.base import BaseGeometry
 
 from .background import in_two_threads
 from .bands import swath_unions, union_of
-from .obstacles import Zone, zone_shapes
+from .obstacles import Zone, meets_another, zone_shapes
 from .segments import Arc, Line, Segment, points_along
 
 __all__ = [
@@ -307,9 +307,17 @@ def footprint(seg: Segment, spray_radius_m: float) -> Polygon:
 
 
 def target_area(field: Polygon, zones: Sequence[Zone], holes: Sequence[Polygon] = ()) -> BaseGeometry:
-    """The field less the zones and holes: what should get pesticide."""
-    cut = [*zone_shapes(zones), *holes]  # a polygon zone by its outline
-    return field.difference(shapely.union_all(cut)) if cut else field
+    """The field less the zones and holes: what should get pesticide. The shapes that meet no
+    other are cut out as they are (a multipolygon of them is valid); only those that meet are
+    unioned first (a union of a thousand trees was a quarter of a second)."""
+    cut = np.array([*zone_shapes(zones), *holes], dtype=object)  # a polygon zone by its outline
+    if not len(cut):
+        return field
+    meets = meets_another(cut)
+    parts = list(cut[~meets])
+    if meets.any():
+        parts += list(shapely.get_parts(shapely.union_all(cut[meets])))
+    return field.difference(shapely.multipolygons(parts))
 
 
 def areas_within(polys: np.ndarray, geom: BaseGeometry, inner: np.ndarray | None = None) -> np.ndarray:

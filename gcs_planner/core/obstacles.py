@@ -20,6 +20,7 @@ __all__ = [
     "is_small",
     "zone_shape",
     "zone_shapes",
+    "meets_another",
     "grown_outline",
 ]
 
@@ -64,6 +65,16 @@ def zone_shapes(zones: Sequence[Zone], quad_segs: int = 32) -> np.ndarray:
     if circles:
         centres = shapely.points([zones[k].center for k in circles])
         out[circles] = shapely.buffer(centres, [zones[k].radius_m for k in circles], quad_segs=quad_segs)
+    return out
+
+
+def meets_another(polys: np.ndarray) -> np.ndarray:
+    """Whether each of ``polys`` meets (touches or overlaps) any other of them: one tree query for
+    all. Those that meet none are apart from all the others, so they need no union (a thousand
+    trees, at least a few metres apart, are simply many polygons)."""
+    a, b = shapely.STRtree(polys).query(polys, predicate="intersects")
+    out = np.zeros(len(polys), dtype=bool)
+    out[a[a != b]] = True
     return out
 
 

@@ -6,11 +6,12 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+import shapely
 from shapely.geometry import Point, Polygon
 
 from gcs_planner.core.coverage import footprint, measure_coverage, target_area
 from gcs_planner.core.detours import improved_detour
-from gcs_planner.core.obstacles import Zone
+from gcs_planner.core.obstacles import Zone, zone_shape
 from gcs_planner.core.segments import Arc, Line
 from gcs_planner.pipeline import plan_mission
 from gcs_planner.spec import load_mission
@@ -78,6 +79,26 @@ def _layers(points, pieces, r_p):
             within = (((ang - seg.start_angle_rad) * seg.turn_sign) % (2 * math.pi)) <= abs(seg.sweep_rad)
             count += (within & (np.abs(dist - seg.radius_m) <= r_p)).astype(int)
     return count
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_target_is_the_field_less_the_union_of_every_zone_and_hole(seed):
+    """Zones apart, in clusters that overlap or touch, across the field's edge, circles and
+    outlines, and holes over zones: the field less the union of them all, though only those that
+    meet another are unioned."""
+    rng = np.random.default_rng(seed)
+    field = Polygon([(0, 0), (120, 0), (120, 80), (60, 110), (0, 80)])
+    zones = [Zone(f"t{i}", tuple(rng.uniform(-5, 125, 2)), float(rng.uniform(0.5, 4))) for i in range(40)]
+    zones += [Zone("a", (30.0, 30.0), 3.0), Zone("b", (36.0, 30.0), 3.0)]  # touching
+    square = ((70.0, 20.0), (80.0, 20.0), (80.0, 30.0), (70.0, 30.0))
+    zones.append(Zone("shed", (75.0, 25.0), math.hypot(5.0, 5.0), outline=square))
+    holes = [Polygon([(60, 40), (90, 40), (90, 60), (60, 60)]), Polygon([(10, 60), (20, 60), (15, 70)])]
+    want = field.difference(shapely.union_all([*(zone_shape(z) for z in zones), *holes]))
+    got = target_area(field, zones, holes)
+    assert got.is_valid
+    assert got.area == pytest.approx(want.area, rel=1e-12)
+    assert got.symmetric_difference(want).area < 1e-9
+    assert target_area(field, []) is field
 
 
 def test_one_detour_skip_and_overlap_match_a_numeric_integration():
@@ -151,8 +172,6 @@ def test_pump_commands_lead_the_spray_by_the_latency():
 # --- the fast paths against the plain geometry they replace ---------------------------------
 
 from itertools import groupby  # noqa: E402
-
-import shapely  # noqa: E402
 
 from gcs_planner.core import spray  # noqa: E402
 from gcs_planner.core.coverage import LocalClip, footprints  # noqa: E402
