@@ -242,6 +242,51 @@ def test_edge_steps_hold_every_step_not_wholly_on_new_target(name):
         done.append(shapely.union_all(footprints(segs, r_p)))
 
 
+@pytest.mark.parametrize("seed", range(8))
+def test_edge_steps_on_seeded_tilted_lines_against_every_steps_own_overlay(seed):
+    """A tilted line cut into collinear pieces, then an arc; what remains: a box less seeded
+    squares, one of them over the whole swath of a stretch (no edge of it inside the swath: the
+    stretch is off it all the same), one edge of what remains along the line, inside its swath. Every step whose
+    thin swath reaches beyond is found; every step found lies within a step of one that does
+    (or of a joint or the arc)."""
+    rng = np.random.default_rng(seed)
+    heading = float(rng.uniform(0, 2 * math.pi))
+    u = np.array([math.cos(heading), math.sin(heading)])
+    cuts = np.sort(rng.uniform(5, 55, 3))
+    ends = [(0.0, 0.0)] + [tuple(map(float, c * u)) for c in cuts] + [tuple(map(float, 60.0 * u))]
+    segs = [Line(a, b) for a, b in zip(ends[:-1], ends[1:])]
+    centre = np.array(ends[-1]) + 6.0 * np.array([-u[1], u[0]])
+    segs.append(Arc(tuple(map(float, centre)), 6.0, heading - math.pi / 2, 1.0))
+    r_p = 2.0
+    squares = [
+        shapely.box(*(c - h), *(c + h))
+        for c, h in ((rng.uniform(0, 60, 1) * u + rng.normal(0, 2, 2), rng.uniform(0.3, 2)) for _ in range(6))
+    ]
+    whole = 20.0 * u  # a square over the swath round the 20 m mark
+    squares.append(shapely.box(*(whole - 3.5), *(whole + 3.5)))
+    left = np.array([-u[1], u[0]])  # an edge 1 m left of the line and along it, the far side cut out
+    edge = shapely.Polygon([tuple(left - 5 * u), tuple(left + 65 * u), tuple(100 * left + 30 * u)])
+    remaining = shapely.box(-100, -100, 100, 100).difference(
+        shapely.union_all([*squares, edge] if seed % 2 else squares)
+    )
+    total = sum(seg.length_m for seg in segs)
+    n = math.ceil(total / 0.25)
+    step = total / n
+    found = set(spray._edge_steps(segs, n, step, remaining, r_p).tolist())
+    at = np.linspace(0.0, total, 4 * n + 1)
+    pts = points_along(segs, at[4 * np.arange(n)[:, None] + np.arange(5)].ravel()).reshape(-1, 5, 2)
+    thin = shapely.buffer(shapely.linestrings(pts), r_p - 1e-3, cap_style="flat", quad_segs=8)
+    beyond = np.flatnonzero(shapely.area(shapely.difference(thin, remaining)) > 1e-9)
+    assert set(beyond.tolist()) <= found
+    assert len(beyond) > 20 and any(abs(i * step - 20.0) < 1.0 for i in beyond), "the square over the whole swath"
+    near = set(beyond.tolist())
+    joints = np.floor(np.cumsum([seg.length_m for seg in segs])[:-1] / step).astype(int)
+    arc = range(int(sum(seg.length_m for seg in segs[:-1]) / step) - 1, n)
+    for i in (*joints.tolist(), *arc):
+        near.add(i)
+    assert all(any(abs(i - j) <= 1 for j in near) for i in found)
+
+
 def test_coverage_pictures_agree_with_the_figures():
     stages = Stages(load_mission(MISSIONS / "pond.toml"))
     _, cov = stages.sprayed(stages.route(), "section")
