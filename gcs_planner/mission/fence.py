@@ -192,7 +192,9 @@ def _risks(zones: tuple[Zone, ...], route_xy: np.ndarray) -> tuple[dict[str, flo
     reach`` from the centre (``u``: the shape's distance from the centre's nearest segment) is no
     nearer: the shape is measured against the one or two segments within that, not searched for
     among all by the tree (polygon distances in the tree's search were most of the fence's time
-    at a thousand trees). The same GEOS distance either way, so the same figures to the bit.
+    at a thousand trees). The same GEOS distance either way, so the same figures (where the
+    tree's search stops early at a tie, it can miss one an ulp nearer, which this finds); ``u``
+    itself is one of them, so no zone is left without one whatever the rounding.
     """
     if not zones:
         return {}, {}
@@ -212,9 +214,8 @@ def _risks(zones: tuple[Zone, ...], route_xy: np.ndarray) -> tuple[dict[str, flo
         corners, owner = shapely.get_coordinates(shapes, return_index=True)
         reach = np.zeros(n)
         np.maximum.at(reach, owner, np.hypot(*(corners - xy[owner]).T))
-        bound = shapely.distance(shapes, segments[first]) + reach + _NEAR_MARGIN_M
-        zone, seg = tree.query(points, predicate="dwithin", distance=bound)
-        near[:] = np.inf
+        near[:] = shapely.distance(shapes, segments[first])  # the nearest is no farther (u)
+        zone, seg = tree.query(points, predicate="dwithin", distance=near + reach + _NEAR_MARGIN_M)
         np.minimum.at(near, zone, shapely.distance(shapes[zone], segments[seg]))
     risk = shapely.area(shapes) / (1.0 + near)
     names = [z.name for z in zones]

@@ -51,7 +51,8 @@ def test_zone_violation_matches_a_check_of_every_zone():
 
 def test_zones_on_the_clearance_border_are_decided_by_the_exact_distance():
     """Zones whose radius puts the path a picometre inside or outside the border: the bulk filter
-    keeps them all, and the exact distance decides, as a check of each zone alone does."""
+    keeps every one the path enters, and the exact distance decides, as a check of each zone
+    alone does (a filter that drops zones 1e-11 m inside the border fails)."""
     rng = np.random.default_rng(8)
     for _ in range(30):
         segs = _path(rng)
@@ -60,10 +61,11 @@ def test_zones_on_the_clearance_border_are_decided_by_the_exact_distance():
         zones = [
             Zone(f"Z{i}", c, d + 1e-9 + (1e-12 if i % 2 else -1e-12)) for i, (c, d) in enumerate(zip(centres, dist))
         ]
-        got = ClearanceChecker(zones, box(-100, -100, 100, 100)).zone_violation(segs)
         for k, z in enumerate(zones):  # each one's own verdict, from the exact distance alone
             assert (ClearanceChecker([z], box(-100, -100, 100, 100)).zone_violation(segs) is not None) == bool(k % 2)
-        assert got is not None and got.zone_index == 1, "the first zone the path enters"
+        for k in range(1, len(zones), 2):  # each entered zone found behind one that is not, in bulk
+            got = ClearanceChecker(zones[k - 1 :], box(-100, -100, 100, 100)).zone_violation(segs)
+            assert got is not None and got.zone_index == 1
 
 
 def test_pieces_said_to_meet_no_zone_enter_none():
