@@ -314,9 +314,8 @@ def swath_box(seg: Segment, half_width_m: float) -> tuple[float, float, float, f
     c0, s0, c1, s1 = math.cos(a0), math.sin(a0), math.cos(a0 + sweep), math.sin(a0 + sweep)
     xs = [outer * c0, outer * c1, (r - w) * c0, (r - w) * c1]
     ys = [outer * s0, outer * s1, (r - w) * s0, (r - w) * s1]
-    turn, span = (1.0 if sweep >= 0.0 else -1.0), abs(sweep) + 1e-12
     for axis, ux, uy in _AXES:
-        if ((axis - a0) * turn) % _TWO_PI <= span:  # ``Arc.contains_angle``
+        if seg.contains_angle(axis):
             xs.append(outer * ux)
             ys.append(outer * uy)
     return (cx + min(xs), cy + min(ys), cx + max(xs), cy + max(ys))
